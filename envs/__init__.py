@@ -1,0 +1,40 @@
+"""Batched MuJoCo environments for JVRC-1 footstep following (rsl-rl ``VecEnv``).
+
+Example:
+    >>> import envs
+    >>> env = envs.make("jvrc_forward", num_envs=64)
+    >>> obs = env.get_observations()  # TensorDict: "policy" (64, 39), "critic" (64, 39)
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch
+
+from envs.config import TASKS, EnvConfig, apply_overrides, get_task_config
+from envs.jvrc_env import JvrcStepEnv
+from envs.observations import NUM_OBS, OBS_NAMES
+
+__all__ = ["TASKS", "EnvConfig", "JvrcStepEnv", "NUM_OBS", "OBS_NAMES", "make", "make_config"]
+
+
+def make_config(task: str, **overrides: Any) -> EnvConfig:
+    """Resolved config of ``task`` with ``overrides`` (field names, dotted paths or nested dicts)."""
+    return apply_overrides(get_task_config(task), overrides)
+
+
+def make(task: str, num_envs: int, seed: int = 0, device: str | torch.device = "cpu", **overrides: Any) -> JvrcStepEnv:
+    """Build the batched env of a registered task.
+
+    Args:
+        task: One of ``envs.TASKS``.
+        num_envs: Number of simulations stepped together.
+        seed: Seed of every random draw of the env (same seed, same rollouts).
+        device: Torch device of the returned tensors.
+        **overrides: Config overrides, e.g. ``domain_rand={"enabled": False}`` or ``episode_length=200``.
+
+    Raises:
+        ValueError: On an unknown task or override key, naming the valid choices.
+    """
+    return JvrcStepEnv(make_config(task, **overrides), num_envs=num_envs, seed=seed, device=device)

@@ -1,0 +1,234 @@
+"""Environment configuration: dataclasses, task registry and override handling.
+
+Every field is a plain value so a config round-trips through YAML (``to_dict`` / ``from_dict``).
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+WALKING_MODES = ("forward", "backward", "lateral", "standing", "curved")
+
+
+@dataclass
+class SimConfig:
+    """Simulation rates and solver.
+
+    Attributes:
+        physics_dt: MuJoCo timestep (s). 1 kHz as in the reference.
+        control_dt: Policy period (s). Must be an integer multiple of ``physics_dt``.
+        nthread: Threads of the ``mujoco.batch.Batch`` pool; 0 uses every core.
+        solver_iterations: Newton iteration cap (Newton converges in ~1.2 iterations here, see docs).
+        ls_iterations: Line-search iteration cap.
+    """
+
+    physics_dt: float = 0.001
+    control_dt: float = 0.025
+    nthread: int = 0
+    solver_iterations: int = 5
+    ls_iterations: int = 10
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control step; raises when the ratio is not an integer."""
+        ratio = self.control_dt / self.physics_dt
+        if self.physics_dt <= 0 or self.control_dt <= 0 or abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ValueError(
+                f"control_dt={self.control_dt} is not an integer multiple of physics_dt={self.physics_dt}; "
+                "choose rates whose ratio is a whole number (e.g. 0.025 / 0.001 = 25)"
+            )
+        return int(round(ratio))
+
+
+@dataclass
+class GaitConfig:
+    """Gait clock of the stepping task (reference: 0.75 s swing, 0.35 s double support, 2.2 s cycle)."""
+
+    swing_duration: float = 0.75
+    stance_duration: float = 0.35
+    clock_inset: float = 0.1  # knots sit 10 % inside each phase window (reference "relaxation")
+
+
+@dataclass
+class FootstepConfig:
+    """Footstep plans, target reaching and plan parameters (metres, radians).
+
+    Attributes:
+        step_length: Forward distance between consecutive footsteps (paper: 0.25 m).
+        spread: Lateral offset of each footstep from the walking line (paper: 0.12 m).
+        backward_step_length: Backward distance between consecutive footsteps.
+        lateral_step: Net sideways travel per pair of lateral steps.
+        num_steps: Footsteps per walking plan (including the first in-place step).
+        target_radius: A foot sole within this 3-D distance of target 1 counts as on the target.
+        hold_steps: Consecutive control steps on the target before the window advances (one single support).
+    """
+
+    step_length: float = 0.25
+    spread: float = 0.12
+    backward_step_length: float = 0.10
+    lateral_step: float = 0.10
+    num_steps: int = 20
+    target_radius: float = 0.20
+    hold_steps: int = 30
+
+
+@dataclass
+class RewardConfig:
+    """Weights of the six HuMam terms (each term is in [0, 1] before weighting; the weights sum to 0.9)."""
+
+    foot_force: float = 0.15
+    foot_velocity: float = 0.15
+    step: float = 0.45
+    orientation: float = 0.05
+    height: float = 0.05
+    upper_body: float = 0.05
+    target_height: float = 0.80  # pelvis above the lowest foot contact (m)
+    height_deadzone: float = 0.01  # m
+    foot_speed_saturation: float = 0.2  # m/s
+
+
+@dataclass
+class DomainRandConfig:
+    """Per-env domain randomization, resampled at every reset. ``enabled=False`` switches all of it off.
+
+    Ranges are (low, high) of a uniform distribution; ``*_scale`` multiply the nominal value.
+    """
+
+    enabled: bool = True
+    friction: tuple[float, float] = (0.6, 1.2)
+    mass_scale: tuple[float, float] = (0.95, 1.05)
+    kp_scale: tuple[float, float] = (0.9, 1.1)
+    kd_scale: tuple[float, float] = (0.9, 1.1)
+    joint_damping: tuple[float, float] = (0.1, 1.0)  # N·m·s/rad
+    obs_noise_scale: float = 1.0  # multiplies the per-block noise std of ``envs.observations.NOISE_STD``
+    init_joint_noise: float = 0.05  # rad, uniform half-width
+    push_force: float = 40.0  # N, max horizontal force on the pelvis
+    push_interval: float = 4.0  # s, mean time between pushes
+    push_duration: float = 0.2  # s
+    target_jitter_xy: float = 0.02  # m, uniform half-width
+    target_jitter_yaw: float = 0.05  # rad, uniform half-width
+
+
+@dataclass
+class EnvConfig:
+    """Full configuration of a JVRC-1 stepping environment.
+
+    Attributes:
+        task: Registered task name.
+        modes: Probability of each walking mode, sampled per episode (renormalized).
+        episode_length: Control steps before truncation (400 = 10 s at 40 Hz).
+        action_smoothing: Reference two-tap smoothing ``0.5 a_t + 0.5 a_{t-1}`` of the raw action.
+        critic_privileged: Append privileged values to the ``critic`` group (see README).
+    """
+
+    task: str = "jvrc_forward"
+    modes: dict[str, float] = field(default_factory=lambda: {"forward": 1.0})
+    episode_length: int = 400
+    action_smoothing: bool = True
+    critic_privileged: bool = False
+    sim: SimConfig = field(default_factory=SimConfig)
+    gait: GaitConfig = field(default_factory=GaitConfig)
+    footsteps: FootstepConfig = field(default_factory=FootstepConfig)
+    rewards: RewardConfig = field(default_factory=RewardConfig)
+    domain_rand: DomainRandConfig = field(default_factory=DomainRandConfig)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain nested dict (tuples become lists) for YAML and loggers."""
+        return _plain(dataclasses.asdict(self))
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> EnvConfig:
+        """Build a config from a nested dict, rejecting unknown keys."""
+        return apply_overrides(cls(), data)
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _task(name: str, modes: dict[str, float], **kwargs: Any) -> EnvConfig:
+    return EnvConfig(task=name, modes=modes, **kwargs)
+
+
+def task_configs() -> dict[str, EnvConfig]:
+    """Registered tasks. Mixture weights follow the reference; curved walking is not in the mixture yet,
+    so forward 0.30, lateral 0.30, backward 0.20 and standing 0.05 are renormalized over 0.85."""
+    return {
+        "jvrc_forward": _task("jvrc_forward", {"forward": 1.0}),
+        "jvrc_backward": _task("jvrc_backward", {"backward": 1.0}),
+        "jvrc_lateral": _task("jvrc_lateral", {"lateral": 1.0}),
+        "jvrc_standing": _task("jvrc_standing", {"standing": 1.0}),
+        "jvrc_mixed": _task(
+            "jvrc_mixed", {"forward": 0.30, "lateral": 0.30, "backward": 0.20, "standing": 0.05}
+        ),
+    }
+
+
+TASKS: tuple[str, ...] = tuple(task_configs())
+
+
+def get_task_config(task: str) -> EnvConfig:
+    """Return a fresh config of ``task`` or raise a ``ValueError`` naming the valid tasks."""
+    configs = task_configs()
+    if task not in configs:
+        raise ValueError(f"unknown task {task!r}; valid tasks: {', '.join(configs)}")
+    return configs[task]
+
+
+def apply_overrides(cfg: Any, overrides: dict[str, Any], prefix: str = "") -> Any:
+    """Return a copy of dataclass ``cfg`` with ``overrides`` applied.
+
+    Keys may be field names, dotted paths (``"domain_rand.enabled"``) or nested dicts. An unknown key raises
+    a ``ValueError`` that names it and lists the valid keys at that level.
+    """
+    cfg = copy.deepcopy(cfg)
+    for key, value in overrides.items():
+        head, _, rest = key.partition(".")
+        fields = {f.name: f for f in dataclasses.fields(cfg)}
+        if head not in fields:
+            raise ValueError(
+                f"unknown config key {prefix + head!r}; valid keys: {', '.join(prefix + n for n in fields)}"
+            )
+        current = getattr(cfg, head)
+        if rest:
+            if not dataclasses.is_dataclass(current):
+                raise ValueError(f"config key {prefix + head!r} has no sub-keys (got {prefix + key!r})")
+            setattr(cfg, head, apply_overrides(current, {rest: value}, prefix + head + "."))
+        elif dataclasses.is_dataclass(current) and isinstance(value, dict):
+            setattr(cfg, head, apply_overrides(current, value, prefix + head + "."))
+        else:
+            setattr(cfg, head, _coerce(value, current, prefix + head))
+    return cfg
+
+
+def _coerce(value: Any, current: Any, name: str) -> Any:
+    """Match the type of the existing value (YAML and ``--set`` give strings, lists and ints)."""
+    if isinstance(current, bool):
+        if isinstance(value, str):
+            if value.lower() in ("true", "1", "yes", "on"):
+                return True
+            if value.lower() in ("false", "0", "no", "off"):
+                return False
+            raise ValueError(f"config key {name!r} expects a boolean, got {value!r}")
+        return bool(value)
+    if isinstance(current, (int, float)) and not isinstance(current, bool):
+        try:
+            return type(current)(value) if not (isinstance(current, int) and isinstance(value, float)) else value
+        except (TypeError, ValueError):
+            raise ValueError(f"config key {name!r} expects a number, got {value!r}") from None
+    if isinstance(current, tuple):
+        if isinstance(value, str):
+            value = [v for v in value.strip("()[] ").split(",") if v.strip()]
+        if not isinstance(value, (list, tuple)) or len(value) != len(current):
+            raise ValueError(f"config key {name!r} expects {len(current)} values, got {value!r}")
+        return tuple(float(v) for v in value)
+    if isinstance(current, dict) and not isinstance(value, dict):
+        raise ValueError(f"config key {name!r} expects a mapping, got {value!r}")
+    return value

@@ -1,0 +1,75 @@
+"""Footstep plans for the stepping tasks, built for many envs at once.
+
+A plan is a sequence of targets (x, y, z, yaw) in the robot's start frame: origin at the midpoint of the two
+sole centres, x forward, z up from the ground. Step 0 is the stance foot in place (the foot that does not swing
+first); later steps alternate feet, starting with the foot that swings first in the gait clock.
+Sides: -1 is the right foot, +1 the left.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from envs.config import WALKING_MODES, FootstepConfig
+
+MODE_IDS: dict[str, int] = {name: i for i, name in enumerate(WALKING_MODES)}
+STANCE_HALF_WIDTH = 0.096  # m, |y| of each sole centre in the half-sitting pose (hip spacing)
+
+
+def build_plans(
+    modes: np.ndarray,
+    swing_first: np.ndarray,
+    cfg: FootstepConfig,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Plans for ``n`` envs in their start frames.
+
+    Args:
+        modes: (n,) mode ids from ``MODE_IDS`` (curved plans come from a plan set, not from here).
+        swing_first: (n,) side of the foot that swings first (-1 right, +1 left).
+        cfg: Plan parameters.
+        rng: Random generator (lateral direction).
+
+    Returns:
+        plans: (n, K, 4) targets (x, y, z, yaw), K = ``cfg.num_steps``; unused tail rows repeat the last target.
+        lengths: (n,) number of valid targets per plan.
+    """
+    n, k = len(modes), cfg.num_steps
+    i = np.arange(k)[None, :]  # (1, K)
+    side = swing_first[:, None] * np.where(i % 2 == 1, 1.0, -1.0)  # step 0: stance side, then alternate
+    moves = (i + 1) // 2  # how many times the foot of step i has moved
+    plans = np.zeros((n, k, 4))
+    y_walk = np.where(i == 0, side * STANCE_HALF_WIDTH, side * cfg.spread)
+
+    forward = modes == MODE_IDS["forward"]
+    plans[forward, :, 0] = (i * cfg.step_length).repeat(forward.sum(), 0)
+    plans[forward, :, 1] = y_walk[forward]
+
+    backward = modes == MODE_IDS["backward"]
+    plans[backward, :, 0] = (-i * cfg.backward_step_length).repeat(backward.sum(), 0)
+    plans[backward, :, 1] = y_walk[backward]
+
+    lateral = modes == MODE_IDS["lateral"]
+    direction = rng.choice([-1.0, 1.0], size=n)[:, None]
+    plans[lateral, :, 1] = (y_walk + direction * moves * cfg.lateral_step)[lateral]
+
+    lengths = np.full(n, k)
+    standing = modes == MODE_IDS["standing"]
+    lengths[standing] = 1  # both targets at the origin, which never advances
+    return plans, lengths
+
+
+def to_world(plans: np.ndarray, origin_xy: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """Express start-frame plans in the world frame.
+
+    Args:
+        plans: (n, K, 4) start-frame targets.
+        origin_xy: (n, 2) world position of the start frame.
+        yaw: (n,) world heading of the start frame (rad).
+    """
+    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    world = plans.copy()
+    world[..., 0] = origin_xy[:, :1] + c * plans[..., 0] - s * plans[..., 1]
+    world[..., 1] = origin_xy[:, 1:] + s * plans[..., 0] + c * plans[..., 1]
+    world[..., 3] = plans[..., 3] + yaw[:, None]
+    return world

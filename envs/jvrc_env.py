@@ -1,0 +1,373 @@
+"""Batched JVRC-1 footstep-following environment implementing rsl-rl's ``VecEnv``.
+
+All envs of the process live in one ``mujoco.batch.Batch`` (C++ thread pool, GIL released). Everything in
+``step()`` is vectorized with numpy over envs: observation, reward, footstep window, termination, domain
+randomization and resets by id.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import torch
+from mujoco import batch as mj_batch
+from rsl_rl.env import VecEnv
+from tensordict import TensorDict
+
+from envs import rewards
+from envs.config import WALKING_MODES, EnvConfig
+from envs.footsteps import MODE_IDS, build_plans, to_world
+from envs.gait import cycle_length, force_clocks
+from envs.observations import NOISE_STD, NUM_OBS, roll_pitch, quat_to_mat, targets_in_frame
+from envs.robot import HALF_SITTING, ROBOT_MASS, load_model
+
+_BAD_STATE_WARNINGS = [
+    mujoco.mjtWarning.mjWARN_BADQPOS.value,
+    mujoco.mjtWarning.mjWARN_BADQVEL.value,
+    mujoco.mjtWarning.mjWARN_BADQACC.value,
+]
+FALL_HEIGHT = 0.60  # m, pelvis above the lower sole below which the episode ends
+
+
+class JvrcStepEnv(VecEnv):
+    """JVRC-1 stepping task over ``num_envs`` simulations.
+
+    Observation groups: ``policy`` (num_envs, 39) and ``critic`` (num_envs, 39, or 48 with
+    ``critic_privileged``). Actions: (num_envs, 12) joint-position offsets (rad) from the half-sitting pose.
+    """
+
+    def __init__(self, cfg: EnvConfig, num_envs: int, seed: int = 0, device: str | torch.device = "cpu"):
+        if num_envs < 1:
+            raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+        unknown = sorted(set(cfg.modes) - set(WALKING_MODES) - {"curved"})
+        if unknown or not cfg.modes or sum(cfg.modes.values()) <= 0:
+            raise ValueError(f"invalid modes {cfg.modes!r}; valid modes: {', '.join(WALKING_MODES[:-1])}")
+        if cfg.modes.get("curved", 0.0) > 0:
+            raise ValueError("mode 'curved' needs a plan set, which this version does not ship yet")
+        self.cfg = cfg
+        self.num_envs = num_envs
+        self.num_actions = 12
+        self.max_episode_length = cfg.episode_length
+        self.device = torch.device(device)
+        self.substeps = cfg.sim.substeps
+        self.step_dt = cfg.sim.control_dt
+        self.rng = np.random.default_rng(seed)
+
+        self.model = load_model(cfg.sim)
+        self.batch = mj_batch.Batch(self.model, num_envs, nthread=cfg.sim.nthread, persistent=True)
+        self._key = self.model.key("half_sitting").id
+        self._qpos = self.batch.bind("qpos")
+        self._qvel = self.batch.bind("qvel")
+        self._ctrl = self.batch.bind("ctrl")
+        self._xfrc = self.batch.bind("xfrc_applied")
+        self._sensordata = self.batch.bind("sensordata")
+        self._sensor = {
+            self.model.sensor(i).name: slice(self.model.sensor_adr[i], self.model.sensor_adr[i] + self.model.sensor_dim[i])
+            for i in range(self.model.nsensor)
+        }
+        self._pelvis_id = self.model.body("PELVIS_S").id
+        self.mass = ROBOT_MASS
+
+        mode_names = [m for m in WALKING_MODES if cfg.modes.get(m, 0.0) > 0]
+        probs = np.array([cfg.modes[m] for m in mode_names])
+        self._mode_ids = np.array([MODE_IDS[m] for m in mode_names])
+        self._mode_probs = probs / probs.sum()
+
+        self._clock = force_clocks(cfg.gait, cfg.sim.control_dt)  # (L, 2)
+        self.cycle = cycle_length(cfg.gait, cfg.sim.control_dt)
+        k = cfg.footsteps.num_steps
+        n = num_envs
+        self.phase = np.zeros(n, dtype=np.int64)
+        self.mode = np.zeros(n, dtype=np.int64)
+        self.plans = np.zeros((n, k, 4))
+        self.plan_len = np.ones(n, dtype=np.int64)
+        self.target_idx = np.zeros(n, dtype=np.int64)
+        self.hold = np.zeros(n, dtype=np.int64)
+        self.targets_reached = np.zeros(n, dtype=np.int64)
+        self.prev_action = np.zeros((n, 12))
+        self._ep_len = np.zeros(n, dtype=np.int64)
+        self._term_sums = np.zeros((n, len(rewards.TERMS)))
+        self._push_left = np.zeros(n, dtype=np.int64)
+        self._push_force = np.zeros((n, 2))
+        self._warn_seen = np.zeros(n, dtype=np.int64)
+        self.nan_resets = 0  # total over the env's life
+        self._arange = np.arange(n)
+        self._setup_randomization()
+        self._obs = np.zeros((n, NUM_OBS))
+        self._critic_obs = self._obs
+        self.reset_ids(self._arange)
+        self._compute_observations()
+
+    # ------------------------------------------------------------------ rsl-rl VecEnv interface
+    @property
+    def episode_length_buf(self) -> torch.Tensor:
+        """(num_envs,) control steps since each env's reset; the runner may overwrite it."""
+        return torch.from_numpy(self._ep_len)
+
+    @episode_length_buf.setter
+    def episode_length_buf(self, value: torch.Tensor) -> None:
+        self._ep_len[:] = np.asarray(value.detach().cpu().numpy() if torch.is_tensor(value) else value)
+
+    @property
+    def unwrapped(self) -> JvrcStepEnv:
+        return self
+
+    def get_observations(self) -> TensorDict:
+        """Current observations as a TensorDict with groups ``policy`` and ``critic``."""
+        return TensorDict(
+            {
+                "policy": torch.from_numpy(self._obs.astype(np.float32)).to(self.device),
+                "critic": torch.from_numpy(self._critic_obs.astype(np.float32)).to(self.device),
+            },
+            batch_size=[self.num_envs],
+            device=self.device,
+        )
+
+    def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
+        """Advance every env by one control step (``substeps`` physics steps) and auto-reset finished ones.
+
+        Args:
+            actions: (num_envs, 12) joint offsets (rad) from the half-sitting pose.
+
+        Returns:
+            observations, rewards (num_envs,), dones (num_envs,) and extras with ``time_outs`` and ``log``.
+        """
+        action = actions.detach().to("cpu", torch.float64).numpy()
+        if action.shape != (self.num_envs, self.num_actions):
+            raise ValueError(f"actions must have shape {(self.num_envs, self.num_actions)}, got {action.shape}")
+        applied = 0.5 * action + 0.5 * self.prev_action if self.cfg.action_smoothing else action
+        self.prev_action = action.copy()
+        self._ctrl[:] = HALF_SITTING + applied
+        self._apply_pushes()
+
+        failed = np.zeros(self.num_envs, dtype=bool)
+        try:
+            self.batch.step(None, nstep=self.substeps, stage=mujoco.mjtStage.mjSTAGE_VEL)
+        except mj_batch.SimulationError as err:
+            failed[err.ids] = True
+        warn = self.batch.warning[:, _BAD_STATE_WARNINGS, 0].sum(axis=1)
+        nan = failed | (warn > self._warn_seen)
+        nan |= ~np.isfinite(self._qpos).all(axis=1) | ~np.isfinite(self._qvel).all(axis=1)
+        self._warn_seen = warn
+
+        self.phase = (self.phase + 1) % self.cycle
+        terms, fall, self_collision, advance = self._task_step()
+        reward = terms @ self._weights
+        reward[nan] = 0.0
+        terms[nan] = 0.0
+        self._term_sums += terms * self._weights
+        self._ep_len += 1
+
+        terminated = fall | self_collision | nan
+        time_out = (self._ep_len >= self.max_episode_length) & ~terminated
+        done = terminated | time_out
+        extras: dict = {"time_outs": torch.from_numpy(time_out).to(self.device), "log": {}}
+        done_ids = np.flatnonzero(done)
+        if len(done_ids):
+            extras["log"] = self._episode_log(done_ids, fall, self_collision, time_out, nan)
+            self.nan_resets += int(nan.sum())
+            self.reset_ids(done_ids)
+        self._compute_observations()
+        return (
+            self.get_observations(),
+            torch.from_numpy(reward.astype(np.float32)).to(self.device),
+            torch.from_numpy(done).to(self.device),
+            extras,
+        )
+
+    # ------------------------------------------------------------------ task logic
+    @property
+    def _weights(self) -> np.ndarray:
+        r = self.cfg.rewards
+        return np.array([r.foot_force, r.foot_velocity, r.step, r.orientation, r.height, r.upper_body])
+
+    def _read_state(self) -> dict[str, np.ndarray]:
+        s, sd = self._sensor, self._sensordata
+        grf_r, grf_l = sd[:, s["R_foot_grf"]], sd[:, s["L_foot_grf"]]
+        return {
+            "pelvis_pos": self._qpos[:, :3],
+            "pelvis_quat": self._qpos[:, 3:7],
+            "sole": np.stack([sd[:, s["R_sole_pos"]], sd[:, s["L_sole_pos"]]], axis=1),  # (n, 2, 3)
+            "ankle_speed": np.stack(
+                [np.linalg.norm(sd[:, s["R_ankle_vel"]], axis=1), np.linalg.norm(sd[:, s["L_ankle_vel"]], axis=1)],
+                axis=1,
+            ),
+            "grf": np.stack([np.linalg.norm(grf_r[:, 1:], axis=1), np.linalg.norm(grf_l[:, 1:], axis=1)], axis=1),
+            "contact": np.stack([grf_r[:, 0] > 0, grf_l[:, 0] > 0], axis=1),
+            "head": sd[:, s["head_pos"]],
+            "leg_leg": sd[:, s["leg_leg"]][:, 0] > 0,
+        }
+
+    def _current_targets(self) -> tuple[np.ndarray, np.ndarray]:
+        t1 = self.plans[self._arange, self.target_idx]
+        t2 = self.plans[self._arange, np.minimum(self.target_idx + 1, self.plan_len - 1)]
+        return t1, t2
+
+    def _task_step(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Rewards, footstep window and termination after the physics; returns ((n, 6) terms, fall, self, advance)."""
+        st = self._read_state()
+        cfg_fs, cfg_r = self.cfg.footsteps, self.cfg.rewards
+        t1, t2 = self._current_targets()
+        dist = np.linalg.norm(st["sole"] - t1[:, None, :3], axis=2).min(axis=1)
+        on_target = dist < cfg_fs.target_radius
+        self.hold = np.where(on_target, self.hold + 1, 0)
+        advance = self.hold >= cfg_fs.hold_steps
+
+        force_clock = self._clock[self.phase]
+        standing = self.mode == MODE_IDS["standing"]
+        force_clock[standing] = 1.0
+        pelvis_xy = st["pelvis_pos"][:, :2]
+        z_contact = np.where(st["contact"], st["sole"][:, :, 2], np.inf).min(axis=1)
+        z_contact = np.where(np.isfinite(z_contact), z_contact, 0.0)
+        terms = np.stack(
+            [
+                rewards.foot_force(st["grf"], force_clock, self.mass),
+                rewards.foot_velocity(st["ankle_speed"], -force_clock, cfg_r.foot_speed_saturation),
+                rewards.step(dist, on_target & ~advance, pelvis_xy, 0.5 * (t1[:, :2] + t2[:, :2])),
+                rewards.orientation(st["pelvis_quat"], t1[:, 3]),
+                rewards.height(st["pelvis_pos"][:, 2] - z_contact, cfg_r.target_height, cfg_r.height_deadzone),
+                rewards.upper_body(st["head"][:, :2], pelvis_xy),
+            ],
+            axis=1,
+        )
+
+        self.targets_reached += advance & (self.target_idx < self.plan_len - 1)
+        self.target_idx = np.where(advance, np.minimum(self.target_idx + 1, self.plan_len - 1), self.target_idx)
+        self.hold[advance] = 0
+
+        fall = st["pelvis_pos"][:, 2] - st["sole"][:, :, 2].min(axis=1) < FALL_HEIGHT
+        return terms, fall, st["leg_leg"], advance
+
+    def _episode_log(self, ids, fall, self_collision, time_out, nan) -> dict[str, torch.Tensor]:
+        length = self._ep_len[ids].astype(np.float64)
+        log = {f"Reward/{name}": self._term_sums[ids, i] / length for i, name in enumerate(rewards.TERMS)}
+        log["Episode/length"] = length
+        log["Episode/targets_reached"] = self.targets_reached[ids].astype(np.float64)
+        log["Termination/fall"] = (fall[ids] & ~nan[ids]).astype(np.float64)
+        log["Termination/self_collision"] = (self_collision[ids] & ~fall[ids] & ~nan[ids]).astype(np.float64)
+        log["Termination/time_out"] = time_out[ids].astype(np.float64)
+        log["Episode/nan_resets"] = nan[ids].astype(np.float64)
+        return {k: torch.from_numpy(v).float().mean() for k, v in log.items()}
+
+    # ------------------------------------------------------------------ observations
+    def _compute_observations(self) -> None:
+        st = self._read_state()
+        rot = quat_to_mat(st["pelvis_quat"])
+        t1, t2 = self._current_targets()
+        rel = targets_in_frame(st["pelvis_pos"], rot, np.stack([t1, t2], axis=1)).reshape(self.num_envs, 8)
+        angle = 2.0 * np.pi * self.phase / self.cycle
+        clean = np.concatenate(
+            [
+                roll_pitch(st["pelvis_quat"]),
+                self._qvel[:, 3:6],
+                self._qpos[:, 7:19],
+                self._qvel[:, 6:18],
+                rel,
+                np.sin(angle)[:, None],
+                np.cos(angle)[:, None],
+            ],
+            axis=1,
+        )
+        dr = self.cfg.domain_rand
+        if dr.enabled and dr.obs_noise_scale > 0:
+            self._obs = clean + self.rng.normal(size=clean.shape) * (NOISE_STD * dr.obs_noise_scale)
+        else:
+            self._obs = clean
+        if self.cfg.critic_privileged:
+            lin_vel = np.einsum("nji,nj->ni", rot, self._qvel[:, :3])
+            height = st["pelvis_pos"][:, 2:3] - st["sole"][:, :, 2].min(axis=1, keepdims=True)
+            friction = self._friction[:, None] if self._friction is not None else np.ones((self.num_envs, 1))
+            extra = [lin_vel, height, st["grf"] / (self.mass * rewards.GRAVITY), friction, self._push_force / 100.0]
+            self._critic_obs = np.concatenate([clean, *extra], axis=1)
+        else:
+            self._critic_obs = clean
+
+    # ------------------------------------------------------------------ resets and randomization
+    def _setup_randomization(self) -> None:
+        self._friction = None
+        if not self.cfg.domain_rand.enabled:
+            return
+        m = self.model
+        self._robot_bodies = np.arange(self._pelvis_id, m.nbody)
+        self._friction_geoms = np.array([m.geom("floor").id, m.geom("R_FOOT").id, m.geom("L_FOOT").id])
+        self._nominal = {
+            "body_mass": m.body_mass.copy(),
+            "body_inertia": m.body_inertia.copy(),
+            "actuator_gainprm": m.actuator_gainprm.copy(),
+            "actuator_biasprm": m.actuator_biasprm.copy(),
+        }
+        self._dr = {name: self.batch.expand(name) for name in (*self._nominal, "geom_friction", "dof_damping")}
+        self._friction = np.ones(self.num_envs)
+
+    def _randomize(self, ids: np.ndarray) -> None:
+        dr, rng, n = self.cfg.domain_rand, self.rng, len(ids)
+        nom = self._nominal
+        friction = rng.uniform(*dr.friction, size=n)
+        self._friction[ids] = friction
+        fr = self._dr["geom_friction"]
+        for g in self._friction_geoms:
+            fr[ids, g, 0] = friction
+        scale = rng.uniform(*dr.mass_scale, size=(n, len(self._robot_bodies)))
+        self._dr["body_mass"][np.ix_(ids, self._robot_bodies)] = nom["body_mass"][self._robot_bodies] * scale
+        self._dr["body_inertia"][np.ix_(ids, self._robot_bodies)] = (
+            nom["body_inertia"][self._robot_bodies] * scale[..., None]
+        )
+        kp = rng.uniform(*dr.kp_scale, size=(n, 12))
+        kd = rng.uniform(*dr.kd_scale, size=(n, 12))
+        self._dr["actuator_gainprm"][ids, :, 0] = nom["actuator_gainprm"][:, 0] * kp
+        self._dr["actuator_biasprm"][ids, :, 1] = nom["actuator_biasprm"][:, 1] * kp
+        self._dr["actuator_biasprm"][ids, :, 2] = nom["actuator_biasprm"][:, 2] * kd
+        self._dr["dof_damping"][ids, 6:] = rng.uniform(*dr.joint_damping, size=(n, 12))
+        self.batch.set_const(ids)
+
+    def _apply_pushes(self) -> None:
+        dr = self.cfg.domain_rand
+        if not dr.enabled or dr.push_force <= 0:
+            return
+        self._push_left = np.maximum(self._push_left - 1, 0)
+        start = (self._push_left == 0) & (self.rng.random(self.num_envs) < self.step_dt / dr.push_interval)
+        ids = np.flatnonzero(start)
+        if len(ids):
+            angle = self.rng.uniform(0, 2 * np.pi, size=len(ids))
+            magnitude = self.rng.uniform(0, dr.push_force, size=len(ids))
+            self._push_force[ids] = np.stack([np.cos(angle), np.sin(angle)], axis=1) * magnitude[:, None]
+            self._push_left[ids] = max(1, int(round(dr.push_duration / self.step_dt)))
+        self._push_force[self._push_left == 0] = 0.0
+        self._xfrc[:, self._pelvis_id, :2] = self._push_force
+
+    def reset_ids(self, ids: np.ndarray) -> None:
+        """Reset the given envs: half-sitting pose, new randomization, gait phase and footstep plan."""
+        ids = np.asarray(ids, dtype=np.int64)
+        n = len(ids)
+        if n == 0:
+            return
+        dr = self.cfg.domain_rand
+        self.batch.reset(ids, keyframe=self._key, stage=mujoco.mjtStage.mjSTAGE_NONE)
+        if dr.enabled:
+            self._randomize(ids)
+            self._qpos[ids, 7:19] += self.rng.uniform(-dr.init_joint_noise, dr.init_joint_noise, size=(n, 12))
+        self.batch.forward(ids)
+        self._warn_seen[ids] = self.batch.warning[ids][:, _BAD_STATE_WARNINGS, 0].sum(axis=1)
+
+        half = self.cycle // 2
+        self.phase[ids] = self.rng.choice([0, half], size=n)
+        swing_first = np.where(self.phase[ids] == 0, -1.0, 1.0)  # phase 0 starts with the right swing
+        self.mode[ids] = self.rng.choice(self._mode_ids, size=n, p=self._mode_probs)
+        plans, lengths = build_plans(self.mode[ids], swing_first, self.cfg.footsteps, self.rng)
+        if dr.enabled:
+            plans[..., :2] += self.rng.uniform(-dr.target_jitter_xy, dr.target_jitter_xy, size=plans[..., :2].shape)
+            plans[..., 3] += self.rng.uniform(-dr.target_jitter_yaw, dr.target_jitter_yaw, size=plans.shape[:2])
+            plans[self.mode[ids] == MODE_IDS["standing"]] = 0.0
+        sd, s = self._sensordata, self._sensor
+        origin = 0.5 * (sd[ids][:, s["R_sole_pos"]][:, :2] + sd[ids][:, s["L_sole_pos"]][:, :2])
+        self.plans[ids] = to_world(plans, origin, np.zeros(n))
+        self.plan_len[ids] = lengths
+        self.target_idx[ids] = 0
+        self.hold[ids] = 0
+        self.targets_reached[ids] = 0
+        self.prev_action[ids] = 0.0
+        self._ep_len[ids] = 0
+        self._term_sums[ids] = 0.0
+        self._push_left[ids] = 0
+        self._push_force[ids] = 0.0
+        self._xfrc[ids] = 0.0

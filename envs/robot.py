@@ -1,0 +1,45 @@
+"""The JVRC-1 model: file location, joint order, nominal pose, and compilation with our rates."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from envs.config import SimConfig
+
+MJCF_PATH = Path(__file__).resolve().parent.parent / "resources" / "robots" / "jvrc1" / "jvrc1.xml"
+
+LEG_JOINTS: tuple[str, ...] = (
+    "R_HIP_P", "R_HIP_R", "R_HIP_Y", "R_KNEE", "R_ANKLE_R", "R_ANKLE_P",
+    "L_HIP_P", "L_HIP_R", "L_HIP_Y", "L_KNEE", "L_ANKLE_R", "L_ANKLE_P",
+)  # fmt: skip
+
+# Half-sitting pose (rad), in LEG_JOINTS order: hip pitch -30 deg, knee +50 deg, ankle pitch -24 deg.
+HALF_SITTING = np.deg2rad(np.array([-30.0, 0.0, 0.0, 50.0, 0.0, -24.0] * 2))
+PELVIS_HEIGHT = 0.81  # m, root height of the half_sitting keyframe
+KP = np.array([200.0, 200.0, 200.0, 250.0, 80.0, 80.0] * 2)  # N·m/rad
+KD = np.array([20.0, 20.0, 20.0, 25.0, 8.0, 8.0] * 2)  # N·m·s/rad
+ROBOT_MASS = 62.4  # kg, used to normalize foot forces
+
+
+def load_model(sim: SimConfig | None = None, path: Path | str = MJCF_PATH) -> mujoco.MjModel:
+    """Compile the JVRC-1 MJCF with the rates and solver caps of ``sim``.
+
+    Returns:
+        An ``MjModel`` with ``opt.timestep = sim.physics_dt``; raises ``ValueError`` if the control period is
+        not an integer multiple of it.
+    """
+    sim = sim or SimConfig()
+    sim.substeps  # noqa: B018 - validates the rate ratio before compiling
+    model = mujoco.MjModel.from_xml_path(str(path))
+    model.opt.timestep = sim.physics_dt
+    model.opt.iterations = sim.solver_iterations
+    model.opt.ls_iterations = sim.ls_iterations
+    return model
+
+
+def robot_mass(model: mujoco.MjModel) -> float:
+    """Mass of the robot subtree (kg), excluding the world and any terrain."""
+    return float(model.body_subtreemass[model.body("PELVIS_S").id])

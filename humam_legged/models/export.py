@@ -1,0 +1,77 @@
+"""ONNX export of a policy with a dynamic batch dimension.
+
+rsl-rl's ``OnPolicyRunner.export_policy_to_onnx`` passes no dynamic shapes, so its graph is fixed to batch 1.
+``export_policy_onnx`` exports the same ``model.as_onnx()`` module (deterministic mean, normalisation baked in)
+with a symbolic batch, as one self-contained file.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+
+import torch
+import torch.nn as nn
+
+EXPORT_BATCH = 3
+"""Batch of the tracing input: not 1 (would be specialised) and not 2 (the token count), to keep it symbolic."""
+
+
+def export_policy_onnx(
+    model: nn.Module,
+    path: str | os.PathLike,
+    *,
+    dynamo: bool = True,
+    opset_version: int = 18,
+    verbose: bool = False,
+) -> str:
+    """Export ``model.as_onnx()`` to ``path`` with input ``obs`` (batch, obs_dim) and output ``actions``.
+
+    Args:
+        model: An rsl-rl model with ``as_onnx`` (``MambaActor``, ``MLPActor``, ``MLPModel``, ...), or directly an
+            export module with ``get_dummy_inputs``/``input_names``/``output_names``.
+        path: Output file; parent folders are created.
+        dynamo: True (default): ``torch.export``-based exporter with ``dynamic_shapes`` and ``external_data=False``
+            (weights inside the .onnx). False: the deprecated TorchScript exporter with ``dynamic_axes``.
+        opset_version: ONNX opset (18, as rsl-rl).
+        verbose: Passed to the exporter.
+
+    Returns:
+        The written path as ``str``.
+    """
+    module = model.as_onnx(verbose=verbose) if hasattr(model, "as_onnx") else model
+    module = module.to("cpu").eval()
+    dummy = tuple(x.expand(EXPORT_BATCH, *x.shape[1:]).contiguous() for x in module.get_dummy_inputs())
+    input_names = list(module.input_names)
+    output_names = list(module.output_names)
+    path = os.fspath(path)
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    if dynamo:
+        batch = torch.export.Dim("batch", min=1)
+        torch.onnx.export(
+            module,
+            dummy,
+            path,
+            input_names=input_names,
+            output_names=output_names,
+            opset_version=opset_version,
+            dynamo=True,
+            external_data=False,
+            dynamic_shapes=tuple({0: batch} for _ in dummy),
+            verbose=verbose,
+        )
+    else:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)  # the legacy exporter warns on every call
+            torch.onnx.export(
+                module,
+                dummy,
+                path,
+                input_names=input_names,
+                output_names=output_names,
+                opset_version=opset_version,
+                dynamo=False,
+                dynamic_axes={name: {0: "batch"} for name in input_names + output_names},
+                verbose=verbose,
+            )
+    return path
