@@ -64,7 +64,8 @@ def model_cfgs(policy: str, **opts) -> tuple[dict, dict]:
             ``actor_hidden_dims``, ``critic_hidden_dims``;
             mamba only: ``d_model`` (128), ``d_state`` (16), ``d_conv`` (4), ``expand`` (2),
             ``mixer`` ("mamba" | "paper_gate"), ``norm`` ("prenorm_residual" | "post_ln"),
-            ``token_order`` ("robot_first" | "external_first"), ``robot_obs_dim`` (29), ``shared_encoder`` (True).
+            ``token_order`` ("robot_first" | "external_first"), ``robot_obs_dim`` (29),
+            ``shared_encoder`` (True).
 
     Raises:
         ValueError: unknown ``policy`` or an option value outside its choices.
@@ -81,7 +82,9 @@ def model_cfgs(policy: str, **opts) -> tuple[dict, dict]:
             raise ValueError(f"{key}={o[key]!r} is not valid; choose one of {choices}")
 
     dist = gaussian_distribution_cfg(o["init_std"], o["learn_std"])
-    common = dict(activation=o["activation"], obs_normalization=o["obs_normalization"], head_init=o["head_init"])
+    common = dict(
+        activation=o["activation"], obs_normalization=o["obs_normalization"], head_init=o["head_init"]
+    )
     if policy == "mlp":
         actor = dict(class_name="humam_legged.models:MLPActor", hidden_dims=list(o["actor_hidden_dims"]))
         critic = dict(class_name="humam_legged.models:MLPCritic", hidden_dims=list(o["critic_hidden_dims"]))

@@ -13,6 +13,22 @@ NORM_CHOICES = ("prenorm_residual", "post_ln")
 TOKEN_ORDER_CHOICES = ("robot_first", "external_first")
 
 
+class RMSNorm(nn.Module):
+    """RMS normalisation over the last dim: ``x / sqrt(mean(x^2) + eps) * weight`` (as ``nn.RMSNorm``).
+
+    Written out because the TorchScript ONNX exporter has no ``aten::rms_norm`` below opset 23; the parameter
+    name ``weight`` matches ``nn.RMSNorm`` and mamba_ssm's RMSNorm. Shape: (..., dim) -> (..., dim).
+    """
+
+    def __init__(self, dim: int, eps: float = 1e-5) -> None:
+        super().__init__()
+        self.eps = eps
+        self.weight = nn.Parameter(torch.ones(dim))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x * torch.rsqrt(x.pow(2).mean(-1, keepdim=True) + self.eps) * self.weight
+
+
 def _check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:
     if value not in choices:
         raise ValueError(f"{name}={value!r} is not valid; choose one of {choices}")
@@ -21,9 +37,9 @@ def _check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:
 class TokenMambaEncoder(nn.Module):
     """Two-token single-layer Mamba encoder of HuMam.
 
-    ``obs`` (B, obs_dim) is normalised, split into the robot part ``[:robot_obs_dim]`` and the external part,
-    each projected by ``Linear -> ReLU`` to a ``d_model`` token, mixed by one causal mixer layer and returned as
-    the two output tokens concatenated in sequence order: (B, 2 * d_model).
+    ``obs`` (B, obs_dim) is normalised and split into the robot part ``[:robot_obs_dim]`` and the external
+    part; each is projected by ``Linear -> ReLU`` to a ``d_model`` token, the two tokens are mixed by one
+    causal mixer layer, and the output tokens are returned concatenated in sequence order: (B, 2 * d_model).
 
     Args:
         obs_dim: Observation width (39).
@@ -33,8 +49,8 @@ class TokenMambaEncoder(nn.Module):
         mixer: "mamba" (Mamba-1, default, what the authors' code uses) or "paper_gate" (paper Eq. 15).
         norm: "prenorm_residual" (default): ``h = RMSNorm(tok + mixer(RMSNorm(tok)))``, as mamba_ssm's Block
             plus its final norm; "post_ln": ``h = LayerNorm(mixer(tok))`` without residual, as in LocoMamba.
-        token_order: "robot_first" (default) or "external_first". The scan is causal, so only the second token's
-            output sees both tokens; the head sees both outputs either way.
+        token_order: "robot_first" (default) or "external_first". The scan is causal, so only the second
+            token's output sees both tokens; the head sees both outputs either way.
         obs_normalization: "fixed" (reference constants, default) | "empirical" | "none".
     """
 
@@ -88,8 +104,8 @@ class TokenMambaEncoder(nn.Module):
         # Identity pre-norm and a flag keep forward branch-free on module types (TorchScript-friendly).
         self.residual = norm == "prenorm_residual"
         if self.residual:
-            self.pre_norm: nn.Module = nn.RMSNorm(d_model, eps=1e-5)
-            self.out_norm: nn.Module = nn.RMSNorm(d_model, eps=1e-5)
+            self.pre_norm: nn.Module = RMSNorm(d_model, eps=1e-5)
+            self.out_norm: nn.Module = RMSNorm(d_model, eps=1e-5)
         else:
             self.pre_norm = nn.Identity()
             self.out_norm = nn.LayerNorm(d_model)

@@ -1,8 +1,8 @@
 """ONNX export of a policy with a dynamic batch dimension.
 
 rsl-rl's ``OnPolicyRunner.export_policy_to_onnx`` passes no dynamic shapes, so its graph is fixed to batch 1.
-``export_policy_onnx`` exports the same ``model.as_onnx()`` module (deterministic mean, normalisation baked in)
-with a symbolic batch, as one self-contained file.
+``export_policy_onnx`` exports the same ``model.as_onnx()`` module (deterministic mean, normalisation baked
+in) with a symbolic batch, as one self-contained file.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import torch
 import torch.nn as nn
 
 EXPORT_BATCH = 3
-"""Batch of the tracing input: not 1 (would be specialised) and not 2 (the token count), to keep it symbolic."""
+"""Batch of the tracing input: not 1 (specialised by torch.export) and not 2 (the token count)."""
 
 
 def export_policy_onnx(
@@ -28,11 +28,12 @@ def export_policy_onnx(
     """Export ``model.as_onnx()`` to ``path`` with input ``obs`` (batch, obs_dim) and output ``actions``.
 
     Args:
-        model: An rsl-rl model with ``as_onnx`` (``MambaActor``, ``MLPActor``, ``MLPModel``, ...), or directly an
-            export module with ``get_dummy_inputs``/``input_names``/``output_names``.
+        model: An rsl-rl model with ``as_onnx`` (``MambaActor``, ``MLPActor``, ``MLPModel``, ...), or directly
+            an export module with ``get_dummy_inputs``/``input_names``/``output_names``.
         path: Output file; parent folders are created.
-        dynamo: True (default): ``torch.export``-based exporter with ``dynamic_shapes`` and ``external_data=False``
-            (weights inside the .onnx). False: the deprecated TorchScript exporter with ``dynamic_axes``.
+        dynamo: True (default): ``torch.export``-based exporter with ``dynamic_shapes`` and
+            ``external_data=False`` (weights inside the .onnx). False: the deprecated TorchScript exporter
+            with ``dynamic_axes``.
         opset_version: ONNX opset (18, as rsl-rl).
         verbose: Passed to the exporter.
 
@@ -63,6 +64,8 @@ def export_policy_onnx(
     else:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", DeprecationWarning)  # the legacy exporter warns on every call
+            # The closed form is selected by the (constant) token count; the tracer warns about that branch.
+            warnings.simplefilter("ignore", torch.jit.TracerWarning)
             torch.onnx.export(
                 module,
                 dummy,

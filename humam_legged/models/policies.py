@@ -1,26 +1,28 @@
 """rsl-rl 5.5 actor/critic models for HuMam (Mamba encoder) and the feed-forward baseline.
 
-All four classes subclass ``rsl_rl.models.MLPModel`` so they inherit its distribution, log-prob, KL, entropy and
-``forward(obs, masks, hidden_state, stochastic_output)`` contract, and can be named in a runner cfg as
+All four classes subclass ``rsl_rl.models.MLPModel`` so they inherit its distribution, log-prob, KL, entropy
+and ``forward(obs, masks, hidden_state, stochastic_output)`` contract, and can be named in a runner cfg as
 ``"humam_legged.models:MambaActor"`` (or passed as class objects).
 
 Shared encoder (paper default)
 ------------------------------
-rsl-rl's ``PPO.__init__`` builds ONE optimizer over ``chain(actor.parameters(), critic.parameters())``; a module
-registered in both models would be stepped twice per update (and clipped in both groups). So the encoder is
-*registered only in the actor*: the ``MambaActor`` owns it (``actor.encoder``, in ``actor_state_dict`` and ONNX),
-and the ``MambaCritic`` keeps a plain, unregistered Python reference (``object.__setattr__``), so it is not in
-``critic.parameters()``/``critic.state_dict()`` yet the value loss back-propagates into it.
+rsl-rl's ``PPO.__init__`` builds ONE optimizer over ``chain(actor.parameters(), critic.parameters())``; a
+module registered in both models would be stepped twice per update (and clipped in both groups). So the
+encoder is *registered only in the actor*: the ``MambaActor`` owns it (``actor.encoder``, in
+``actor_state_dict`` and ONNX), and the ``MambaCritic`` keeps a plain, unregistered Python reference
+(``object.__setattr__``), so it is not in ``critic.parameters()``/``critic.state_dict()`` yet the value loss
+back-propagates into it.
 
 The critic finds the actor's encoder through a one-slot hand-off: ``MambaActor.__init__`` offers its encoder
-together with a weak reference to the ``obs`` TensorDict it was built from, and ``MambaCritic.__init__`` claims
-it only if it receives the very same ``obs`` object. That is exactly what ``PPO.construct_algorithm`` does
-(actor first, then critic, same ``obs``), so plain ``"PPO"`` works with no subclass and the cfg stays plain
-(``resolve_class`` deep-copies it, so passing a module through the cfg would not share it). A critic built any
-other way raises instead of silently creating a second encoder. Consequences:
+together with a weak reference to the ``obs`` TensorDict it was built from, and ``MambaCritic.__init__``
+claims it only if it receives the very same ``obs`` object. That is exactly what ``PPO.construct_algorithm``
+does (actor first, then critic, same ``obs``), so plain ``"PPO"`` works with no subclass and the cfg stays
+plain (``resolve_class`` deep-copies it, so passing a module through the cfg would not share it). A critic
+built any other way raises instead of silently creating a second encoder. Consequences:
 
 * ``save``/``load``: the encoder (and its normaliser) travels in ``actor_state_dict``; loading the actor
-  restores what the critic uses. Loading only the critic (``load_cfg={"critic": True}``) restores just its head.
+  restores what the critic uses. Loading only the critic (``load_cfg={"critic": True}``) restores just its
+  head.
 * devices: ``actor.to(device)`` moves the encoder; ``critic.to`` moves the head only (PPO moves both).
 * ``copy.deepcopy((actor, critic))`` keeps the sharing (deepcopy memo); deep-copying the critic alone gives it
   a private copy of the encoder.
@@ -57,7 +59,7 @@ ENCODER_DEFAULTS: dict = dict(
     token_order="robot_first",
     obs_normalization="fixed",
 )
-"""HuMam encoder options; ``None`` in a model's kwargs means this default (or, for a shared critic, the actor's)."""
+"""HuMam encoder options; ``None`` in a model's kwargs means this default (shared critic: the actor's)."""
 
 
 def gaussian_distribution_cfg(init_std: float = DEFAULT_INIT_STD, learn_std: bool = False) -> dict:
@@ -77,9 +79,9 @@ def gaussian_distribution_cfg(init_std: float = DEFAULT_INIT_STD, learn_std: boo
 def init_head(mlp: nn.Module, head_init: str, output_scale: float) -> None:
     """Initialise a head's Linear layers.
 
-    "lhw": the reference's normc init (each output unit's weight row ~ N(0, 1) rescaled to unit norm, zero bias)
-    with the last layer's weights times ``output_scale`` (0.01 for the actor so initial actions stay near the
-    half-sitting pose). "torch": keep PyTorch's default init.
+    "lhw": the reference's normc init (each output unit's weight row ~ N(0, 1) rescaled to unit norm, zero
+    bias) with the last layer's weights times ``output_scale`` (0.01 for the actor so initial actions stay
+    near the half-sitting pose). "torch": keep PyTorch's default init.
     """
     if head_init not in HEAD_INIT_CHOICES:
         raise ValueError(f"head_init={head_init!r} is not valid; choose one of {HEAD_INIT_CHOICES}")
@@ -95,13 +97,32 @@ def init_head(mlp: nn.Module, head_init: str, output_scale: float) -> None:
         linears[-1].weight.mul_(output_scale)
 
 
-# --------------------------------------------------------------------------------------------------------------
+class _DeepcopySafe(nn.Module):
+    """Deep-copies a model without the distribution's cached ``torch.distributions.Normal``.
+
+    rsl-rl's distributions keep the last stochastic forward's ``Normal``; after a forward with grad its
+    tensors are non-leaf and ``copy.deepcopy`` of the model raises. The cache is transient (rebuilt by the
+    next stochastic forward), so the copy simply starts without it; the original is untouched.
+    """
+
+    def __deepcopy__(self, memo: dict) -> nn.Module:
+        dist = self._modules.get("distribution")
+        cached = getattr(dist, "_distribution", None) if dist is not None else None
+        if cached is not None:
+            memo[id(cached)] = None  # deepcopy returns memo entries as-is
+        new = self.__class__.__new__(self.__class__)
+        memo[id(self)] = new
+        new.__setstate__(copy.deepcopy(self.__dict__, memo))
+        return new
+
+
+# --------------------------------------------------------------------------------------------------
 # Shared-encoder hand-off (see module docstring)
-# --------------------------------------------------------------------------------------------------------------
+# --------------------------------------------------------------------------------------------------
 
 
 class _EncoderOffer:
-    """The most recent actor's encoder, tagged with the obs object it was built from (weak references only)."""
+    """The latest actor's encoder, tagged with the obs object it was built from (weak references only)."""
 
     obs_ref: weakref.ref | None = None
     encoder_ref: weakref.ref | None = None
@@ -117,21 +138,25 @@ def _claim_encoder(obs: TensorDict) -> TokenMambaEncoder:
     encoder = enc_ref() if enc_ref is not None else None
     if obs_ref is None or obs_ref() is not obs or encoder is None:
         raise RuntimeError(
-            "MambaCritic(shared_encoder=True) must be built right after a MambaActor(shared_encoder=True) from the "
-            "same obs TensorDict (rsl-rl's PPO.construct_algorithm does this). Build the actor first, or use "
-            "shared_encoder=False for separate encoders."
+            "MambaCritic(shared_encoder=True) must be built right after a MambaActor(shared_encoder=True) "
+            "from the same obs TensorDict (rsl-rl's PPO.construct_algorithm does this). Build the actor "
+            "first, or use shared_encoder=False for separate encoders."
         )
-    _EncoderOffer.obs_ref = None
-    _EncoderOffer.encoder_ref = None
+    _clear_offer()
     return encoder
 
 
-# --------------------------------------------------------------------------------------------------------------
+def _clear_offer() -> None:
+    _EncoderOffer.obs_ref = None
+    _EncoderOffer.encoder_ref = None
+
+
+# --------------------------------------------------------------------------------------------------
 # Mamba models
-# --------------------------------------------------------------------------------------------------------------
+# --------------------------------------------------------------------------------------------------
 
 
-class _TokenEncoderModel(MLPModel):
+class _TokenEncoderModel(_DeepcopySafe, MLPModel):
     """MLPModel whose latent is ``TokenMambaEncoder(concat(obs groups))`` instead of the normalised obs."""
 
     _shared_role: str = "owner"  # "owner": registers and offers its encoder; "borrower": claims the actor's
@@ -163,7 +188,9 @@ class _TokenEncoderModel(MLPModel):
             # Options given to a shared critic must agree with the actor's encoder (they cannot take effect).
             clash = {k: (v, borrowed.config[k]) for k, v in given.items() if borrowed.config[k] != v}
             if clash:
-                raise ValueError(f"shared critic encoder options differ from the actor's (critic, actor): {clash}")
+                raise ValueError(
+                    f"shared critic encoder options differ from the actor's (critic, actor): {clash}"
+                )
             opts = {k: borrowed.config[k] for k in ENCODER_DEFAULTS}
         else:
             opts = {**ENCODER_DEFAULTS, **given}
@@ -171,7 +198,9 @@ class _TokenEncoderModel(MLPModel):
         self._encoder_latent_dim = 2 * int(opts["d_model"])
 
         # obs_normalization=False: the normaliser lives inside the (possibly shared) encoder instead.
-        super().__init__(obs, obs_groups, obs_set, output_dim, hidden_dims, activation, False, distribution_cfg)
+        super().__init__(
+            obs, obs_groups, obs_set, output_dim, hidden_dims, activation, False, distribution_cfg
+        )
         init_head(self.mlp, head_init, output_init_scale)
 
         self.shared_encoder = bool(shared_encoder)
@@ -190,6 +219,8 @@ class _TokenEncoderModel(MLPModel):
             self.owns_encoder = True
             if shared_encoder:
                 _offer_encoder(obs, self.encoder)
+            elif self._shared_role == "owner":
+                _clear_offer()  # a later shared critic must not pick up an older actor's encoder
 
     def _get_latent_dim(self) -> int:
         return self._encoder_latent_dim
@@ -202,12 +233,12 @@ class _TokenEncoderModel(MLPModel):
         return self.encoder(x)
 
     def update_normalization(self, obs: TensorDict) -> None:
-        """Update empirical obs statistics; only the encoder's owner does it, so a shared one is updated once."""
+        """Update empirical obs statistics; only the encoder's owner does it (a shared one updates once)."""
         if self.owns_encoder:
             self.encoder.update_normalization(torch.cat([obs[g] for g in self.obs_groups], dim=-1))
 
     def as_onnx(self, verbose: bool = False) -> nn.Module:
-        """Deterministic export module: raw obs (B, obs_dim) -> mean action / value, normalisation baked in."""
+        """Deterministic export module: raw obs (B, obs_dim) -> mean action / value, normalisation baked."""
         return _ExportEncoderModel(self)
 
     def as_jit(self) -> nn.Module:
@@ -215,7 +246,8 @@ class _TokenEncoderModel(MLPModel):
         return _ExportEncoderModel(self)
 
     def extra_repr(self) -> str:
-        return "" if self.owns_encoder else "(encoder): shared with the actor, not registered here"
+        owns = self.__dict__.get("owns_encoder", True)  # may be unset while a copy is being built
+        return "" if owns else "(encoder): shared with the actor, not registered here"
 
 
 class MambaActor(_TokenEncoderModel):
@@ -383,12 +415,12 @@ class _ExportEncoderModel(nn.Module):
         return [self.output_name]
 
 
-# --------------------------------------------------------------------------------------------------------------
+# --------------------------------------------------------------------------------------------------
 # Feed-forward baseline (reference Gaussian_FF_Actor / FF_V: 2 x 256 ReLU)
-# --------------------------------------------------------------------------------------------------------------
+# --------------------------------------------------------------------------------------------------
 
 
-class _NormalizedMLPModel(MLPModel):
+class _NormalizedMLPModel(_DeepcopySafe, MLPModel):
     """MLPModel with the selectable HuMam obs normalisation ("fixed" | "empirical" | "none") and head init."""
 
     def __init__(
@@ -405,11 +437,13 @@ class _NormalizedMLPModel(MLPModel):
         output_init_scale: float,
     ) -> None:
         mode = resolve_obs_normalization(obs_normalization)
-        super().__init__(obs, obs_groups, obs_set, output_dim, hidden_dims, activation, False, distribution_cfg)
+        super().__init__(
+            obs, obs_groups, obs_set, output_dim, hidden_dims, activation, False, distribution_cfg
+        )
         init_head(self.mlp, head_init, output_init_scale)
         self.obs_normalization_mode = mode
-        # MLPModel's flag means "has running statistics"; its JIT/ONNX wrappers deep-copy obs_normalizer, so the
-        # fixed constants are baked into exports.
+        # MLPModel's flag means "has running statistics"; its JIT/ONNX wrappers deep-copy obs_normalizer, so
+        # the fixed constants are baked into exports.
         self.obs_normalization = mode == "empirical"
         self.obs_normalizer = make_obs_normalizer(mode, self.obs_dim)
 
@@ -422,7 +456,8 @@ class MLPActor(_NormalizedMLPModel):
     """Baseline actor: normalised obs -> 2 x 256 ReLU -> 12 action means, Gaussian std 0.223 fixed.
 
     Cfg keys: ``hidden_dims`` (256, 256), ``activation`` "relu", ``obs_normalization`` "fixed",
-    ``distribution_cfg`` (None -> ``gaussian_distribution_cfg()``), ``head_init`` "lhw", ``output_init_scale`` 0.01.
+    ``distribution_cfg`` (None -> ``gaussian_distribution_cfg()``), ``head_init`` "lhw",
+    ``output_init_scale`` 0.01.
     """
 
     def __init__(
@@ -453,7 +488,7 @@ class MLPActor(_NormalizedMLPModel):
 
 
 class MLPCritic(_NormalizedMLPModel):
-    """Baseline critic: normalised obs -> 2 x 256 ReLU -> 1 value (cfg keys as ``MLPActor``, no distribution)."""
+    """Baseline critic: normalised obs -> 2 x 256 ReLU -> 1 value (cfg keys as ``MLPActor``, no noise)."""
 
     def __init__(
         self,

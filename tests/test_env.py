@@ -1,0 +1,240 @@
+"""The batched JVRC-1 env on a real MuJoCo model: layout, frames, rewards, footsteps, termination, resets."""
+
+import numpy as np
+import pytest
+import torch
+from rsl_rl.env import VecEnv
+from tensordict import TensorDict
+
+import envs
+from envs import rewards
+from envs.config import EnvConfig
+from envs.observations import OBS_NAMES, PRIVILEGED_NAMES
+from envs.robot import HALF_SITTING
+
+CLEAN = {"domain_rand": {"enabled": False}}
+
+
+def make(task="jvrc_forward", num_envs=4, seed=0, **overrides):
+    return envs.make(task, num_envs, seed=seed, **{**CLEAN, **overrides})
+
+
+def zero(env):
+    return torch.zeros(env.num_envs, env.num_actions)
+
+
+def test_vecenv_interface_and_observation_layout():
+    env = make(num_envs=3)
+    assert isinstance(env, VecEnv)
+    assert env.num_envs == 3 and env.num_actions == 12 and env.max_episode_length == 400
+    assert isinstance(env.cfg, EnvConfig)
+    obs = env.get_observations()
+    assert isinstance(obs, TensorDict)
+    assert obs["policy"].shape == (3, 39) and obs["critic"].shape == (3, 39)
+    assert len(OBS_NAMES) == 39 and OBS_NAMES[:2] == ("roll", "pitch") and OBS_NAMES[-2:] == ("clock_sin", "clock_cos")
+    policy = obs["policy"].numpy()
+    np.testing.assert_allclose(policy[:, 5:17], np.tile(HALF_SITTING, (3, 1)), atol=1e-6)  # joint positions
+    # target z is the ground seen from a pelvis 0.81 m up
+    np.testing.assert_allclose(policy[:, [31, 35]], -0.81, atol=0.01)
+    cos = policy[:, 38]
+    np.testing.assert_allclose(np.abs(cos), 1.0, atol=1e-6)  # phase starts at 0 or half a cycle
+    np.testing.assert_allclose(policy[:, 37], 0.0, atol=1e-6)
+    obs, reward, done, extras = env.step(zero(env))
+    assert reward.shape == (3,) and done.shape == (3,) and extras["time_outs"].shape == (3,)
+
+
+def test_privileged_critic_group():
+    env = make(num_envs=2, critic_privileged=True)
+    obs = env.get_observations()
+    assert obs["critic"].shape == (2, 39 + len(PRIVILEGED_NAMES))
+    torch.testing.assert_close(obs["critic"][:, :39], obs["policy"])
+
+
+def test_target_straight_ahead_is_positive_x_zero_y():
+    env = make(num_envs=2)
+    pelvis = env._qpos[:, :3].copy()
+    env.plans[:, :, :] = 0.0
+    env.plans[:, :, 0] = pelvis[:, :1] + 0.5
+    env.plans[:, :, 1] = pelvis[:, 1:2]
+    env._compute_observations()
+    t1 = env.get_observations()["policy"][:, 29:33].numpy()
+    np.testing.assert_allclose(t1[:, 0], 0.5, atol=1e-6)
+    np.testing.assert_allclose(t1[:, 1], 0.0, atol=1e-6)
+    np.testing.assert_allclose(t1[:, 3], 0.0, atol=1e-6)
+    # a target to the left with a heading of +0.3 rad appears at +y with yaw +0.3
+    env.plans[:, :, 1] += 0.2
+    env.plans[:, :, 3] = 0.3
+    env._compute_observations()
+    t1 = env.get_observations()["policy"][:, 29:33].numpy()
+    np.testing.assert_allclose(t1[:, 1], 0.2, atol=1e-6)
+    np.testing.assert_allclose(t1[:, 3], 0.3, atol=1e-6)
+
+
+def test_roll_and_pitch_signs():
+    env = make(num_envs=2)
+    angle = 0.2
+    env._qpos[0, 3:7] = [np.cos(angle / 2), np.sin(angle / 2), 0, 0]  # +roll about x
+    env._qpos[1, 3:7] = [np.cos(angle / 2), 0, np.sin(angle / 2), 0]  # +pitch about y
+    env.batch.forward(None)
+    env._compute_observations()
+    policy = env.get_observations()["policy"].numpy()
+    np.testing.assert_allclose(policy[0, :2], [angle, 0.0], atol=1e-6)
+    np.testing.assert_allclose(policy[1, :2], [0.0, angle], atol=1e-6)
+
+
+def test_reward_terms_in_unit_range_and_weighted_sum_at_most_0_9():
+    env = envs.make("jvrc_mixed", 16, seed=1)  # randomization on, all modes
+    weights = env._weights
+    assert weights.sum() == pytest.approx(0.9)
+    gen = torch.Generator().manual_seed(0)
+    seen = 0
+    for _ in range(60):
+        _, reward, _, extras = env.step(0.3 * torch.randn(16, 12, generator=gen))
+        assert torch.all(reward >= 0) and torch.all(reward <= 0.9 + 1e-6)
+        for i, name in enumerate(rewards.TERMS):
+            if f"Reward/{name}" in extras["log"]:
+                seen += 1
+                assert 0.0 <= float(extras["log"][f"Reward/{name}"]) <= weights[i] + 1e-6
+    assert seen > 0
+    # the pure functions stay in [0, 1] on extreme inputs
+    big = np.array([[1e5, 0.0], [0.0, 1e5]])
+    clock = np.array([[1.0, -1.0], [-1.0, 1.0]])
+    for value in (rewards.foot_force(big, clock, 62.4), rewards.foot_velocity(big, clock, 0.2)):
+        assert np.all((value >= 0) & (value <= 1))
+
+
+def test_force_normalization_uses_robot_mass():
+    env = make(num_envs=1)
+    assert env.mass == pytest.approx(62.4)
+    half_weight = 62.4 * rewards.GRAVITY / 2
+    clock = np.array([[1.0, -1.0]])  # right foot should carry, left should swing
+    assert rewards.foot_force(np.array([[half_weight, 0.0]]), clock, 62.4)[0] == pytest.approx(1.0)
+    assert rewards.foot_force(np.array([[0.9 * half_weight, 0.0]]), clock, 62.4)[0] < 0.99
+    assert rewards.foot_force(np.array([[0.0, half_weight]]), clock, 62.4)[0] == pytest.approx(0.0)
+
+
+def test_foot_force_nonzero_when_standing():
+    env = make("jvrc_standing", num_envs=2)
+    for _ in range(5):
+        env.step(zero(env))
+    grf = env._read_state()["grf"]
+    assert np.all(grf > 100.0)
+    assert grf.sum(axis=1) == pytest.approx(np.full(2, 62.4 * 9.81), rel=0.25)
+
+
+def test_target_advances_after_30_frames_within_radius():
+    env = make(num_envs=2, episode_length=400)
+    assert np.all(env.target_idx == 0)
+    for step in range(1, 31):
+        _, _, done, _ = env.step(zero(env))
+        assert not done.any()
+        expected = 1 if step == 30 else 0  # step 0 is the stance foot: on target from the start
+        assert np.all(env.target_idx == expected), (step, env.target_idx)
+    assert np.all(env.targets_reached == 1)
+    # a target out of reach is never reached
+    far = make(num_envs=1)
+    far.plans[:, :, :2] += 1.0
+    for _ in range(35):
+        far.step(zero(far))
+    assert far.target_idx[0] == 0 and far.hold[0] == 0
+
+
+def test_fall_terminates_without_time_out():
+    env = make(num_envs=2)
+    env._qpos[0, 2] = 0.3  # lying on its back: pelvis level with the soles
+    env._qpos[0, 3:7] = [np.cos(np.pi / 4), 0.0, -np.sin(np.pi / 4), 0.0]
+    env.batch.forward(None)
+    _, _, done, extras = env.step(zero(env))
+    assert done.tolist() == [True, False]
+    assert not extras["time_outs"].any()
+    assert float(extras["log"]["Termination/fall"]) == 1.0
+
+
+def test_leg_on_leg_contact_terminates():
+    env = make(num_envs=1)
+    cross = np.zeros(12)
+    cross[1], cross[7] = 0.349, -0.349  # hip rolls swing both legs inward until they touch
+    env._qpos[0, 7:19] = HALF_SITTING + cross
+    env.batch.forward(None)
+    assert env._read_state()["leg_leg"][0]
+    _, _, done, extras = env.step(torch.from_numpy(cross[None]).float())
+    assert done[0]
+    assert float(extras["log"]["Termination/self_collision"]) == 1.0
+
+
+def test_auto_reset_and_time_outs():
+    env = make("jvrc_standing", num_envs=2, episode_length=5)
+    env.episode_length_buf = torch.tensor([0, 3])
+    dones = []
+    for _ in range(5):
+        _, _, done, extras = env.step(zero(env))
+        dones.append((done.tolist(), extras["time_outs"].tolist()))
+    assert dones[1] == ([False, True], [False, True])
+    assert dones[4] == ([True, False], [True, False])
+    assert env.episode_length_buf.tolist() == [0, 3]
+    assert float(extras["log"]["Episode/length"]) == 5.0
+
+
+def test_nan_in_simulation_resets_that_env_and_counts_it():
+    env = make(num_envs=3)
+    env._qvel[1, 6] = np.nan
+    obs, reward, done, extras = env.step(zero(env))
+    assert done.tolist() == [False, True, False]
+    assert reward[1] == 0.0
+    assert float(extras["log"]["Episode/nan_resets"]) == 1.0
+    assert env.nan_resets == 1
+    assert torch.isfinite(obs["policy"]).all()
+    env.step(zero(env))
+    assert env.nan_resets == 1
+
+
+def test_same_seed_same_rollout_bit_for_bit():
+    def rollout(seed):
+        env = envs.make("jvrc_mixed", 6, seed=seed, sim={"nthread": 1})
+        gen = torch.Generator().manual_seed(3)
+        obs, rews = [env.get_observations()["policy"]], []
+        for _ in range(40):
+            o, r, _, _ = env.step(0.2 * torch.randn(6, 12, generator=gen))
+            obs.append(o["policy"])
+            rews.append(r)
+        return torch.stack(obs), torch.stack(rews)
+
+    o1, r1 = rollout(7)
+    o2, r2 = rollout(7)
+    o3, _ = rollout(8)
+    assert torch.equal(o1, o2) and torch.equal(r1, r2)
+    assert not torch.equal(o1, o3)
+
+
+@pytest.mark.parametrize("task", envs.TASKS)
+def test_every_task_builds_and_steps(task):
+    env = envs.make(task, 4, seed=0)
+    for _ in range(3):
+        obs, reward, done, _ = env.step(0.1 * torch.randn(4, 12))
+    assert torch.isfinite(obs["policy"]).all() and torch.isfinite(reward).all()
+
+
+def test_task_plans_have_the_expected_shape():
+    fwd = make("jvrc_forward", 1)
+    steps = fwd.plans[0] - fwd.plans[0, :1]
+    np.testing.assert_allclose(np.diff(steps[1:, 0]), 0.25, atol=1e-9)  # paper step length
+    np.testing.assert_allclose(np.abs(steps[1:, 1] + (fwd.plans[0, 0, 1] - fwd.plans[0, 0, 1])), np.abs(steps[1:, 1]))
+    back = make("jvrc_backward", 1)
+    assert np.all(np.diff(back.plans[0, :, 0]) < 0)
+    lateral = make("jvrc_lateral", 8)
+    travel = lateral.plans[:, -1, 1] - lateral.plans[:, 0, 1]
+    assert np.all(np.abs(travel) > 0.5) and np.all(np.abs(np.diff(lateral.plans[:, :, 0], axis=1)) < 1e-9)
+    assert {np.sign(t) for t in travel} == {-1.0, 1.0}  # both directions
+    stand = make("jvrc_standing", 2)
+    assert np.all(stand.plan_len == 1)
+
+
+def test_bad_task_and_override_keys_raise_clear_errors():
+    with pytest.raises(ValueError, match=r"unknown task 'jvrc_flying'; valid tasks: jvrc_forward"):
+        envs.make("jvrc_flying", 2)
+    with pytest.raises(ValueError, match=r"unknown config key 'episode_len'; valid keys: task, modes"):
+        envs.make("jvrc_forward", 2, episode_len=10)
+    with pytest.raises(ValueError, match=r"unknown config key 'domain_rand.frction'.*domain_rand.friction"):
+        envs.make("jvrc_forward", 2, domain_rand={"frction": (0.5, 1.0)})
+    with pytest.raises(ValueError, match="integer multiple"):
+        envs.make("jvrc_forward", 2, sim={"physics_dt": 0.002})
