@@ -125,7 +125,7 @@ class EnvConfig:
     """
 
     task: str = "jvrc_forward"
-    modes: dict[str, float] = field(default_factory=lambda: {"forward": 1.0})
+    modes: dict[str, float] = field(default_factory=lambda: {"forward": 1.0}, metadata={"open_keys": True})
     episode_length: int = 400
     action_smoothing: bool = True
     critic_privileged: bool = False
@@ -165,9 +165,7 @@ def task_configs() -> dict[str, EnvConfig]:
         "jvrc_backward": _task("jvrc_backward", {"backward": 1.0}),
         "jvrc_lateral": _task("jvrc_lateral", {"lateral": 1.0}),
         "jvrc_standing": _task("jvrc_standing", {"standing": 1.0}),
-        "jvrc_mixed": _task(
-            "jvrc_mixed", {"forward": 0.30, "lateral": 0.30, "backward": 0.20, "standing": 0.05}
-        ),
+        "jvrc_mixed": _task("jvrc_mixed", {"forward": 0.30, "lateral": 0.30, "backward": 0.20, "standing": 0.05}),
     }
 
 
@@ -197,7 +195,18 @@ def apply_overrides(cfg: Any, overrides: dict[str, Any], prefix: str = "") -> An
                 f"unknown config key {prefix + head!r}; valid keys: {', '.join(prefix + n for n in fields)}"
             )
         current = getattr(cfg, head)
-        if rest:
+        if rest and isinstance(current, dict) and fields[head].metadata.get("open_keys") is None:
+            sub, _, deeper = rest.partition(".")
+            if deeper or sub not in current:
+                raise ValueError(
+                    f"unknown config key {prefix + key!r}; valid keys: {', '.join(f'{prefix}{head}.{k}' for k in current)}"
+                )
+            current = dict(current)
+            current[sub] = _coerce(value, current[sub], prefix + key)
+            setattr(cfg, head, current)
+        elif rest and isinstance(current, dict):  # an open mapping such as ``modes``
+            setattr(cfg, head, {**current, rest: value})
+        elif rest:
             if not dataclasses.is_dataclass(current):
                 raise ValueError(f"config key {prefix + head!r} has no sub-keys (got {prefix + key!r})")
             setattr(cfg, head, apply_overrides(current, {rest: value}, prefix + head + "."))
@@ -223,12 +232,20 @@ def _coerce(value: Any, current: Any, name: str) -> Any:
             return type(current)(value) if not (isinstance(current, int) and isinstance(value, float)) else value
         except (TypeError, ValueError):
             raise ValueError(f"config key {name!r} expects a number, got {value!r}") from None
-    if isinstance(current, tuple):
+    if isinstance(current, (tuple, list)):
         if isinstance(value, str):
             value = [v for v in value.strip("()[] ").split(",") if v.strip()]
-        if not isinstance(value, (list, tuple)) or len(value) != len(current):
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f"config key {name!r} expects a list, got {value!r}")
+        if current and all(isinstance(v, int) for v in current):  # layer sizes: any length, integers
+            return tuple(int(v) for v in value)
+        if len(value) != len(current):  # (low, high) ranges
             raise ValueError(f"config key {name!r} expects {len(current)} values, got {value!r}")
         return tuple(float(v) for v in value)
     if isinstance(current, dict) and not isinstance(value, dict):
         raise ValueError(f"config key {name!r} expects a mapping, got {value!r}")
+    if current is None and isinstance(value, str) and value.lower() in ("none", "null"):
+        return None
+    if isinstance(current, str) and not isinstance(value, str):
+        raise ValueError(f"config key {name!r} expects a string, got {value!r}")
     return value

@@ -18,7 +18,7 @@ from envs import rewards
 from envs.config import WALKING_MODES, EnvConfig
 from envs.footsteps import MODE_IDS, build_plans, to_world
 from envs.gait import cycle_length, force_clocks
-from envs.observations import NOISE_STD, NUM_OBS, roll_pitch, quat_to_mat, targets_in_frame
+from envs.observations import NOISE_STD, NUM_OBS, quat_to_mat, roll_pitch, targets_in_frame
 from envs.robot import HALF_SITTING, ROBOT_MASS, load_model
 
 _BAD_STATE_WARNINGS = [
@@ -62,7 +62,9 @@ class JvrcStepEnv(VecEnv):
         self._xfrc = self.batch.bind("xfrc_applied")
         self._sensordata = self.batch.bind("sensordata")
         self._sensor = {
-            self.model.sensor(i).name: slice(self.model.sensor_adr[i], self.model.sensor_adr[i] + self.model.sensor_dim[i])
+            self.model.sensor(i).name: slice(
+                self.model.sensor_adr[i], self.model.sensor_adr[i] + self.model.sensor_dim[i]
+            )
             for i in range(self.model.nsensor)
         }
         self._pelvis_id = self.model.body("PELVIS_S").id
@@ -255,6 +257,7 @@ class JvrcStepEnv(VecEnv):
         rot = quat_to_mat(st["pelvis_quat"])
         t1, t2 = self._current_targets()
         rel = targets_in_frame(st["pelvis_pos"], rot, np.stack([t1, t2], axis=1)).reshape(self.num_envs, 8)
+        rel[self.mode == MODE_IDS["standing"]] = 0.0  # the paper's degenerate standing plan: T1 = T2 = 0
         angle = 2.0 * np.pi * self.phase / self.cycle
         clean = np.concatenate(
             [

@@ -108,7 +108,9 @@ def main() -> None:
     if args.json:
         print(json.dumps(rows))
         return
-    header = f"{'num_envs':>8} {'threads':>7} {'env steps/s':>12} {'physics steps/s':>16} {'mj_step/s':>10} {'ratio':>6}"
+    header = (
+        f"{'num_envs':>8} {'threads':>7} {'env steps/s':>12} {'physics steps/s':>16} {'mj_step/s':>10} {'ratio':>6}"
+    )
     print(header)
     for r in rows:
         print(

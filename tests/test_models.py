@@ -415,9 +415,8 @@ def test_runner_trains_and_optimizer_has_no_duplicates(trained: dict) -> None:
         assert "encoder.mixer.in_proj.weight" in moved and "encoder.robot_proj.0.weight" in moved
 
 
+@pytest.mark.parametrize("trained", ["mamba"], indirect=True)
 def test_value_and_surrogate_gradients_reach_shared_encoder(trained: dict) -> None:
-    if trained["policy"] != "mamba":
-        pytest.skip("encoder-specific")
     runner, env = trained["runner"], trained["env"]
     actor, critic = runner.alg.actor, runner.alg.critic
     actor.train()

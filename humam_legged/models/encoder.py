@@ -115,10 +115,8 @@ class TokenMambaEncoder(nn.Module):
         x = self.obs_normalizer(obs)
         robot = self.robot_proj(x[:, : self.robot_obs_dim])
         external = self.external_proj(x[:, self.robot_obs_dim :])
-        if self.robot_first:
-            tokens = torch.stack([robot, external], dim=1)  # (B, 2, d_model)
-        else:
-            tokens = torch.stack([external, robot], dim=1)
+        pair = [robot, external] if self.robot_first else [external, robot]
+        tokens = torch.stack(pair, dim=1)  # (B, 2, d_model)
         mixed = self.mixer(self.pre_norm(tokens))
         h = tokens + mixed if self.residual else mixed
         return self.out_norm(h).flatten(1)

@@ -97,6 +97,10 @@ def init_head(mlp: nn.Module, head_init: str, output_scale: float) -> None:
         linears[-1].weight.mul_(output_scale)
 
 
+# One latent per shared encoder, kept outside the module so copies and state dicts never see it.
+_LATENT_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 class _DeepcopySafe(nn.Module):
     """Deep-copies a model without the distribution's cached ``torch.distributions.Normal``.
 
@@ -228,9 +232,30 @@ class _TokenEncoderModel(_DeepcopySafe, MLPModel):
     def get_latent(
         self, obs: TensorDict, masks: torch.Tensor | None = None, hidden_state: HiddenState = None
     ) -> torch.Tensor:
-        """Encode the concatenated obs groups (B, obs_dim) -> (B, 2 * d_model)."""
-        x = torch.cat([obs[g] for g in self.obs_groups], dim=-1)
-        return self.encoder(x)
+        """Encode the concatenated obs groups (B, obs_dim) -> (B, 2 * d_model).
+
+        With a shared encoder, PPO evaluates the actor and then the critic on the same observation tensors, both
+        while collecting and in every minibatch. The second call reuses the first call's latent (and its
+        autograd graph) instead of running the encoder twice. The cache holds one entry, is consumed by the
+        next matching call, and only matches the same tensor objects, unmodified, with unchanged encoder
+        parameters and the same grad mode.
+        """
+        groups = [obs[g] for g in self.obs_groups]
+        if not self.shared_encoder:
+            return self.encoder(torch.cat(groups, dim=-1))
+        key = (
+            torch.is_grad_enabled(),
+            torch.is_inference_mode_enabled(),
+            self.encoder.training,
+            tuple(None if t.is_inference() else t._version for t in groups),
+            tuple(p._version for p in self.encoder.parameters()),
+        )
+        cached = _LATENT_CACHE.pop(self.encoder, None)
+        if cached is not None and cached[1] == key and all(a is b for a, b in zip(cached[0], groups, strict=True)):
+            return cached[2]
+        latent = self.encoder(torch.cat(groups, dim=-1))
+        _LATENT_CACHE[self.encoder] = (groups, key, latent)
+        return latent
 
     def update_normalization(self, obs: TensorDict) -> None:
         """Update empirical obs statistics; only the encoder's owner does it (a shared one updates once)."""

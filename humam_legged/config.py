@@ -1,0 +1,161 @@
+"""Training configuration: dataclasses, YAML presets, and conversion to rsl-rl's ``train_cfg`` dict."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+import envs
+from envs.config import EnvConfig, apply_overrides
+from humam_legged.models import model_cfgs, model_options
+
+PRESET_DIR = Path(__file__).resolve().parent / "presets"
+POLICIES = ("mamba", "mlp")
+
+
+def presets() -> tuple[str, ...]:
+    """Names of the YAML presets shipped under ``humam_legged/presets``."""
+    return tuple(sorted(p.stem for p in PRESET_DIR.glob("*.yaml")))
+
+
+@dataclass
+class AlgorithmConfig:
+    """PPO settings (rsl-rl 5.5 ``PPO`` keyword arguments) plus the symmetry extension."""
+
+    learning_rate: float = 1e-4
+    schedule: str = "fixed"  # "fixed" | "adaptive"
+    desired_kl: float = 0.01
+    num_learning_epochs: int = 3
+    num_mini_batches: int = 75
+    clip_param: float = 0.2
+    gamma: float = 0.99
+    lam: float = 0.95
+    value_loss_coef: float = 1.0
+    entropy_coef: float = 0.005
+    max_grad_norm: float = 0.5
+    use_clipped_value_loss: bool = False
+    normalize_advantage_per_mini_batch: bool = False
+    symmetry: str = "off"  # "off" | "augment" (data augmentation) | "mirror_loss"
+    mirror_loss_coeff: float = 0.4
+
+
+@dataclass
+class RunnerConfig:
+    """Rollout size, iteration budget, checkpoints and logging."""
+
+    num_envs: int = 96
+    num_steps_per_env: int = 50
+    max_iterations: int = 3000
+    save_interval: int = 50
+    init_at_random_ep_len: bool = True
+    logger: str = "tensorboard"
+    check_for_nan: bool = True
+    torch_threads: int = 0  # 0: torch default (all cores); rollouts and updates alternate, so they never compete
+
+
+@dataclass
+class TrainConfig:
+    """Everything a run needs; written, fully resolved, as ``config.yaml`` next to the checkpoints."""
+
+    task: str = "jvrc_forward"
+    policy: str = "mamba"
+    preset: str = "fast"
+    seed: int = 0
+    device: str = "cpu"
+    model: dict[str, Any] = field(default_factory=dict)
+    algorithm: AlgorithmConfig = field(default_factory=AlgorithmConfig)
+    runner: RunnerConfig = field(default_factory=RunnerConfig)
+    env: EnvConfig = field(default_factory=EnvConfig)
+
+    def to_dict(self) -> dict[str, Any]:
+        data = dataclasses.asdict(self)
+        data["env"] = self.env.to_dict()
+        return _plain(data)
+
+    def rsl_rl_cfg(self, log_dir: str | None = None) -> dict[str, Any]:
+        """The rsl-rl 5.5 ``train_cfg`` dict for ``OnPolicyRunner``."""
+        from humam_legged.symmetry import mirror_augmentation
+
+        actor, critic = model_cfgs(self.policy, **self.model)
+        alg = dataclasses.asdict(self.algorithm)
+        symmetry, coeff = alg.pop("symmetry"), alg.pop("mirror_loss_coeff")
+        alg["class_name"] = "PPO"
+        if symmetry != "off":
+            alg["symmetry_cfg"] = {
+                "data_augmentation_func": mirror_augmentation,
+                "use_data_augmentation": symmetry == "augment",
+                "use_mirror_loss": symmetry == "mirror_loss",
+                "mirror_loss_coeff": coeff if symmetry == "mirror_loss" else 0.0,
+            }
+        return {
+            "num_steps_per_env": self.runner.num_steps_per_env,
+            "save_interval": self.runner.save_interval,
+            # the critic sees the policy's observation (the paper's shared representation) unless it is privileged
+            "obs_groups": {"actor": ["policy"], "critic": ["critic" if self.env.critic_privileged else "policy"]},
+            "algorithm": alg,
+            "actor": actor,
+            "critic": critic,
+            "logger": self.runner.logger,
+            "check_for_nan": self.runner.check_for_nan,
+            "run_name": None,
+        }
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _check(name: str, value: str, choices: tuple[str, ...]) -> None:
+    if value not in choices:
+        raise ValueError(f"unknown {name} {value!r}; valid choices: {', '.join(choices)}")
+
+
+def load_preset(name: str) -> dict[str, Any]:
+    """Raw preset dict from ``humam_legged/presets/<name>.yaml``."""
+    _check("preset", name, presets())
+    return yaml.safe_load((PRESET_DIR / f"{name}.yaml").read_text()) or {}
+
+
+def resolve(
+    task: str = "jvrc_forward",
+    policy: str = "mamba",
+    preset: str = "fast",
+    overrides: dict[str, Any] | None = None,
+) -> TrainConfig:
+    """Build a fully resolved config: defaults, then the preset, then ``overrides`` (dotted keys allowed).
+
+    Raises:
+        ValueError: On an unknown task, policy, preset or config key, naming the valid choices.
+    """
+    _check("task", task, envs.TASKS)
+    _check("policy", policy, POLICIES)
+    cfg = TrainConfig(task=task, policy=policy, preset=preset, model=model_options(policy), env=envs.make_config(task))
+    data = load_preset(preset)
+    cfg = apply_overrides(cfg, {k: v for k, v in data.items() if k != "model"})
+    cfg = apply_overrides(cfg, {f"model.{k}": v for k, v in (data.get("model", {}) or {}).get(policy, {}).items()})
+    cfg = apply_overrides(cfg, overrides or {})
+    model_cfgs(cfg.policy, **cfg.model)  # validates option values
+    _check("algorithm.schedule", cfg.algorithm.schedule, ("fixed", "adaptive"))
+    _check("algorithm.symmetry", cfg.algorithm.symmetry, ("off", "augment", "mirror_loss"))
+    return cfg
+
+
+def from_yaml(path: str | Path) -> TrainConfig:
+    """Rebuild a run's config from its ``config.yaml``."""
+    data = yaml.safe_load(Path(path).read_text())
+    cfg = TrainConfig(
+        task=data["task"], policy=data["policy"], model=model_options(data["policy"]), env=envs.make_config(data["task"])
+    )
+    return apply_overrides(cfg, data)
+
+
+def save_yaml(cfg: TrainConfig, path: str | Path) -> None:
+    Path(path).write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))

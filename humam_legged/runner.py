@@ -1,0 +1,214 @@
+"""``HumamRunner``: rsl-rl's ``OnPolicyRunner`` with resumable numbering, Ctrl-C checkpoints, a CSV of progress,
+one console line per iteration, and multi-process training on CPU (gloo) as well as GPU (NCCL)."""
+
+from __future__ import annotations
+
+import csv
+import datetime
+import os
+import signal
+import statistics
+import time
+from pathlib import Path
+
+import torch
+from rsl_rl.runners import OnPolicyRunner
+from rsl_rl.utils import check_nan
+
+from envs.rewards import TERMS
+
+PROGRESS_FIELDS = (
+    ["iteration", "env_samples", "wall_s", "mean_return", "mean_episode_length"]
+    + [f"Reward/{t}" for t in TERMS]
+    + ["targets_reached", "fps", "collect_s", "learn_s", "learning_rate", "action_std"]
+    + ["Loss/value", "Loss/surrogate", "Loss/entropy", "nan_resets"]
+)
+
+
+class HumamRunner(OnPolicyRunner):
+    """On-policy runner whose iteration numbers continue across resumes.
+
+    ``save()`` stores the last *completed* iteration; ``load()`` makes ``learn()`` start at the next one. A SIGINT
+    (Ctrl-C) stops after the current env step, writes ``model_<last completed>.pt`` and returns.
+    """
+
+    def __init__(self, env, train_cfg: dict, log_dir: str | None = None, device: str = "cpu") -> None:
+        super().__init__(env, train_cfg, log_dir=log_dir, device=device)
+        self.next_iteration = 0
+        self.interrupted = False
+        self._stop_requested = False
+        self._samples = 0
+        self._wall = 0.0
+        self.progress_path = Path(log_dir) / "progress.csv" if log_dir and self.gpu_global_rank == 0 else None
+        if self.progress_path is not None and self.progress_path.exists():
+            rows = list(csv.DictReader(self.progress_path.open()))
+            if rows:
+                self._samples, self._wall = int(rows[-1]["env_samples"]), float(rows[-1]["wall_s"])
+
+    # ------------------------------------------------------------------ checkpoints
+    def save(self, path: str, infos: dict | None = None) -> None:
+        self.current_learning_iteration = self.next_iteration - 1
+        super().save(path, infos)
+
+    def load(self, path: str, load_cfg: dict | None = None, strict: bool = True, map_location: str | None = None):
+        if not os.path.isfile(path):
+            raise FileNotFoundError(f"checkpoint not found: {path}")
+        try:
+            infos = super().load(path, load_cfg=load_cfg, strict=strict, map_location=map_location)
+        except RuntimeError as err:  # state_dict key or shape mismatch
+            first = str(err).strip().splitlines()[0]
+            raise ValueError(f"checkpoint {path} does not match this policy/config: {first}") from None
+        self.next_iteration = self.current_learning_iteration + 1
+        return infos
+
+    def checkpoint_path(self, iteration: int) -> str:
+        return os.path.join(self.logger.log_dir, f"model_{max(iteration, 0)}.pt")
+
+    # ------------------------------------------------------------------ training loop
+    def learn(self, num_learning_iterations: int, init_at_random_ep_len: bool = False) -> None:
+        """Run ``num_learning_iterations`` PPO iterations starting at ``next_iteration``."""
+        if init_at_random_ep_len:
+            self.env.episode_length_buf = torch.randint_like(
+                self.env.episode_length_buf, high=int(self.env.max_episode_length)
+            )
+        obs = self.env.get_observations().to(self.device)
+        self.alg.train_mode()
+        if self.is_distributed:
+            self.alg.broadcast_parameters()
+        self.logger.init_logging_writer()
+        writer = self.logger.writer
+        start_it = self.next_iteration
+        total_it = start_it + num_learning_iterations
+        previous = signal.signal(signal.SIGINT, self._on_sigint)
+        session_start = time.time()
+        try:
+            for it in range(start_it, total_it):
+                t0 = time.time()
+                with torch.inference_mode():
+                    for _ in range(self.cfg["num_steps_per_env"]):
+                        actions = self.alg.act(obs)
+                        obs, rewards, dones, extras = self.env.step(actions.to(self.env.device))
+                        if self.cfg.get("check_for_nan", True):
+                            check_nan(obs, rewards, dones)
+                        obs, rewards, dones = obs.to(self.device), rewards.to(self.device), dones.to(self.device)
+                        self.alg.process_env_step(obs, rewards, dones, extras)
+                        self.logger.process_env_step(rewards, dones, extras, None)
+                        if self._stop_requested:
+                            break
+                    if self._stop_requested:
+                        self.alg.storage.clear()
+                        self.interrupted = True
+                        break
+                    collect = time.time() - t0
+                    t1 = time.time()
+                    self.alg.compute_returns(obs)
+                loss = self.alg.update()
+                learn = time.time() - t1
+                self.next_iteration = it + 1
+                self._log(it, start_it, total_it, collect, learn, loss, time.time() - session_start)
+                if writer is not None and it % self.cfg["save_interval"] == 0:
+                    self.save(self.checkpoint_path(it))
+        finally:
+            signal.signal(signal.SIGINT, previous)
+        if writer is not None:
+            self.save(self.checkpoint_path(self.next_iteration - 1))
+            if self.interrupted:
+                print(f"Interrupted: saved {self.checkpoint_path(self.next_iteration - 1)}; resume with --resume")
+            self.logger.stop_logging_writer()
+
+    def _on_sigint(self, signum, frame) -> None:
+        if self._stop_requested:  # a second Ctrl-C stops at once
+            raise KeyboardInterrupt
+        self._stop_requested = True
+        print("\nCtrl-C: finishing this env step, then saving a checkpoint (Ctrl-C again to abort)", flush=True)
+
+    # ------------------------------------------------------------------ logging
+    def _log(self, it, start_it, total_it, collect, learn, loss: dict, session_wall: float) -> None:
+        lg = self.logger
+        samples = self.cfg["num_steps_per_env"] * self.env.num_envs * self.gpu_world_size
+        self._samples += samples
+        self._wall += collect + learn
+        extras: dict[str, float] = {}
+        for key in dict.fromkeys(k for info in lg.ep_extras for k in info):
+            values = [torch.as_tensor(info[key], dtype=torch.float).reshape(-1) for info in lg.ep_extras if key in info]
+            extras[key if "/" in key else f"Episode/{key}"] = float(torch.cat(values).mean())
+        lg.ep_extras.clear()
+        mean_return = statistics.mean(lg.rewbuffer) if lg.rewbuffer else float("nan")
+        mean_length = statistics.mean(lg.lenbuffer) if lg.lenbuffer else float("nan")
+        fps = samples / max(collect + learn, 1e-9)
+        std = float(self.alg.get_policy().output_std.mean())
+        if lg.writer is None:
+            return
+        scalars = {
+            **extras,
+            **{f"Loss/{k}": v for k, v in loss.items()},
+            "Loss/learning_rate": self.alg.learning_rate,
+            "Policy/mean_std": std,
+            "Perf/total_fps": fps,
+            "Perf/collection_time": collect,
+            "Perf/learning_time": learn,
+        }
+        if lg.rewbuffer:
+            scalars["Train/mean_reward"] = mean_return
+            scalars["Train/mean_episode_length"] = mean_length
+        for key, value in scalars.items():
+            lg.writer.add_scalar(key, value, it)
+        if self.progress_path is not None:
+            row = {
+                "iteration": it,
+                "env_samples": self._samples,
+                "wall_s": round(self._wall, 3),
+                "mean_return": mean_return,
+                "mean_episode_length": mean_length,
+                **{f"Reward/{t}": extras.get(f"Reward/{t}", float("nan")) for t in TERMS},
+                "targets_reached": extras.get("Episode/targets_reached", float("nan")),
+                "fps": round(fps, 1),
+                "collect_s": round(collect, 4),
+                "learn_s": round(learn, 4),
+                "learning_rate": self.alg.learning_rate,
+                "action_std": std,
+                "Loss/value": loss.get("value", float("nan")),
+                "Loss/surrogate": loss.get("surrogate", float("nan")),
+                "Loss/entropy": loss.get("entropy", float("nan")),
+                "nan_resets": extras.get("Episode/nan_resets", 0.0),
+            }
+            new = not self.progress_path.exists()
+            with self.progress_path.open("a", newline="") as f:
+                w = csv.DictWriter(f, fieldnames=PROGRESS_FIELDS)
+                if new:
+                    w.writeheader()
+                w.writerow(row)
+        done = it + 1 - start_it
+        eta = session_wall / done * (total_it - it - 1)
+        print(
+            f"it {it:5d}/{total_it - 1} | return {mean_return:7.2f} | ep len {mean_length:6.1f} | "
+            f"targets {extras.get('Episode/targets_reached', float('nan')):5.2f} | "
+            f"fps {fps:6.0f} | collect {collect:5.2f}s learn {learn:5.2f}s | "
+            f"samples {self._samples / 1e6:6.2f}M | ETA {datetime.timedelta(seconds=int(eta))}",
+            flush=True,
+        )
+
+    # ------------------------------------------------------------------ distributed
+    def _configure_multi_gpu(self) -> None:
+        """torchrun support on CPU (gloo) and GPU (NCCL); rsl-rl's own version is NCCL + CUDA only."""
+        self.gpu_world_size = int(os.getenv("WORLD_SIZE", "1"))
+        self.is_distributed = self.gpu_world_size > 1
+        self.gpu_local_rank = int(os.getenv("LOCAL_RANK", "0")) if self.is_distributed else 0
+        self.gpu_global_rank = int(os.getenv("RANK", "0")) if self.is_distributed else 0
+        if not self.is_distributed:
+            self.cfg["multi_gpu"] = None
+            return
+        self.cfg["multi_gpu"] = {
+            "global_rank": self.gpu_global_rank,
+            "local_rank": self.gpu_local_rank,
+            "world_size": self.gpu_world_size,
+        }
+        cuda = str(self.device).startswith("cuda")
+        if cuda and str(self.device) != f"cuda:{self.gpu_local_rank}":
+            raise ValueError(f"device {self.device!r} does not match local rank {self.gpu_local_rank}: use cuda:LOCAL_RANK")
+        if not torch.distributed.is_initialized():
+            torch.distributed.init_process_group(
+                backend="nccl" if cuda else "gloo", rank=self.gpu_global_rank, world_size=self.gpu_world_size
+            )
+        if cuda:
+            torch.cuda.set_device(self.gpu_local_rank)

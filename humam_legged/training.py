@@ -1,0 +1,125 @@
+"""Training entry points shared by ``scripts/train.py``, the benchmarks and the tests."""
+
+from __future__ import annotations
+
+import os
+import random
+import re
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import yaml
+
+from envs.jvrc_env import JvrcStepEnv
+from humam_legged.config import TrainConfig, from_yaml, resolve, save_yaml
+from humam_legged.runner import HumamRunner
+
+
+class TrainingError(Exception):
+    """A user error in the training command line (bad run, checkpoint or ``--set`` value)."""
+
+
+def parse_set(items: list[str]) -> dict[str, Any]:
+    """``["a.b=1", "c=x"]`` -> ``{"a.b": 1, "c": "x"}``; values are parsed as YAML scalars."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise TrainingError(f"--set expects KEY=VALUE, got {item!r}")
+        out[key.strip()] = yaml.safe_load(value) if value.strip() else ""
+    return out
+
+
+def find_run(task_dir: Path, load_run: str | None) -> Path:
+    """The run directory to resume or replay: ``load_run`` (name or path) or the newest run under ``task_dir``."""
+    if load_run:
+        path = Path(load_run)
+        path = path if path.is_dir() else task_dir / load_run
+        if not path.is_dir():
+            raise TrainingError(f"run {load_run!r} not found (looked in {task_dir})")
+        return path
+    runs = sorted(p for p in task_dir.glob("*") if p.is_dir() and list(p.glob("model_*.pt")))
+    if not runs:
+        raise TrainingError(f"no run with checkpoints under {task_dir}")
+    return runs[-1]
+
+
+def checkpoint_iteration(path: Path) -> int:
+    match = re.fullmatch(r"model_(-?\d+)\.pt", path.name)
+    return int(match.group(1)) if match else -1
+
+
+def find_checkpoint(run_dir: Path, checkpoint: str | None) -> Path:
+    """``checkpoint`` as a file name, path or iteration number, or the newest ``model_<it>.pt`` of ``run_dir``."""
+    if checkpoint:
+        candidates = [Path(checkpoint), run_dir / checkpoint, run_dir / f"model_{checkpoint}.pt"]
+        for c in candidates:
+            if c.is_file():
+                return c
+        available = ", ".join(p.name for p in sorted(run_dir.glob("model_*.pt"), key=checkpoint_iteration))
+        raise TrainingError(f"checkpoint {checkpoint!r} not found in {run_dir}; available: {available or 'none'}")
+    models = sorted(run_dir.glob("model_*.pt"), key=checkpoint_iteration)
+    if not models:
+        raise TrainingError(f"no checkpoint (model_*.pt) in {run_dir}")
+    return models[-1]
+
+
+def seed_everything(seed: int) -> None:
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+def make_runner(cfg: TrainConfig, log_dir: str | Path | None, rank: int = 0) -> HumamRunner:
+    """Build the env and the runner of ``cfg``; rank ``r`` of a multi-process run uses seed ``seed + 1000 r``."""
+    seed_everything(cfg.seed + 1000 * rank)
+    if cfg.runner.torch_threads > 0:
+        torch.set_num_threads(cfg.runner.torch_threads)
+    env = JvrcStepEnv(cfg.env, num_envs=cfg.runner.num_envs, seed=cfg.seed + 1000 * rank, device="cpu")
+    return HumamRunner(env, cfg.rsl_rl_cfg(), log_dir=str(log_dir) if log_dir else None, device=cfg.device)
+
+
+def train(
+    task: str = "jvrc_forward",
+    policy: str = "mamba",
+    preset: str = "fast",
+    seed: int = 0,
+    device: str = "cpu",
+    overrides: dict[str, Any] | None = None,
+    run_dir: str | Path | None = None,
+    resume_from: str | Path | None = None,
+) -> HumamRunner:
+    """Train until ``runner.max_iterations`` total iterations (a resumed run continues its numbering).
+
+    Writes ``config.yaml``, ``progress.csv``, tensorboard events and ``model_<it>.pt`` into ``run_dir``.
+    """
+    rank = int(os.getenv("RANK", "0"))
+    overrides = dict(overrides or {})
+    if resume_from is not None:
+        run_dir = Path(resume_from).parent if run_dir is None else Path(run_dir)
+        saved = from_yaml(Path(run_dir) / "config.yaml")
+        if saved.task != task or saved.policy != policy:
+            raise TrainingError(
+                f"run {run_dir} was trained with --task {saved.task} --policy {saved.policy}, not {task}/{policy}"
+            )
+        from envs.config import apply_overrides
+
+        cfg = apply_overrides(saved, overrides)
+    else:
+        cfg = resolve(task, policy, preset, {**overrides, "seed": seed, "device": device})
+    log_dir = Path(run_dir) if (run_dir is not None and rank == 0) else None
+    if log_dir is not None:
+        log_dir.mkdir(parents=True, exist_ok=True)
+        save_yaml(cfg, log_dir / "config.yaml")
+    runner = make_runner(cfg, log_dir, rank)
+    if resume_from is not None:
+        runner.load(str(resume_from))
+        print(f"Resuming {resume_from} at iteration {runner.next_iteration}")
+    remaining = cfg.runner.max_iterations - runner.next_iteration
+    if remaining <= 0:
+        print(f"Nothing to do: the run already has {runner.next_iteration} of {cfg.runner.max_iterations} iterations")
+        return runner
+    runner.learn(remaining, init_at_random_ep_len=cfg.runner.init_at_random_ep_len and resume_from is None)
+    return runner

@@ -1,0 +1,81 @@
+"""Train a HuMam (Mamba) or MLP policy on a JVRC-1 stepping task with rsl-rl's PPO.
+
+Examples:
+    python scripts/train.py --task jvrc_forward
+    python scripts/train.py --task jvrc_mixed --policy mlp --preset paper --seed 1
+    python scripts/train.py --task jvrc_forward --set algorithm.learning_rate=3e-4 --set env.domain_rand.enabled=false
+    python scripts/train.py --task jvrc_forward --resume                # newest run of the task, newest checkpoint
+    torchrun --nproc_per_node=2 scripts/train.py --task jvrc_forward   # one batched env per rank, gloo on CPU
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import sys
+from pathlib import Path
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+
+from humam_legged.config import POLICIES, presets  # noqa: E402
+from humam_legged.training import TrainingError, find_checkpoint, find_run, parse_set, train  # noqa: E402
+
+import envs  # noqa: E402
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--task", default="jvrc_forward", help=f"one of: {', '.join(envs.TASKS)}")
+    p.add_argument("--policy", default="mamba", help=f"one of: {', '.join(POLICIES)}")
+    p.add_argument("--preset", default="fast", help=f"one of: {', '.join(presets())}")
+    p.add_argument("--num-envs", type=int, help="envs per process (overrides the preset)")
+    p.add_argument("--max-iterations", type=int, help="PPO iterations to run in this call")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--device", default="cpu", help="torch device for the learner, e.g. cpu or cuda:0")
+    p.add_argument("--log-dir", default="logs", help="root of the run directories (logs/<task>/<time>_<name>)")
+    p.add_argument("--run-name", default="", help="suffix of the run directory")
+    p.add_argument("--resume", action="store_true", help="continue a run (in its own directory)")
+    p.add_argument("--load-run", help="run directory name or path to resume (default: newest of the task)")
+    p.add_argument("--checkpoint", help="checkpoint file name or iteration (default: newest)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override any config field")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        overrides = parse_set(args.set)
+        if args.num_envs is not None:
+            overrides["runner.num_envs"] = args.num_envs
+        if args.max_iterations is not None:
+            overrides["runner.max_iterations"] = args.max_iterations
+        resume_from = None
+        run_dir = None
+        if args.resume or args.load_run or args.checkpoint:
+            if not args.resume:
+                raise TrainingError("--load-run/--checkpoint need --resume (to replay a policy use scripts/play.py)")
+            run_dir = find_run(Path(args.log_dir) / args.task, args.load_run)
+            resume_from = find_checkpoint(run_dir, args.checkpoint)
+        else:
+            stamp = datetime.datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
+            name = f"{stamp}_{args.run_name}" if args.run_name else stamp
+            run_dir = Path(args.log_dir) / args.task / name
+        train(
+            task=args.task,
+            policy=args.policy,
+            preset=args.preset,
+            seed=args.seed,
+            device=args.device,
+            overrides=overrides,
+            run_dir=run_dir,
+            resume_from=resume_from,
+        )
+    except (TrainingError, ValueError, FileNotFoundError) as err:
+        parser.exit(2, f"{parser.prog}: error: {err}\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
