@@ -152,7 +152,10 @@ def from_yaml(path: str | Path) -> TrainConfig:
     """Rebuild a run's config from its ``config.yaml``."""
     data = yaml.safe_load(Path(path).read_text())
     cfg = TrainConfig(
-        task=data["task"], policy=data["policy"], model=model_options(data["policy"]), env=envs.make_config(data["task"])
+        task=data["task"],
+        policy=data["policy"],
+        model=model_options(data["policy"]),
+        env=envs.make_config(data["task"]),
     )
     return apply_overrides(cfg, data)
 

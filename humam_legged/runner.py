@@ -39,6 +39,7 @@ class HumamRunner(OnPolicyRunner):
         self._stop_requested = False
         self._samples = 0
         self._wall = 0.0
+        self.timings: list[tuple[float, float]] = []  # (collect_s, learn_s) per iteration of this process
         self.progress_path = Path(log_dir) / "progress.csv" if log_dir and self.gpu_global_rank == 0 else None
         if self.progress_path is not None and self.progress_path.exists():
             rows = list(csv.DictReader(self.progress_path.open()))
@@ -126,6 +127,7 @@ class HumamRunner(OnPolicyRunner):
     def _log(self, it, start_it, total_it, collect, learn, loss: dict, session_wall: float) -> None:
         lg = self.logger
         samples = self.cfg["num_steps_per_env"] * self.env.num_envs * self.gpu_world_size
+        self.timings.append((collect, learn))
         self._samples += samples
         self._wall += collect + learn
         extras: dict[str, float] = {}
@@ -205,7 +207,9 @@ class HumamRunner(OnPolicyRunner):
         }
         cuda = str(self.device).startswith("cuda")
         if cuda and str(self.device) != f"cuda:{self.gpu_local_rank}":
-            raise ValueError(f"device {self.device!r} does not match local rank {self.gpu_local_rank}: use cuda:LOCAL_RANK")
+            raise ValueError(
+                f"device {self.device!r} does not match local rank {self.gpu_local_rank}: use cuda:LOCAL_RANK"
+            )
         if not torch.distributed.is_initialized():
             torch.distributed.init_process_group(
                 backend="nccl" if cuda else "gloo", rank=self.gpu_global_rank, world_size=self.gpu_world_size

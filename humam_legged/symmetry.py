@@ -69,7 +69,9 @@ def mirror_augmentation(
     obs_aug = None
     if obs is not None:
         mirrored = TensorDict(
-            {key: mirror_observations(value) for key, value in obs.items()}, batch_size=obs.batch_size, device=obs.device
+            {key: mirror_observations(value) for key, value in obs.items()},
+            batch_size=obs.batch_size,
+            device=obs.device,
         )
         obs_aug = torch.cat([obs, mirrored], dim=0)
     actions_aug = None if actions is None else torch.cat([actions, mirror_actions(actions)], dim=0)

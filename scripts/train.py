@@ -18,10 +18,9 @@ from pathlib import Path
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
+import envs  # noqa: E402
 from humam_legged.config import POLICIES, presets  # noqa: E402
 from humam_legged.training import TrainingError, find_checkpoint, find_run, parse_set, train  # noqa: E402
-
-import envs  # noqa: E402
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -82,9 +82,7 @@ def model_cfgs(policy: str, **opts) -> tuple[dict, dict]:
             raise ValueError(f"{key}={o[key]!r} is not valid; choose one of {choices}")
 
     dist = gaussian_distribution_cfg(o["init_std"], o["learn_std"])
-    common = dict(
-        activation=o["activation"], obs_normalization=o["obs_normalization"], head_init=o["head_init"]
-    )
+    common = dict(activation=o["activation"], obs_normalization=o["obs_normalization"], head_init=o["head_init"])
     if policy == "mlp":
         actor = dict(class_name="humam_legged.models:MLPActor", hidden_dims=list(o["actor_hidden_dims"]))
         critic = dict(class_name="humam_legged.models:MLPCritic", hidden_dims=list(o["critic_hidden_dims"]))

@@ -83,9 +83,7 @@ class MambaMixer(nn.Module):
         dt_init_std = self.dt_rank**-0.5 * dt_scale
         nn.init.uniform_(self.dt_proj.weight, -dt_init_std, dt_init_std)
         with torch.no_grad():
-            dt = torch.exp(
-                torch.rand(self.d_inner) * (math.log(dt_max) - math.log(dt_min)) + math.log(dt_min)
-            )
+            dt = torch.exp(torch.rand(self.d_inner) * (math.log(dt_max) - math.log(dt_min)) + math.log(dt_min))
             dt = dt.clamp(min=dt_init_floor)
             # softplus^{-1}(dt) = dt + log(1 - exp(-dt)), written with expm1 for accuracy at small dt
             self.dt_proj.bias.copy_(dt + torch.log(-torch.expm1(-dt)))

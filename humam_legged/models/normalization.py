@@ -40,9 +40,7 @@ OBS_NAMES: tuple[str, ...] = (
 )
 
 # Immutable tuples so no caller can modify the constants in place; use obs_mean()/obs_std() for tensors.
-OBS_MEAN: tuple[float, ...] = (
-    (0.0, 0.0) + (0.0,) * 3 + HALF_SITTING_POSE + (0.0,) * 12 + (0.0,) * 8 + (0.0,) * 2
-)
+OBS_MEAN: tuple[float, ...] = (0.0, 0.0) + (0.0,) * 3 + HALF_SITTING_POSE + (0.0,) * 12 + (0.0,) * 8 + (0.0,) * 2
 OBS_STD: tuple[float, ...] = (0.2, 0.2) + (1.0,) * 3 + (0.5,) * 12 + (4.0,) * 12 + (1.0,) * 8 + (1.0,) * 2
 
 OBS_NORMALIZATION_CHOICES = ("fixed", "empirical", "none")
@@ -72,9 +70,7 @@ class FixedNormalization(nn.Module):
     def __init__(self, mean: torch.Tensor, std: torch.Tensor) -> None:
         super().__init__()
         if mean.shape != std.shape or mean.dim() != 1:
-            raise ValueError(
-                f"mean and std must be 1-D of equal shape, got {tuple(mean.shape)}, {tuple(std.shape)}"
-            )
+            raise ValueError(f"mean and std must be 1-D of equal shape, got {tuple(mean.shape)}, {tuple(std.shape)}")
         if bool((std <= 0).any()):
             raise ValueError("std must be positive")
         self.register_buffer("mean", mean.clone().float())
@@ -104,9 +100,7 @@ def resolve_obs_normalization(mode: str | bool) -> str:
     if isinstance(mode, bool):
         return "empirical" if mode else "none"
     if mode not in OBS_NORMALIZATION_CHOICES:
-        raise ValueError(
-            f"obs_normalization={mode!r} is not valid; choose one of {OBS_NORMALIZATION_CHOICES}"
-        )
+        raise ValueError(f"obs_normalization={mode!r} is not valid; choose one of {OBS_NORMALIZATION_CHOICES}")
     return mode
 
 
@@ -119,9 +113,7 @@ def make_obs_normalizer(mode: str | bool, obs_dim: int) -> nn.Module:
     mode = resolve_obs_normalization(mode)
     if mode == "fixed":
         if obs_dim != OBS_DIM:
-            raise ValueError(
-                f"obs_normalization='fixed' needs the {OBS_DIM}-dim HuMam observation, got {obs_dim}"
-            )
+            raise ValueError(f"obs_normalization='fixed' needs the {OBS_DIM}-dim HuMam observation, got {obs_dim}")
         return FixedNormalization(obs_mean(), obs_std())
     if mode == "empirical":
         return EmpiricalNormalization(obs_dim)

@@ -192,9 +192,7 @@ class _TokenEncoderModel(_DeepcopySafe, MLPModel):
             # Options given to a shared critic must agree with the actor's encoder (they cannot take effect).
             clash = {k: (v, borrowed.config[k]) for k, v in given.items() if borrowed.config[k] != v}
             if clash:
-                raise ValueError(
-                    f"shared critic encoder options differ from the actor's (critic, actor): {clash}"
-                )
+                raise ValueError(f"shared critic encoder options differ from the actor's (critic, actor): {clash}")
             opts = {k: borrowed.config[k] for k in ENCODER_DEFAULTS}
         else:
             opts = {**ENCODER_DEFAULTS, **given}
@@ -202,9 +200,7 @@ class _TokenEncoderModel(_DeepcopySafe, MLPModel):
         self._encoder_latent_dim = 2 * int(opts["d_model"])
 
         # obs_normalization=False: the normaliser lives inside the (possibly shared) encoder instead.
-        super().__init__(
-            obs, obs_groups, obs_set, output_dim, hidden_dims, activation, False, distribution_cfg
-        )
+        super().__init__(obs, obs_groups, obs_set, output_dim, hidden_dims, activation, False, distribution_cfg)
         init_head(self.mlp, head_init, output_init_scale)
 
         self.shared_encoder = bool(shared_encoder)
@@ -462,9 +458,7 @@ class _NormalizedMLPModel(_DeepcopySafe, MLPModel):
         output_init_scale: float,
     ) -> None:
         mode = resolve_obs_normalization(obs_normalization)
-        super().__init__(
-            obs, obs_groups, obs_set, output_dim, hidden_dims, activation, False, distribution_cfg
-        )
+        super().__init__(obs, obs_groups, obs_set, output_dim, hidden_dims, activation, False, distribution_cfg)
         init_head(self.mlp, head_init, output_init_scale)
         self.obs_normalization_mode = mode
         # MLPModel's flag means "has running statistics"; its JIT/ONNX wrappers deep-copy obs_normalizer, so

@@ -9,7 +9,7 @@ algorithm:
   learning_rate: 1.0e-3
   schedule: adaptive
   desired_kl: 0.01
-  num_learning_epochs: 4
+  num_learning_epochs: 3
   num_mini_batches: 4
   clip_param: 0.2
   gamma: 0.99

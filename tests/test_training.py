@@ -1,0 +1,162 @@
+"""Training on the real env with a real rsl-rl runner: checkpoints, resume, Ctrl-C, CLI errors, symmetry."""
+
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import torch
+
+import envs
+from humam_legged.config import from_yaml, resolve
+from humam_legged.symmetry import mirror_actions, mirror_augmentation, mirror_observations
+from humam_legged.training import make_runner, train
+
+ROOT = Path(__file__).resolve().parent.parent
+TINY = {
+    "runner.num_envs": 8,
+    "runner.num_steps_per_env": 8,
+    "runner.save_interval": 1,
+    "algorithm.num_mini_batches": 2,
+    "algorithm.num_learning_epochs": 1,
+}
+
+
+@pytest.mark.parametrize("policy", ["mamba", "mlp"])
+def test_real_runner_trains_two_iterations_and_writes_a_checkpoint(tmp_path, policy):
+    runner = train("jvrc_forward", policy, "fast", overrides={**TINY, "runner.max_iterations": 2}, run_dir=tmp_path)
+    assert (tmp_path / "model_1.pt").is_file() and (tmp_path / "config.yaml").is_file()
+    rows = list(csv.DictReader((tmp_path / "progress.csv").open()))
+    assert [int(r["iteration"]) for r in rows] == [0, 1]
+    assert int(rows[-1]["env_samples"]) == 2 * 8 * 8
+    assert {"mean_return", "Reward/step", "targets_reached", "wall_s"} <= set(rows[0])
+    assert (
+        from_yaml(tmp_path / "config.yaml").to_dict()
+        == resolve("jvrc_forward", policy, "fast", {**TINY, "runner.max_iterations": 2}).to_dict()
+    )
+    # optimizer holds each parameter once
+    params = [p for g in runner.alg.optimizer.param_groups for p in g["params"]]
+    assert len(params) == len({id(p) for p in params})
+
+
+def test_save_load_reproduces_actions_bit_for_bit(tmp_path):
+    train("jvrc_forward", "mamba", "fast", overrides={**TINY, "runner.max_iterations": 1}, run_dir=tmp_path)
+    cfg = from_yaml(tmp_path / "config.yaml")
+    a, b = make_runner(cfg, None), make_runner(cfg, None)
+    a.load(str(tmp_path / "model_0.pt"))
+    b.load(str(tmp_path / "model_0.pt"))
+    obs = envs.make("jvrc_mixed", 16, seed=5).get_observations()
+    pa, pb = a.get_inference_policy(), b.get_inference_policy()
+    with torch.inference_mode():
+        assert torch.equal(pa(obs), pb(obs))
+    fresh = make_runner(cfg, None)
+    with torch.inference_mode():
+        assert not torch.equal(fresh.get_inference_policy()(obs), pa(obs))
+
+
+def test_resume_continues_numbering_and_progress(tmp_path):
+    train("jvrc_forward", "mlp", "fast", overrides={**TINY, "runner.max_iterations": 2}, run_dir=tmp_path)
+    runner = train(
+        "jvrc_forward", "mlp", "fast", overrides={"runner.max_iterations": 4}, resume_from=tmp_path / "model_1.pt"
+    )
+    assert runner.next_iteration == 4
+    rows = list(csv.DictReader((tmp_path / "progress.csv").open()))
+    assert [int(r["iteration"]) for r in rows] == [0, 1, 2, 3]
+    assert int(rows[-1]["env_samples"]) == 4 * 64
+    assert torch.load(tmp_path / "model_3.pt", weights_only=False)["iter"] == 3
+
+
+def test_loading_another_policy_type_fails_clearly(tmp_path):
+    train("jvrc_forward", "mlp", "fast", overrides={**TINY, "runner.max_iterations": 1}, run_dir=tmp_path)
+    runner = make_runner(resolve("jvrc_forward", "mamba", "fast", TINY), None)
+    with pytest.raises(ValueError, match="does not match this policy"):
+        runner.load(str(tmp_path / "model_0.pt"))
+    with pytest.raises(FileNotFoundError):
+        runner.load(str(tmp_path / "missing.pt"))
+
+
+def run_cli(*args, **kwargs):
+    return subprocess.run([sys.executable, str(ROOT / "scripts" / "train.py"), *args], capture_output=True, text=True)
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--task", "jvrc_moonwalk"], "unknown task 'jvrc_moonwalk'; valid choices: jvrc_forward"),
+        (["--policy", "lstm"], "unknown policy 'lstm'; valid choices: mamba, mlp"),
+        (["--preset", "turbo"], "unknown preset 'turbo'; valid choices: fast, paper"),
+        (["--set", "algorithm.learnin_rate=1"], "unknown config key 'algorithm.learnin_rate'"),
+        (["--set", "nokey"], "--set expects KEY=VALUE"),
+        (["--resume", "--log-dir", "/nonexistent"], "no run with checkpoints"),
+    ],
+)
+def test_cli_rejects_bad_values_with_exit_code_2(args, message):
+    result = run_cli(*args)
+    assert result.returncode == 2, result.stderr
+    assert message in result.stderr
+    assert len(result.stderr.strip().splitlines()) <= 2  # usage line + one error line, no traceback
+
+
+def test_sigint_leaves_a_loadable_checkpoint(tmp_path):
+    cmd = [sys.executable, str(ROOT / "scripts" / "train.py"), "--task", "jvrc_forward", "--policy", "mlp"]
+    cmd += ["--log-dir", str(tmp_path), "--run-name", "sig", "--max-iterations", "1000"]
+    cmd += [f"--set={k}={v}" for k, v in {**TINY, "runner.save_interval": 1000}.items()]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    lines = []
+    deadline = time.time() + 120
+    for line in proc.stdout:
+        lines.append(line)
+        if line.startswith("it     2/"):
+            break
+        assert time.time() < deadline, "".join(lines)
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 0, "".join(lines) + out
+    run_dir = next((tmp_path / "jvrc_forward").iterdir())
+    checkpoints = sorted(run_dir.glob("model_*.pt"))
+    last = max(checkpoints, key=lambda p: int(p.stem.split("_")[1]))
+    saved = torch.load(last, weights_only=False)
+    assert saved["iter"] >= 2 and "Interrupted" in out
+    runner = make_runner(from_yaml(run_dir / "config.yaml"), None)
+    runner.load(str(last))
+    assert runner.next_iteration == saved["iter"] + 1
+
+
+def test_mirror_is_an_involution_and_maps_a_left_step_to_a_right_step():
+    obs = torch.randn(64, 39)
+    actions = torch.randn(64, 12)
+    assert torch.equal(mirror_observations(mirror_observations(obs)), obs)
+    assert torch.equal(mirror_actions(mirror_actions(actions)), actions)
+    # a real observation: the first target is the stance foot; mirroring moves it to the other side
+    env = envs.make("jvrc_forward", 8, seed=0, domain_rand={"enabled": False})
+    o = env.get_observations()["policy"]
+    m = mirror_observations(o)
+    torch.testing.assert_close(m[:, 30], -o[:, 30])  # target 1 y
+    torch.testing.assert_close(m[:, 5:11], o[:, 11:17] * torch.tensor([1, -1, -1, 1, -1, 1.0]))  # legs swapped
+    torch.testing.assert_close(m[:, 37:39], -o[:, 37:39])  # clock half a period on
+    left_first = o[:, 30] > 0  # stance foot left -> right foot swings first
+    assert left_first.any() and (~left_first).any()
+    # an env whose stance target is on the left mirrors into one whose stance target is on the right
+    assert torch.all(m[left_first, 30] < 0)
+    # rsl-rl augmentation contract: originals first, then mirrors
+    td = env.get_observations()
+    aug, act = mirror_augmentation(env=env, obs=td, actions=actions[:8])
+    assert aug.batch_size[0] == 16 and torch.equal(aug["policy"][:8], td["policy"])
+    assert torch.equal(act[8:], mirror_actions(actions[:8]))
+
+
+@pytest.mark.slow
+def test_torchrun_two_cpu_ranks(tmp_path):
+    cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node=2"]
+    cmd += [str(ROOT / "scripts" / "train.py"), "--policy", "mlp", "--log-dir", str(tmp_path), "--max-iterations", "2"]
+    cmd += [f"--set={k}={v}" for k, v in TINY.items()]
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    run_dir = next((tmp_path / "jvrc_forward").iterdir())
+    rows = list(csv.DictReader((run_dir / "progress.csv").open()))
+    assert int(rows[-1]["env_samples"]) == 2 * 2 * 64  # two ranks' samples per iteration
