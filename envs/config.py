@@ -198,9 +198,8 @@ def apply_overrides(cfg: Any, overrides: dict[str, Any], prefix: str = "") -> An
         if rest and isinstance(current, dict) and fields[head].metadata.get("open_keys") is None:
             sub, _, deeper = rest.partition(".")
             if deeper or sub not in current:
-                raise ValueError(
-                    f"unknown config key {prefix + key!r}; valid keys: {', '.join(f'{prefix}{head}.{k}' for k in current)}"
-                )
+                valid = ", ".join(f"{prefix}{head}.{k}" for k in current)
+                raise ValueError(f"unknown config key {prefix + key!r}; valid keys: {valid}")
             current = dict(current)
             current[sub] = _coerce(value, current[sub], prefix + key)
             setattr(cfg, head, current)
