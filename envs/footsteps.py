@@ -73,3 +73,24 @@ def to_world(plans: np.ndarray, origin_xy: np.ndarray, yaw: np.ndarray) -> np.nd
     world[..., 1] = origin_xy[:, 1:] + s * plans[..., 0] + c * plans[..., 1]
     world[..., 3] = plans[..., 3] + yaw[:, None]
     return world
+
+
+def update_window(
+    sole: np.ndarray, target: np.ndarray, hold: np.ndarray, radius: float, hold_steps: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One control step of the footstep window.
+
+    Args:
+        sole: (n, 2, 3) world positions of both sole centres.
+        target: (n, 4) world target 1.
+        hold: (n,) consecutive steps a sole has been within ``radius`` of target 1 so far.
+
+    Returns:
+        distance (n,) of the nearer sole, on_target (n,), the new hold counts (n,; 0 where the window advances),
+        and advance (n,): the window moves on after ``hold_steps`` consecutive steps on the target.
+    """
+    distance = np.linalg.norm(sole - target[:, None, :3], axis=2).min(axis=1)
+    on_target = distance < radius
+    hold = np.where(on_target, hold + 1, 0)
+    advance = hold >= hold_steps
+    return distance, on_target, np.where(advance, 0, hold), advance

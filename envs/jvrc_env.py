@@ -16,9 +16,9 @@ from tensordict import TensorDict
 
 from envs import rewards
 from envs.config import WALKING_MODES, EnvConfig
-from envs.footsteps import MODE_IDS, build_plans, to_world
+from envs.footsteps import MODE_IDS, build_plans, to_world, update_window
 from envs.gait import cycle_length, force_clocks
-from envs.observations import NOISE_STD, NUM_OBS, quat_to_mat, roll_pitch, targets_in_frame
+from envs.observations import NOISE_STD, NUM_OBS, policy_observation, quat_to_mat
 from envs.robot import HALF_SITTING, ROBOT_MASS, load_model
 
 _BAD_STATE_WARNINGS = [
@@ -210,10 +210,9 @@ class JvrcStepEnv(VecEnv):
         st = self._read_state()
         cfg_fs, cfg_r = self.cfg.footsteps, self.cfg.rewards
         t1, t2 = self._current_targets()
-        dist = np.linalg.norm(st["sole"] - t1[:, None, :3], axis=2).min(axis=1)
-        on_target = dist < cfg_fs.target_radius
-        self.hold = np.where(on_target, self.hold + 1, 0)
-        advance = self.hold >= cfg_fs.hold_steps
+        dist, on_target, self.hold, advance = update_window(
+            st["sole"], t1, self.hold, cfg_fs.target_radius, cfg_fs.hold_steps
+        )
 
         force_clock = self._clock[self.phase]
         standing = self.mode == MODE_IDS["standing"]
@@ -235,7 +234,6 @@ class JvrcStepEnv(VecEnv):
 
         self.targets_reached += advance & (self.target_idx < self.plan_len - 1)
         self.target_idx = np.where(advance, np.minimum(self.target_idx + 1, self.plan_len - 1), self.target_idx)
-        self.hold[advance] = 0
 
         fall = st["pelvis_pos"][:, 2] - st["sole"][:, :, 2].min(axis=1) < FALL_HEIGHT
         return terms, fall, st["leg_leg"], advance
@@ -253,30 +251,17 @@ class JvrcStepEnv(VecEnv):
 
     # ------------------------------------------------------------------ observations
     def _compute_observations(self) -> None:
-        st = self._read_state()
-        rot = quat_to_mat(st["pelvis_quat"])
         t1, t2 = self._current_targets()
-        rel = targets_in_frame(st["pelvis_pos"], rot, np.stack([t1, t2], axis=1)).reshape(self.num_envs, 8)
-        rel[self.mode == MODE_IDS["standing"]] = 0.0  # the paper's degenerate standing plan: T1 = T2 = 0
-        angle = 2.0 * np.pi * self.phase / self.cycle
-        clean = np.concatenate(
-            [
-                roll_pitch(st["pelvis_quat"]),
-                self._qvel[:, 3:6],
-                self._qpos[:, 7:19],
-                self._qvel[:, 6:18],
-                rel,
-                np.sin(angle)[:, None],
-                np.cos(angle)[:, None],
-            ],
-            axis=1,
-        )
+        standing = self.mode == MODE_IDS["standing"]
+        clean = policy_observation(self._qpos, self._qvel, np.stack([t1, t2], axis=1), self.phase, self.cycle, standing)
         dr = self.cfg.domain_rand
         if dr.enabled and dr.obs_noise_scale > 0:
             self._obs = clean + self.rng.normal(size=clean.shape) * (NOISE_STD * dr.obs_noise_scale)
         else:
             self._obs = clean
         if self.cfg.critic_privileged:
+            st = self._read_state()
+            rot = quat_to_mat(st["pelvis_quat"])
             lin_vel = np.einsum("nji,nj->ni", rot, self._qvel[:, :3])
             height = st["pelvis_pos"][:, 2:3] - st["sole"][:, :, 2].min(axis=1, keepdims=True)
             friction = self._friction[:, None] if self._friction is not None else np.ones((self.num_envs, 1))

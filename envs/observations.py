@@ -72,3 +72,42 @@ def targets_in_frame(pelvis_pos: np.ndarray, pelvis_rot: np.ndarray, targets: np
     m00 = np.einsum("nj,nmj->nm", pelvis_rot[:, :2, 0], heading)
     m10 = np.einsum("nj,nmj->nm", pelvis_rot[:, :2, 1], heading)
     return np.concatenate([local, np.arctan2(m10, m00)[..., None]], axis=-1)
+
+
+def policy_observation(
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    targets: np.ndarray,
+    phase: np.ndarray,
+    cycle: int,
+    standing: np.ndarray,
+) -> np.ndarray:
+    """The 39-value policy observation (without noise), the one definition shared by env and deployment.
+
+    Args:
+        qpos: (n, 19) MuJoCo qpos (free joint then the 12 leg joints).
+        qvel: (n, 18) MuJoCo qvel (free-joint angular velocity qvel[3:6] is in the pelvis frame).
+        targets: (n, 2, 4) world targets 1 and 2 (x, y, z, yaw).
+        phase: (n,) integer gait phase in [0, cycle).
+        cycle: Control steps per gait cycle.
+        standing: (n,) standing episodes see T1 = T2 = 0.
+
+    Returns:
+        (n, 39) in the order of ``OBS_NAMES``.
+    """
+    quat = qpos[:, 3:7]
+    rel = targets_in_frame(qpos[:, :3], quat_to_mat(quat), targets).reshape(len(qpos), 8)
+    rel[standing] = 0.0  # the paper's degenerate standing plan
+    angle = 2.0 * np.pi * phase / cycle
+    return np.concatenate(
+        [
+            roll_pitch(quat),
+            qvel[:, 3:6],
+            qpos[:, 7:19],
+            qvel[:, 6:18],
+            rel,
+            np.sin(angle)[:, None],
+            np.cos(angle)[:, None],
+        ],
+        axis=1,
+    )

@@ -54,6 +54,7 @@ class RunnerConfig:
     init_at_random_ep_len: bool = True
     logger: str = "tensorboard"
     check_for_nan: bool = True
+    torch_compile_mode: str = "none"  # "none" | "default" | "max-autotune-no-cudagraphs" (rsl-rl's option)
     torch_threads: int = 0  # 0: torch default (all cores); rollouts and updates alternate, so they never compete
 
 
@@ -101,6 +102,7 @@ class TrainConfig:
             "critic": critic,
             "logger": self.runner.logger,
             "check_for_nan": self.runner.check_for_nan,
+            "torch_compile_mode": None if self.runner.torch_compile_mode == "none" else self.runner.torch_compile_mode,
             "run_name": None,
         }
 

@@ -3,8 +3,9 @@
 runner:
   num_envs: 256
   num_steps_per_env: 24
-  max_iterations: 2000
+  max_iterations: 3000
   save_interval: 50
+  torch_compile_mode: default
 algorithm:
   learning_rate: 1.0e-3
   schedule: adaptive
