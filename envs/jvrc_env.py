@@ -20,13 +20,13 @@ from envs.footsteps import MODE_IDS, build_plans, to_world, update_window
 from envs.gait import cycle_length, force_clocks
 from envs.observations import NOISE_STD, NUM_OBS, policy_observation, quat_to_mat
 from envs.robot import HALF_SITTING, ROBOT_MASS, load_model
+from envs.task import fallen, read_state, reward_terms, reward_weights
 
 _BAD_STATE_WARNINGS = [
     mujoco.mjtWarning.mjWARN_BADQPOS.value,
     mujoco.mjtWarning.mjWARN_BADQVEL.value,
     mujoco.mjtWarning.mjWARN_BADQACC.value,
 ]
-FALL_HEIGHT = 0.60  # m, pelvis above the lower sole below which the episode ends
 
 
 class JvrcStepEnv(VecEnv):
@@ -157,7 +157,8 @@ class JvrcStepEnv(VecEnv):
         reward = terms @ self._weights
         reward[nan] = 0.0
         terms[nan] = 0.0
-        self._term_sums += terms * self._weights
+        self.last_terms = terms * self._weights  # (n, 6) weighted terms of this step, for traces
+        self._term_sums += self.last_terms
         self._ep_len += 1
 
         terminated = fall | self_collision | nan
@@ -180,25 +181,10 @@ class JvrcStepEnv(VecEnv):
     # ------------------------------------------------------------------ task logic
     @property
     def _weights(self) -> np.ndarray:
-        r = self.cfg.rewards
-        return np.array([r.foot_force, r.foot_velocity, r.step, r.orientation, r.height, r.upper_body])
+        return reward_weights(self.cfg.rewards)
 
     def _read_state(self) -> dict[str, np.ndarray]:
-        s, sd = self._sensor, self._sensordata
-        grf_r, grf_l = sd[:, s["R_foot_grf"]], sd[:, s["L_foot_grf"]]
-        return {
-            "pelvis_pos": self._qpos[:, :3],
-            "pelvis_quat": self._qpos[:, 3:7],
-            "sole": np.stack([sd[:, s["R_sole_pos"]], sd[:, s["L_sole_pos"]]], axis=1),  # (n, 2, 3)
-            "ankle_speed": np.stack(
-                [np.linalg.norm(sd[:, s["R_ankle_vel"]], axis=1), np.linalg.norm(sd[:, s["L_ankle_vel"]], axis=1)],
-                axis=1,
-            ),
-            "grf": np.stack([np.linalg.norm(grf_r[:, 1:], axis=1), np.linalg.norm(grf_l[:, 1:], axis=1)], axis=1),
-            "contact": np.stack([grf_r[:, 0] > 0, grf_l[:, 0] > 0], axis=1),
-            "head": sd[:, s["head_pos"]],
-            "leg_leg": sd[:, s["leg_leg"]][:, 0] > 0,
-        }
+        return read_state(self._qpos, self._sensordata, self._sensor)
 
     def _current_targets(self) -> tuple[np.ndarray, np.ndarray]:
         t1 = self.plans[self._arange, self.target_idx]
@@ -208,35 +194,20 @@ class JvrcStepEnv(VecEnv):
     def _task_step(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Rewards, footstep window and termination after the physics; returns ((n, 6) terms, fall, self, advance)."""
         st = self._read_state()
-        cfg_fs, cfg_r = self.cfg.footsteps, self.cfg.rewards
+        cfg_fs = self.cfg.footsteps
         t1, t2 = self._current_targets()
         dist, on_target, self.hold, advance = update_window(
             st["sole"], t1, self.hold, cfg_fs.target_radius, cfg_fs.hold_steps
         )
 
         force_clock = self._clock[self.phase]
-        standing = self.mode == MODE_IDS["standing"]
-        force_clock[standing] = 1.0
-        pelvis_xy = st["pelvis_pos"][:, :2]
-        z_contact = np.where(st["contact"], st["sole"][:, :, 2], np.inf).min(axis=1)
-        z_contact = np.where(np.isfinite(z_contact), z_contact, 0.0)
-        terms = np.stack(
-            [
-                rewards.foot_force(st["grf"], force_clock, self.mass),
-                rewards.foot_velocity(st["ankle_speed"], -force_clock, cfg_r.foot_speed_saturation),
-                rewards.step(dist, on_target & ~advance, pelvis_xy, 0.5 * (t1[:, :2] + t2[:, :2])),
-                rewards.orientation(st["pelvis_quat"], t1[:, 3]),
-                rewards.height(st["pelvis_pos"][:, 2] - z_contact, cfg_r.target_height, cfg_r.height_deadzone),
-                rewards.upper_body(st["head"][:, :2], pelvis_xy),
-            ],
-            axis=1,
-        )
+        force_clock[self.mode == MODE_IDS["standing"]] = 1.0
+        terms = reward_terms(st, t1, t2, dist, on_target & ~advance, force_clock, self.mass, self.cfg.rewards)
 
         self.targets_reached += advance & (self.target_idx < self.plan_len - 1)
         self.target_idx = np.where(advance, np.minimum(self.target_idx + 1, self.plan_len - 1), self.target_idx)
 
-        fall = st["pelvis_pos"][:, 2] - st["sole"][:, :, 2].min(axis=1) < FALL_HEIGHT
-        return terms, fall, st["leg_leg"], advance
+        return terms, fallen(st), st["leg_leg"], advance
 
     def _episode_log(self, ids, fall, self_collision, time_out, nan) -> dict[str, torch.Tensor]:
         length = self._ep_len[ids].astype(np.float64)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import random
 import re
@@ -72,13 +74,17 @@ def seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
-def make_runner(cfg: TrainConfig, log_dir: str | Path | None, rank: int = 0) -> HumamRunner:
-    """Build the env and the runner of ``cfg``; rank ``r`` of a multi-process run uses seed ``seed + 1000 r``."""
+def make_runner(cfg: TrainConfig, log_dir: str | Path | None, rank: int = 0, quiet: bool = False) -> HumamRunner:
+    """Build the env and the runner of ``cfg``; rank ``r`` of a multi-process run uses seed ``seed + 1000 r``.
+
+    ``quiet`` hides rsl-rl's printout of the model structure (for replay and export).
+    """
     seed_everything(cfg.seed + 1000 * rank)
     if cfg.runner.torch_threads > 0:
         torch.set_num_threads(cfg.runner.torch_threads)
     env = JvrcStepEnv(cfg.env, num_envs=cfg.runner.num_envs, seed=cfg.seed + 1000 * rank, device="cpu")
-    return HumamRunner(env, cfg.rsl_rl_cfg(), log_dir=str(log_dir) if log_dir else None, device=cfg.device)
+    with contextlib.redirect_stdout(io.StringIO()) if quiet else contextlib.nullcontext():
+        return HumamRunner(env, cfg.rsl_rl_cfg(), log_dir=str(log_dir) if log_dir else None, device=cfg.device)
 
 
 def train(

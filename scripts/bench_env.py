@@ -30,8 +30,8 @@ from mujoco import batch as mj_batch
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 import envs  # noqa: E402
-from envs.jvrc_env import FALL_HEIGHT  # noqa: E402
 from envs.robot import HALF_SITTING  # noqa: E402
+from envs.task import FALL_HEIGHT  # noqa: E402
 
 ACTION_STD = 0.1  # rad, random actions for both loops
 

@@ -75,7 +75,7 @@
       <freejoint name="root"/>
       <inertial pos="-0.01 0 0.034" mass="10" diaginertia="0.0895833 0.0895833 0.1125"/>
       <site name="imu" size="0.01"/>
-      <camera name="track" mode="trackcom" pos="0.4 -3.2 0.45" xyaxes="1 0.12 0 0 0.1 1"/>
+      <camera name="track" mode="trackcom" pos="1.7 -2.7 0.25" xyaxes="0.852 0.524 0 -0.05 0.08 1"/>
       <geom class="visual" type="box" size="0.09 0.13 0.07" pos="-0.01 0 0.03" material="joint"/>
 
       <!-- Right leg -->

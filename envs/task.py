@@ -1,0 +1,92 @@
+"""Per-step task logic shared by the batched env and the torch-free deployment loop (numpy and mujoco only).
+
+Everything works on arrays with a leading env dimension n, so a single ``MjData`` is the case n = 1.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from envs import rewards
+from envs.config import RewardConfig
+
+FALL_HEIGHT = 0.60  # m, pelvis above the lower sole below which the episode ends
+
+
+def sensor_slices(model: mujoco.MjModel) -> dict[str, slice]:
+    """Name -> slice of ``sensordata`` for every sensor of the model."""
+    return {
+        model.sensor(i).name: slice(model.sensor_adr[i], model.sensor_adr[i] + model.sensor_dim[i])
+        for i in range(model.nsensor)
+    }
+
+
+def read_state(qpos: np.ndarray, sensordata: np.ndarray, s: dict[str, slice]) -> dict[str, np.ndarray]:
+    """Task-relevant quantities from (n, nq) qpos and (n, nsensordata) sensor readings.
+
+    Returns arrays: pelvis_pos (n, 3), pelvis_quat (n, 4), sole (n, 2, 3) right/left sole centres, ankle_speed
+    (n, 2) m/s, grf (n, 2) net ground-reaction force magnitude (N), contact (n, 2), head (n, 3), leg_leg (n,).
+    """
+    grf_r, grf_l = sensordata[:, s["R_foot_grf"]], sensordata[:, s["L_foot_grf"]]
+    return {
+        "pelvis_pos": qpos[:, :3],
+        "pelvis_quat": qpos[:, 3:7],
+        "sole": np.stack([sensordata[:, s["R_sole_pos"]], sensordata[:, s["L_sole_pos"]]], axis=1),
+        "ankle_speed": np.stack(
+            [
+                np.linalg.norm(sensordata[:, s["R_ankle_vel"]], axis=1),
+                np.linalg.norm(sensordata[:, s["L_ankle_vel"]], axis=1),
+            ],
+            axis=1,
+        ),
+        "grf": np.stack([np.linalg.norm(grf_r[:, 1:], axis=1), np.linalg.norm(grf_l[:, 1:], axis=1)], axis=1),
+        "contact": np.stack([grf_r[:, 0] > 0, grf_l[:, 0] > 0], axis=1),
+        "head": sensordata[:, s["head_pos"]],
+        "leg_leg": sensordata[:, s["leg_leg"]][:, 0] > 0,
+    }
+
+
+def reward_terms(
+    st: dict[str, np.ndarray],
+    t1: np.ndarray,
+    t2: np.ndarray,
+    distance: np.ndarray,
+    hit: np.ndarray,
+    force_clock: np.ndarray,
+    mass: float,
+    cfg: RewardConfig,
+) -> np.ndarray:
+    """The six unweighted terms, (n, 6) in the order of ``rewards.TERMS``.
+
+    Args:
+        st: ``read_state`` output.
+        t1, t2: (n, 4) world targets 1 and 2.
+        distance: (n,) nearer sole to target 1 (m).
+        hit: (n,) a sole is on target 1 this step (and the window does not advance on it).
+        force_clock: (n, 2) force clocks; the velocity clocks are their negatives.
+    """
+    pelvis_xy = st["pelvis_pos"][:, :2]
+    z_contact = np.where(st["contact"], st["sole"][:, :, 2], np.inf).min(axis=1)
+    z_contact = np.where(np.isfinite(z_contact), z_contact, 0.0)  # no contact: the ground plane
+    return np.stack(
+        [
+            rewards.foot_force(st["grf"], force_clock, mass),
+            rewards.foot_velocity(st["ankle_speed"], -force_clock, cfg.foot_speed_saturation),
+            rewards.step(distance, hit, pelvis_xy, 0.5 * (t1[:, :2] + t2[:, :2])),
+            rewards.orientation(st["pelvis_quat"], t1[:, 3]),
+            rewards.height(st["pelvis_pos"][:, 2] - z_contact, cfg.target_height, cfg.height_deadzone),
+            rewards.upper_body(st["head"][:, :2], pelvis_xy),
+        ],
+        axis=1,
+    )
+
+
+def reward_weights(cfg: RewardConfig) -> np.ndarray:
+    """(6,) weights in the order of ``rewards.TERMS``."""
+    return np.array([cfg.foot_force, cfg.foot_velocity, cfg.step, cfg.orientation, cfg.height, cfg.upper_body])
+
+
+def fallen(st: dict[str, np.ndarray]) -> np.ndarray:
+    """(n,) pelvis less than ``FALL_HEIGHT`` above the lower sole."""
+    return st["pelvis_pos"][:, 2] - st["sole"][:, :, 2].min(axis=1) < FALL_HEIGHT

@@ -1,0 +1,177 @@
+"""Torch-free deployment loop: an exported ONNX policy in closed loop on our MuJoCo JVRC-1 model.
+
+Only numpy, mujoco and onnxruntime are imported (the ``envs`` helpers used here are numpy/mujoco modules).
+The whole robot interface is in this file:
+
+* observation (39): roll, pitch, pelvis angular velocity (pelvis frame), 12 joint positions, 12 joint
+  velocities, targets 1 and 2 (x, y, z, yaw) in the pelvis frame, sin/cos of the 88-step gait clock
+  (``envs.observations.policy_observation``);
+* action (12): joint offsets (rad) from the half-sitting pose, smoothed 0.5 a_t + 0.5 a_{t-1}, sent as
+  position targets to PD servos (kp, kd in the ONNX metadata) for 25 physics steps of 1 ms;
+* footsteps: targets in the world frame; target 1 advances after 30 consecutive control steps with a sole
+  within 0.2 m of it (``envs.footsteps.update_window``).
+
+Usage:
+    policy = OnnxPolicy("policy.onnx")
+    trace = rollout(policy, plan=plan_in_start_frame, phase=0, steps=400)
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import onnxruntime as ort
+
+from envs.config import FootstepConfig, GaitConfig, RewardConfig, SimConfig
+from envs.footsteps import to_world, update_window
+from envs.gait import cycle_length, force_clocks
+from envs.observations import policy_observation
+from envs.robot import HALF_SITTING, ROBOT_MASS, load_model
+from envs.task import fallen, read_state, reward_terms, reward_weights, sensor_slices
+
+
+class OnnxPolicy:
+    """An exported actor: ``obs`` (B, 39) float32 -> ``actions`` (B, 12), deterministic mean.
+
+    Args:
+        path: The ``.onnx`` file written by ``scripts/export_onnx.py``.
+        threads: onnxruntime intra-op threads (1 is fastest at batch 1).
+    """
+
+    def __init__(self, path: str, threads: int = 1) -> None:
+        options = ort.SessionOptions()
+        options.intra_op_num_threads = threads
+        options.inter_op_num_threads = 1
+        self.session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+        self.metadata = dict(self.session.get_modelmeta().custom_metadata_map)
+        self.input_name = self.session.get_inputs()[0].name
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        return self.session.run(None, {self.input_name: np.asarray(obs, dtype=np.float32)})[0]
+
+    def sim_config(self) -> SimConfig:
+        """Physics and control periods the policy was trained with (from the metadata)."""
+        rates = json.loads(self.metadata.get("rates", "{}"))
+        return SimConfig(physics_dt=rates.get("physics_dt", 0.001), control_dt=rates.get("control_dt", 0.025))
+
+
+@dataclass
+class Trace:
+    """Per-control-step record of a rollout (T steps).
+
+    Attributes:
+        time: (T,) s. qpos: (T, 19), qvel: (T, 18), torque: (T, 12) N·m (actuator force at the last substep),
+        action: (T, 12) raw policy output, sole: (T, 2, 3) sole centres, grf: (T, 2) N, targets: (T, 2, 4) world
+        targets 1 and 2 seen by the policy, terms: (T, 6) weighted reward terms, reward: (T,), fell: bool.
+    """
+
+    time: np.ndarray
+    qpos: np.ndarray
+    qvel: np.ndarray
+    torque: np.ndarray
+    action: np.ndarray
+    sole: np.ndarray
+    grf: np.ndarray
+    targets: np.ndarray
+    terms: np.ndarray
+    reward: np.ndarray
+    targets_reached: int
+    fell: bool
+
+
+def rollout(
+    policy: OnnxPolicy,
+    plan: np.ndarray,
+    phase: int = 0,
+    steps: int = 400,
+    standing: bool = False,
+    sim: SimConfig | None = None,
+    gait: GaitConfig | None = None,
+    footsteps: FootstepConfig | None = None,
+    reward_cfg: RewardConfig | None = None,
+    action_smoothing: bool = True,
+    model: mujoco.MjModel | None = None,
+    data: mujoco.MjData | None = None,
+    plan_in_world: bool = False,
+    on_step=None,
+) -> Trace:
+    """Run ``policy`` from the half-sitting keyframe until ``steps`` control steps or a fall.
+
+    Args:
+        policy: Any callable (1, 39) -> (1, 12), e.g. ``OnnxPolicy``.
+        plan: (K, 4) footstep targets (x, y, z, yaw), in the start frame (origin at the midpoint of the soles)
+            unless ``plan_in_world``.
+        phase: Initial gait phase (0: right foot swings first, half a cycle: left first).
+        standing: Standing mode (targets observed as zero, constant stance clocks for the reward).
+        model, data: Use these instead of a freshly compiled model and a keyframe reset (e.g. for rendering).
+        on_step: Optional callback ``on_step(model, data, targets)`` after every control step.
+    """
+    if sim is None:
+        sim = policy.sim_config() if isinstance(policy, OnnxPolicy) else SimConfig()
+    gait, footsteps, reward_cfg = gait or GaitConfig(), footsteps or FootstepConfig(), reward_cfg or RewardConfig()
+    if model is None:
+        model = load_model(sim)
+    if data is None:
+        data = mujoco.MjData(model)
+        mujoco.mj_resetDataKeyframe(model, data, model.key("half_sitting").id)
+        mujoco.mj_forward(model, data)
+    slices = sensor_slices(model)
+    substeps = sim.substeps
+    cycle = cycle_length(gait, sim.control_dt)
+    clock = force_clocks(gait, sim.control_dt)
+    weights = reward_weights(reward_cfg)
+    plan = np.asarray(plan, dtype=np.float64)
+    if not plan_in_world:
+        st = read_state(data.qpos[None], data.sensordata[None], slices)
+        plan = to_world(plan[None], st["sole"][:, :, :2].mean(axis=1), np.zeros(1))[0]
+    index, hold, reached = 0, np.zeros(1, dtype=np.int64), 0
+    previous = np.zeros(12)
+    log: dict[str, list] = {k: [] for k in ("time", "qpos", "qvel", "torque", "action", "sole", "grf", "targets")}
+    log.update(terms=[], reward=[])
+    fell = False
+    for _ in range(steps):
+        t1, t2 = plan[index], plan[min(index + 1, len(plan) - 1)]
+        targets = np.stack([t1, t2])[None]
+        obs = policy_observation(
+            data.qpos[None], data.qvel[None], targets, np.array([phase]), cycle, np.array([standing])
+        )
+        action = np.asarray(policy(obs.astype(np.float32)), dtype=np.float64)[0]
+        applied = 0.5 * action + 0.5 * previous if action_smoothing else action
+        previous = action
+        data.ctrl[:] = HALF_SITTING + applied
+        mujoco.mj_step(model, data, substeps)
+        mujoco.mj_step1(model, data)  # position and velocity sensors at the new state, as the batched env
+        phase = (phase + 1) % cycle
+        st = read_state(data.qpos[None], data.sensordata[None], slices)
+        distance, on_target, hold, advance = update_window(
+            st["sole"], t1[None], hold, footsteps.target_radius, footsteps.hold_steps
+        )
+        force_clock = np.ones((1, 2)) if standing else clock[phase][None]
+        terms = reward_terms(
+            st, t1[None], t2[None], distance, on_target & ~advance, force_clock, ROBOT_MASS, reward_cfg
+        )
+        for key, value in (
+            ("time", data.time),
+            ("qpos", data.qpos.copy()),
+            ("qvel", data.qvel.copy()),
+            ("torque", data.actuator_force.copy()),
+            ("action", action),
+            ("sole", st["sole"][0]),
+            ("grf", st["grf"][0]),
+            ("targets", targets[0]),
+            ("terms", terms[0] * weights),
+            ("reward", float(terms[0] @ weights)),
+        ):
+            log[key].append(value)
+        if advance[0]:
+            reached += int(index < len(plan) - 1)
+            index = min(index + 1, len(plan) - 1)
+        if on_step is not None:
+            on_step(model, data, np.stack([plan[index], plan[min(index + 1, len(plan) - 1)]]))
+        if fallen(st)[0] or st["leg_leg"][0]:
+            fell = True
+            break
+    return Trace(**{k: np.asarray(v) for k, v in log.items()}, targets_reached=reached, fell=fell)

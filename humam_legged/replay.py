@@ -1,0 +1,121 @@
+"""Replay of a policy: episode rollouts, offscreen video with footstep markers, traces and plots."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+GL_BACKENDS = ("egl", "osmesa")
+
+
+def choose_gl_backend() -> str:
+    """Pick an offscreen OpenGL backend that works here (``MUJOCO_GL`` if set, else EGL, then OSMesa).
+
+    Each candidate is tried in a subprocess, since a failed GL context can take the process down with it.
+    """
+    if os.environ.get("MUJOCO_GL"):
+        return os.environ["MUJOCO_GL"]
+    probe = "import mujoco; m = mujoco.MjModel.from_xml_string('<mujoco/>'); mujoco.Renderer(m, 8, 8).render()"
+    for backend in GL_BACKENDS:
+        env = {**os.environ, "MUJOCO_GL": backend}
+        if backend == "osmesa":
+            env["PYOPENGL_PLATFORM"] = "osmesa"
+        result = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, timeout=60)
+        if result.returncode == 0:
+            os.environ.update({k: v for k, v in env.items() if k in ("MUJOCO_GL", "PYOPENGL_PLATFORM")})
+            return backend
+    raise RuntimeError(
+        "no offscreen OpenGL backend works here: install EGL (libegl1, libgl1-mesa-dri) or OSMesa "
+        "(libosmesa6) and retry, or set MUJOCO_GL"
+    )
+
+
+class VideoRecorder:
+    """Renders every control step from the tracking camera, with the current footstep targets as markers."""
+
+    def __init__(self, model, path: str | Path, width: int = 640, height: int = 480, fps: int = 40) -> None:
+        import imageio.v2 as imageio
+        import mujoco
+
+        self._mujoco = mujoco
+        self.renderer = mujoco.Renderer(model, height, width)
+        self.writer = imageio.get_writer(str(path), fps=fps, codec="libx264", quality=7, macro_block_size=8)
+        self.frames = 0
+
+    def __call__(self, model, data, targets: np.ndarray) -> None:
+        mj = self._mujoco
+        self.renderer.update_scene(data, camera="track")
+        scene = self.renderer.scene
+        for i, (x, y, z, yaw) in enumerate(targets[:2]):
+            if scene.ngeom >= scene.maxgeom:
+                break
+            rgba = np.array([0.95, 0.55, 0.1, 0.8] if i == 0 else [0.2, 0.75, 0.3, 0.6], dtype=np.float32)
+            c, s = np.cos(yaw), np.sin(yaw)
+            mat = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]], dtype=np.float64).reshape(-1)
+            mj.mjv_initGeom(
+                scene.geoms[scene.ngeom], mj.mjtGeom.mjGEOM_BOX, np.array([0.1, 0.05, 0.004]),
+                np.array([x, y, z + 0.004]), mat, rgba,
+            )  # fmt: skip
+            scene.ngeom += 1
+        self.writer.append_data(self.renderer.render())
+        self.frames += 1
+
+    def close(self) -> None:
+        self.writer.close()
+        self.renderer.close()
+
+
+def save_trace(trace, path: str | Path) -> None:
+    """Write a ``deploy.Trace`` as ``.npz`` (one array per field)."""
+    from envs.rewards import TERMS
+
+    data = {k: np.asarray(v) for k, v in asdict(trace).items()}
+    data["term_names"] = np.array(TERMS)
+    np.savez_compressed(path, **data)
+
+
+def plot_trace(trace, out_dir: str | Path, title: str = "") -> list[Path]:
+    """PNGs of a trace: top view of the soles against the targets, and joint torques over time."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from envs.robot import LEG_JOINTS
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for side, color, name in ((0, "tab:red", "right sole"), (1, "tab:blue", "left sole")):
+        ax.plot(trace.sole[:, side, 0], trace.sole[:, side, 1], color=color, lw=1.2, label=name)
+    targets = np.unique(np.round(trace.targets[:, 0, :2], 4), axis=0)
+    ax.scatter(targets[:, 0], targets[:, 1], marker="s", s=80, facecolors="none", edgecolors="k", label="targets")
+    ax.plot(trace.qpos[:, 0], trace.qpos[:, 1], color="0.5", ls="--", lw=1, label="pelvis")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"Foot trajectory {title}".strip())
+    ax.legend(loc="best", fontsize=8)
+    feet = out_dir / "foot_trajectory.png"
+    fig.tight_layout()
+    fig.savefig(feet, dpi=120)
+    plt.close(fig)
+
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for leg, ax in enumerate(axes):
+        for j in range(6):
+            ax.plot(trace.time, trace.torque[:, 6 * leg + j], lw=1, label=LEG_JOINTS[6 * leg + j])
+        ax.set_ylabel("torque (N·m)")
+        ax.legend(loc="upper right", fontsize=7, ncol=3)
+    axes[-1].set_xlabel("time (s)")
+    axes[0].set_title(f"Joint torques {title}".strip())
+    torques = out_dir / "joint_torques.png"
+    fig.tight_layout()
+    fig.savefig(torques, dpi=120)
+    plt.close(fig)
+    return [feet, torques]

@@ -1,0 +1,192 @@
+"""Replay a trained policy deterministically: summary, per-step trace, plots, and optionally a video or viewer.
+
+Examples:
+    python scripts/play.py --task jvrc_forward                          # newest run of the task
+    python scripts/play.py --task jvrc_forward --load-run <run> --checkpoint 500 --episodes 3
+    python scripts/play.py --onnx policy.onnx --video walk.mp4           # exported policy, torch-free loop
+    python scripts/play.py --task jvrc_forward --viewer                  # interactive viewer (needs a display)
+
+Writes ``trace_<episode>.npz`` (time, pelvis pose, soles, targets, contact forces, joint positions, velocities,
+torques, weighted reward terms) and ``foot_trajectory.png`` / ``joint_torques.png`` into ``--out-dir``
+(default: ``<run>/play``, or ``play/`` next to an ONNX file).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+
+from humam_legged.replay import VideoRecorder, choose_gl_backend, plot_trace, save_trace  # noqa: E402
+
+if any(a == "--video" or a.startswith("--video=") for a in sys.argv[1:]) and __name__ == "__main__":
+    # MuJoCo binds its OpenGL platform when it is first imported, so choose it before any import of mujoco.
+    try:
+        choose_gl_backend()
+    except RuntimeError as err:
+        sys.exit(f"play.py: error: {err}")
+
+import envs  # noqa: E402
+from envs.config import WALKING_MODES  # noqa: E402
+from envs.footsteps import MODE_IDS, build_plans  # noqa: E402
+from envs.gait import cycle_length  # noqa: E402
+from humam_legged.training import TrainingError, find_run  # noqa: E402
+
+
+def torch_policy(run_dir: Path, checkpoint: str | None):
+    """(config, numpy policy) of a run's checkpoint."""
+    import torch
+
+    from humam_legged.policy_io import load_run
+
+    cfg, runner, path = load_run(run_dir, checkpoint)
+    module = runner.get_inference_policy().as_onnx().eval()
+    print(f"policy: {path} ({cfg.policy})")
+
+    def act(obs: np.ndarray) -> np.ndarray:
+        with torch.inference_mode():
+            return module(torch.from_numpy(obs)).numpy()
+
+    return cfg.env, act
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--task", help=f"one of: {', '.join(envs.TASKS)} (default: the run's task)")
+    p.add_argument("--log-dir", default="logs")
+    p.add_argument("--load-run", help="run directory name or path (default: newest run of --task)")
+    p.add_argument("--checkpoint", help="checkpoint file name or iteration (default: newest)")
+    p.add_argument("--onnx", help="replay an exported .onnx policy instead (torch-free loop)")
+    p.add_argument("--episodes", type=int, default=1)
+    p.add_argument("--steps", type=int, help="control steps per episode (default: the task's episode length)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--domain-rand", action="store_true", help="randomize friction, masses, gains, damping")
+    p.add_argument("--video", help="write an mp4 of the first episode (offscreen rendering)")
+    p.add_argument("--viewer", action="store_true", help="open MuJoCo's interactive viewer")
+    p.add_argument("--out-dir", help="where traces and plots go")
+    args = p.parse_args(argv)
+    try:
+        return replay(args)
+    except (TrainingError, ValueError, FileNotFoundError, RuntimeError) as err:
+        p.exit(2, f"{p.prog}: error: {err}\n")
+
+
+def replay(args: argparse.Namespace) -> int:
+    from humam_legged.deploy import OnnxPolicy, rollout
+
+    if args.task is not None and args.task not in envs.TASKS:
+        raise ValueError(f"unknown task {args.task!r}; valid choices: {', '.join(envs.TASKS)}")
+    if args.onnx:
+        if not Path(args.onnx).is_file():
+            raise FileNotFoundError(f"ONNX file not found: {args.onnx}")
+        policy = OnnxPolicy(args.onnx)
+        task = args.task or policy.metadata.get("task", "jvrc_forward")
+        env_cfg = envs.make_config(task, sim=json.loads(policy.metadata.get("rates", "{}")))
+        out_dir = Path(args.out_dir or Path(args.onnx).parent / "play")
+        print(f"policy: {args.onnx} ({policy.metadata.get('policy', '?')}, onnxruntime)")
+    else:
+        if args.task is None and args.load_run is None:
+            args.task = "jvrc_forward"
+        run_dir = find_run(Path(args.log_dir) / (args.task or ""), args.load_run)
+        env_cfg, policy = torch_policy(run_dir, args.checkpoint)
+        if args.task is not None and args.task != env_cfg.task:
+            env_cfg = envs.make_config(args.task, sim=env_cfg.sim.__dict__, action_smoothing=env_cfg.action_smoothing)
+        out_dir = Path(args.out_dir or run_dir / "play")
+    steps = args.steps or env_cfg.episode_length
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if args.video and "MUJOCO_GL" not in os.environ:
+        raise RuntimeError("set MUJOCO_GL (egl or osmesa) before mujoco is imported, or run play.py as a script")
+
+    cycle = cycle_length(env_cfg.gait, env_cfg.sim.control_dt)
+    modes = [m for m in WALKING_MODES if env_cfg.modes.get(m, 0) > 0]
+    weights = np.array([env_cfg.modes[m] for m in modes])
+    viewer = open_viewer() if args.viewer else None
+    for episode in range(args.episodes):
+        rng = np.random.default_rng(args.seed + episode)
+        mode = modes[rng.choice(len(modes), p=weights / weights.sum())]
+        phase = int(rng.choice([0, cycle // 2]))
+        plan, length = build_plans(np.array([MODE_IDS[mode]]), np.array([-1.0 if phase == 0 else 1.0]),
+                                   env_cfg.footsteps, rng)  # fmt: skip
+        model = randomized_model(env_cfg, args.seed + episode) if args.domain_rand else None
+        recorder = None
+        if args.video and episode == 0:
+            from envs.robot import load_model
+
+            recorder = VideoRecorder(model if model is not None else load_model(env_cfg.sim), args.video)
+        hooks = [h for h in (recorder, viewer and viewer_hook(viewer, env_cfg.sim.control_dt)) if h]
+        trace = rollout(
+            policy, plan[0, : length[0]], phase=phase, steps=steps, standing=mode == "standing", sim=env_cfg.sim,
+            gait=env_cfg.gait, footsteps=env_cfg.footsteps, reward_cfg=env_cfg.rewards,
+            action_smoothing=env_cfg.action_smoothing, model=model,
+            on_step=(lambda m, d, t, hooks=hooks: [h(m, d, t) for h in hooks]) if hooks else None,
+        )  # fmt: skip
+        if recorder is not None:
+            recorder.close()
+            print(f"video: {args.video} ({recorder.frames} frames)")
+        save_trace(trace, out_dir / f"trace_{episode}.npz")
+        pngs = plot_trace(trace, out_dir, title=f"({mode}, episode {episode})") if episode == 0 else []
+        print(
+            f"episode {episode} [{mode}]: return {trace.reward.sum():.1f} over {len(trace.reward)} steps "
+            f"({trace.reward.mean() if len(trace.reward) else 0:.3f}/step), targets reached {trace.targets_reached}, "
+            f"{'fell' if trace.fell else 'no fall'}"
+        )
+    print(f"traces and plots in {out_dir}" + (f" ({', '.join(p.name for p in pngs)})" if pngs else ""))
+    if viewer is not None:
+        viewer.close()
+    return 0
+
+
+def randomized_model(env_cfg, seed: int):
+    """A model with one draw of the env's domain randomization (friction, masses, PD gains, damping)."""
+    from envs.config import apply_overrides
+    from envs.jvrc_env import JvrcStepEnv
+
+    cfg = apply_overrides(env_cfg, {"domain_rand.enabled": True})
+    env = JvrcStepEnv(cfg, num_envs=1, seed=seed)
+    return env.batch.get_model(0)
+
+
+def open_viewer():
+    if not os.environ.get("DISPLAY") and sys.platform.startswith("linux"):
+        raise RuntimeError("--viewer needs a display (DISPLAY is not set); use --video for offscreen rendering")
+    import mujoco.viewer  # noqa: F401
+
+    return _LazyViewer()
+
+
+class _LazyViewer:
+    """Opens the passive viewer on the first control step, once the episode's model and data exist."""
+
+    def __init__(self) -> None:
+        self.handle = None
+
+    def sync(self, model, data) -> None:
+        import mujoco.viewer
+
+        if self.handle is None:
+            self.handle = mujoco.viewer.launch_passive(model, data)
+        self.handle.sync()
+
+    def close(self) -> None:
+        if self.handle is not None:
+            self.handle.close()
+
+
+def viewer_hook(viewer: _LazyViewer, control_dt: float):
+    def hook(model, data, targets) -> None:
+        start = time.perf_counter()
+        viewer.sync(model, data)
+        time.sleep(max(0.0, control_dt - (time.perf_counter() - start)))
+
+    return hook
+
+
+if __name__ == "__main__":
+    sys.exit(main())
