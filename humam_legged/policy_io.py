@@ -91,7 +91,7 @@ def export_run(
 
     obs = rollout_observations(cfg, actor, max(num_obs, 1024))
     with torch.inference_mode():
-        reference = actor.as_onnx()(torch.from_numpy(obs)).numpy()
+        reference = actor.as_onnx(verbose=False)(torch.from_numpy(obs)).numpy()
     options = ort.SessionOptions()
     options.intra_op_num_threads = 1
     session = ort.InferenceSession(str(output), options, providers=["CPUExecutionProvider"])

@@ -47,7 +47,7 @@ def torch_policy(run_dir: Path, checkpoint: str | None):
     from humam_legged.policy_io import load_run
 
     cfg, runner, path = load_run(run_dir, checkpoint)
-    module = runner.get_inference_policy().as_onnx().eval()
+    module = runner.get_inference_policy().as_onnx(verbose=False).eval()
     print(f"policy: {path} ({cfg.policy})")
 
     def act(obs: np.ndarray) -> np.ndarray:

@@ -1,0 +1,140 @@
+"""Export, torch-free deployment and replay on real trained checkpoints, a real onnxruntime session and MuJoCo."""
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import onnx
+import onnxruntime as ort
+import pytest
+import torch
+
+from envs.jvrc_env import JvrcStepEnv
+from envs.observations import OBS_NAMES
+from humam_legged.config import from_yaml
+from humam_legged.deploy import OnnxPolicy, rollout
+from humam_legged.policy_io import export_run, load_run
+from humam_legged.training import train
+
+ROOT = Path(__file__).resolve().parent.parent
+TINY = {
+    "runner.num_envs": 8,
+    "runner.num_steps_per_env": 8,
+    "runner.save_interval": 1,
+    "runner.max_iterations": 1,
+    "algorithm.num_mini_batches": 2,
+    "algorithm.num_learning_epochs": 1,
+    "model.head_init": "torch",  # default torch init: actions of a useful size, so comparisons are not trivial
+}
+
+
+@pytest.fixture(scope="module", params=["mamba", "mlp"])
+def trained(request, tmp_path_factory):
+    run_dir = tmp_path_factory.mktemp(f"run_{request.param}")
+    overrides = dict(TINY)
+    train("jvrc_forward", request.param, "fast", overrides=overrides, run_dir=run_dir)
+    onnx_path = run_dir / "policy.onnx"
+    report = export_run(run_dir, onnx_path)
+    return request.param, run_dir, onnx_path, report
+
+
+def test_export_passes_its_check_and_carries_metadata(trained):
+    policy, run_dir, onnx_path, report = trained
+    assert report["max_abs_err_batch1"] <= 1e-5 and report["max_abs_err_batch1024"] <= 1e-5
+    assert report["num_obs"] >= 1000
+    assert not list(run_dir.glob("*.onnx.data"))  # one self-contained file
+    meta = {p.key: p.value for p in onnx.load(str(onnx_path)).metadata_props}
+    assert meta["policy"] == policy and meta["task"] == "jvrc_forward"
+    assert json.loads(meta["observation_layout"]) == list(OBS_NAMES)
+    assert json.loads(meta["rates"]) == {"control_dt": 0.025, "physics_dt": 0.001}
+    assert len(json.loads(meta["pd_gains"])["kp"]) == 12 and "half-sitting" in meta["action"]
+
+
+def test_onnx_matches_torch_independently_with_a_dynamic_batch(trained):
+    _, run_dir, onnx_path, _ = trained
+    _, runner, _ = load_run(run_dir)
+    actor = runner.get_inference_policy()
+    session = ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
+    assert session.get_inputs()[0].name == "obs" and session.get_outputs()[0].name == "actions"
+    obs = JvrcStepEnv(from_yaml(run_dir / "config.yaml").env, 64, seed=11).get_observations()
+    for batch in (1, 7, 64):
+        x = obs["policy"][:batch]
+        with torch.inference_mode():
+            expected = actor(obs[:batch]).numpy()
+        got = session.run(None, {"obs": x.numpy()})[0]
+        assert got.shape == (batch, 12)
+        np.testing.assert_allclose(got, expected, atol=1e-5, rtol=0)
+        assert np.abs(expected).max() > 1e-3
+
+
+def test_deploy_loop_imports_no_torch():
+    code = "import sys, humam_legged.deploy; assert 'torch' not in sys.modules, sorted(sys.modules)"
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
+
+
+def test_deploy_loop_reproduces_the_torch_rollout(trained):
+    _, run_dir, onnx_path, _ = trained
+    cfg, runner, _ = load_run(run_dir)
+    actor = runner.get_inference_policy()
+    env_cfg = cfg.env
+    env_cfg.domain_rand.enabled = False
+    env_cfg.sim.nthread = 1
+    env = JvrcStepEnv(env_cfg, 1, seed=4)
+    plan, phase = env.plans[0].copy(), int(env.phase[0])
+    obs, qpos = env.get_observations(), []
+    with torch.inference_mode():
+        for _ in range(40):
+            obs, _, done, _ = env.step(0.1 * actor(obs))  # scaled so the untrained robot stays up longer
+            if done[0]:
+                break
+            qpos.append(env._qpos[0].copy())
+    onnx_policy = OnnxPolicy(str(onnx_path))
+    trace = rollout(lambda o: 0.1 * onnx_policy(o), plan, phase=phase, steps=len(qpos), plan_in_world=True)
+    n = min(len(qpos), len(trace.qpos))
+    assert n >= 10
+    np.testing.assert_allclose(trace.qpos[:n], np.array(qpos)[:n], atol=1e-4)
+
+
+def play(*args):
+    return subprocess.run([sys.executable, str(ROOT / "scripts" / "play.py"), *args], capture_output=True, text=True)
+
+
+def test_play_writes_video_trace_and_plots(trained, tmp_path):
+    _, run_dir, onnx_path, _ = trained
+    video = tmp_path / "walk.mp4"
+    result = play("--load-run", str(run_dir), "--steps", "12", "--video", str(video), "--out-dir", str(tmp_path))
+    assert result.returncode == 0, result.stderr
+    assert "episode 0" in result.stdout and "targets reached" in result.stdout
+    import imageio.v2 as imageio
+
+    reader = imageio.get_reader(str(video))
+    frames = np.array([reader.get_data(i) for i in range(reader.count_frames())])
+    assert len(frames) >= 2 and frames.std() > 5.0 and np.abs(frames[-1].astype(float) - frames[0]).mean() > 0.01
+    trace = np.load(tmp_path / "trace_0.npz")
+    assert {"time", "qpos", "qvel", "torque", "sole", "grf", "targets", "terms", "reward"} <= set(trace.files)
+    assert trace["torque"].shape[1] == 12 and trace["terms"].shape[1] == 6
+    for png in ("foot_trajectory.png", "joint_torques.png"):
+        assert (tmp_path / png).stat().st_size > 10_000
+    # the exported file replays through the torch-free loop
+    result = play("--onnx", str(onnx_path), "--steps", "12", "--out-dir", str(tmp_path / "onnx"))
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "onnx" / "trace_0.npz").is_file()
+
+
+def test_bad_checkpoint_and_policy_mismatch_give_clear_errors(trained, tmp_path):
+    policy, run_dir, _, _ = trained
+    result = play("--load-run", str(run_dir), "--checkpoint", "999", "--steps", "2")
+    assert result.returncode == 2 and "checkpoint '999' not found" in result.stderr
+    result = play("--onnx", str(tmp_path / "missing.onnx"))
+    assert result.returncode == 2 and "ONNX file not found" in result.stderr
+    other = "mlp" if policy == "mamba" else "mamba"
+    other_dir = tmp_path / other
+    train("jvrc_forward", other, "fast", overrides=TINY, run_dir=other_dir)
+    mixed = tmp_path / "mixed"
+    shutil.copytree(run_dir, mixed)
+    shutil.copy(other_dir / "model_0.pt", mixed / "model_7.pt")
+    result = play("--load-run", str(mixed), "--checkpoint", "7", "--steps", "2")
+    assert result.returncode == 2 and "does not match this policy" in result.stderr
