@@ -1,0 +1,60 @@
+"""Learning curves of one or more runs from their ``progress.csv`` (return, episode length, reward terms).
+
+Usage:
+    python scripts/plot_progress.py RUN_DIR [RUN_DIR ...] --output curves.png [--x wall|samples|iteration]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+TERMS = ("foot_force", "foot_velocity", "step", "orientation", "height", "upper_body")
+X_AXES = {"wall": ("wall_s", 1 / 60, "wall-clock (min)"), "samples": ("env_samples", 1e-6, "env samples (M)")}
+X_AXES["iteration"] = ("iteration", 1, "iteration")
+
+
+def read(path: Path) -> dict[str, list[float]]:
+    rows = list(csv.DictReader((path / "progress.csv").open()))
+    return {k: [float(r[k]) if r[k] not in ("", "nan") else float("nan") for r in rows] for k in rows[0]}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("runs", nargs="+", type=Path)
+    parser.add_argument("--output", required=True, type=Path)
+    parser.add_argument("--x", choices=tuple(X_AXES), default="wall")
+    parser.add_argument("--target", type=float, default=240.0, help="horizontal line on the return plot")
+    args = parser.parse_args()
+    key, scale, label = X_AXES[args.x]
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    for run in args.runs:
+        data = read(run)
+        x = [v * scale for v in data[key]]
+        axes[0].plot(x, data["mean_return"], label=run.name)
+        axes[1].plot(x, data["mean_episode_length"], label=run.name)
+        for term in TERMS:
+            axes[2].plot(x, data[f"Reward/{term}"], label=f"{term}" if len(args.runs) == 1 else None)
+    axes[0].axhline(args.target, color="k", ls=":", lw=1)
+    axes[0].set_ylabel("mean return (last 100 episodes)")
+    axes[1].set_ylabel("mean episode length (steps)")
+    axes[2].set_ylabel("weighted reward per step")
+    for ax in axes:
+        ax.set_xlabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    axes[2].legend(fontsize=7)
+    fig.tight_layout()
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(args.output, dpi=110)
+    print(f"wrote {args.output}")
+
+
+if __name__ == "__main__":
+    main()
