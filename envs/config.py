@@ -59,8 +59,10 @@ class FootstepConfig:
     Attributes:
         step_length: Forward distance between consecutive footsteps (paper: 0.25 m).
         spread: Lateral offset of each footstep from the walking line (paper: 0.12 m).
-        backward_step_length: Backward distance between consecutive footsteps.
-        lateral_step: Net sideways travel per pair of lateral steps.
+        backward_step_length: Backward distance between consecutive footsteps (each foot then moves 0.3 m, more
+            than the target radius, so a target cannot be reached without stepping; the reference's 0.1 m could).
+        lateral_step: Sideways move of each foot per lateral step (more than the target radius, so that each
+            target needs a real step).
         num_steps: Footsteps per walking plan (including the first in-place step).
         target_radius: A foot sole within this 3-D distance of target 1 counts as on the target.
         hold_steps: Consecutive control steps on the target before the window advances (one single support).
@@ -68,8 +70,8 @@ class FootstepConfig:
 
     step_length: float = 0.25
     spread: float = 0.12
-    backward_step_length: float = 0.10
-    lateral_step: float = 0.10
+    backward_step_length: float = 0.15
+    lateral_step: float = 0.25
     num_steps: int = 20
     target_radius: float = 0.20
     hold_steps: int = 30
@@ -204,7 +206,7 @@ def apply_overrides(cfg: Any, overrides: dict[str, Any], prefix: str = "") -> An
             current[sub] = _coerce(value, current[sub], prefix + key)
             setattr(cfg, head, current)
         elif rest and isinstance(current, dict):  # an open mapping such as ``modes``
-            setattr(cfg, head, {**current, rest: value})
+            setattr(cfg, head, {**current, rest: _coerce(value, 0.0, prefix + key)})
         elif rest:
             if not dataclasses.is_dataclass(current):
                 raise ValueError(f"config key {prefix + head!r} has no sub-keys (got {prefix + key!r})")
@@ -228,9 +230,14 @@ def _coerce(value: Any, current: Any, name: str) -> Any:
         return bool(value)
     if isinstance(current, (int, float)) and not isinstance(current, bool):
         try:
-            return type(current)(value) if not (isinstance(current, int) and isinstance(value, float)) else value
+            number = float(value)
         except (TypeError, ValueError):
             raise ValueError(f"config key {name!r} expects a number, got {value!r}") from None
+        if isinstance(current, int):
+            if number != int(number):
+                raise ValueError(f"config key {name!r} expects an integer, got {value!r}")
+            return int(number)
+        return number
     if isinstance(current, (tuple, list)):
         if isinstance(value, str):
             value = [v for v in value.strip("()[] ").split(",") if v.strip()]

@@ -28,7 +28,7 @@ def build_plans(
         modes: (n,) mode ids from ``MODE_IDS`` (curved plans come from a plan set, not from here).
         swing_first: (n,) side of the foot that swings first (-1 right, +1 left).
         cfg: Plan parameters.
-        rng: Random generator (lateral direction).
+        rng: Random generator (unused by these deterministic plans; kept for plan sources that sample).
 
     Returns:
         plans: (n, K, 4) targets (x, y, z, yaw), K = ``cfg.num_steps``; unused tail rows repeat the last target.
@@ -49,8 +49,11 @@ def build_plans(
     plans[backward, :, 0] = (-i * cfg.backward_step_length).repeat(backward.sum(), 0)
     plans[backward, :, 1] = y_walk[backward]
 
+    # Lateral walking leads with the outer foot: toward the side of the foot that swings first (the random gait
+    # phase picks the direction). Led by the inner foot, consecutive targets would lie within the target radius
+    # of the standing foot and count as reached without a step.
     lateral = modes == MODE_IDS["lateral"]
-    direction = rng.choice([-1.0, 1.0], size=n)[:, None]
+    direction = swing_first[:, None]
     plans[lateral, :, 1] = (y_walk + direction * moves * cfg.lateral_step)[lateral]
 
     lengths = np.full(n, k)

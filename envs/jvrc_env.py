@@ -26,7 +26,9 @@ _BAD_STATE_WARNINGS = [
     mujoco.mjtWarning.mjWARN_BADQPOS.value,
     mujoco.mjtWarning.mjWARN_BADQVEL.value,
     mujoco.mjtWarning.mjWARN_BADQACC.value,
+    mujoco.mjtWarning.mjWARN_BADCTRL.value,
 ]
+_WARNING_COUNT = 1  # mjWarningStat is (lastinfo, number)
 
 
 class JvrcStepEnv(VecEnv):
@@ -87,7 +89,8 @@ class JvrcStepEnv(VecEnv):
         self.hold = np.zeros(n, dtype=np.int64)
         self.targets_reached = np.zeros(n, dtype=np.int64)
         self.prev_action = np.zeros((n, 12))
-        self._ep_len = np.zeros(n, dtype=np.int64)
+        self._ep_len = np.zeros(n, dtype=np.int64)  # drives time-outs; the runner may randomize it
+        self._steps = np.zeros(n, dtype=np.int64)  # true steps since reset, for episode statistics
         self._term_sums = np.zeros((n, len(rewards.TERMS)))
         self._push_left = np.zeros(n, dtype=np.int64)
         self._push_force = np.zeros((n, 2))
@@ -137,6 +140,8 @@ class JvrcStepEnv(VecEnv):
         action = actions.detach().to("cpu", torch.float64).numpy()
         if action.shape != (self.num_envs, self.num_actions):
             raise ValueError(f"actions must have shape {(self.num_envs, self.num_actions)}, got {action.shape}")
+        bad_action = ~np.isfinite(action).all(axis=1)
+        action = np.where(bad_action[:, None], 0.0, action)  # such an env is reset below, like a failed sim
         applied = 0.5 * action + 0.5 * self.prev_action if self.cfg.action_smoothing else action
         self.prev_action = action.copy()
         self._ctrl[:] = HALF_SITTING + applied
@@ -147,8 +152,8 @@ class JvrcStepEnv(VecEnv):
             self.batch.step(None, nstep=self.substeps, stage=mujoco.mjtStage.mjSTAGE_VEL)
         except mj_batch.SimulationError as err:
             failed[err.ids] = True
-        warn = self.batch.warning[:, _BAD_STATE_WARNINGS, 0].sum(axis=1)
-        nan = failed | (warn > self._warn_seen)
+        warn = self.batch.warning[:, _BAD_STATE_WARNINGS, _WARNING_COUNT].sum(axis=1)
+        nan = failed | bad_action | (warn > self._warn_seen)
         nan |= ~np.isfinite(self._qpos).all(axis=1) | ~np.isfinite(self._qvel).all(axis=1)
         self._warn_seen = warn
 
@@ -160,6 +165,7 @@ class JvrcStepEnv(VecEnv):
         self.last_terms = terms * self._weights  # (n, 6) weighted terms of this step, for traces
         self._term_sums += self.last_terms
         self._ep_len += 1
+        self._steps += 1
 
         terminated = fall | self_collision | nan
         time_out = (self._ep_len >= self.max_episode_length) & ~terminated
@@ -167,8 +173,8 @@ class JvrcStepEnv(VecEnv):
         extras: dict = {"time_outs": torch.from_numpy(time_out).to(self.device), "log": {}}
         done_ids = np.flatnonzero(done)
         if len(done_ids):
-            extras["log"] = self._episode_log(done_ids, fall, self_collision, time_out, nan)
             self.nan_resets += int(nan.sum())
+            extras["log"] = self._episode_log(done_ids, fall, self_collision, time_out, nan)
             self.reset_ids(done_ids)
         self._compute_observations()
         return (
@@ -210,15 +216,16 @@ class JvrcStepEnv(VecEnv):
         return terms, fallen(st), st["leg_leg"], advance
 
     def _episode_log(self, ids, fall, self_collision, time_out, nan) -> dict[str, torch.Tensor]:
-        length = self._ep_len[ids].astype(np.float64)
+        length = self._steps[ids].astype(np.float64)
         log = {f"Reward/{name}": self._term_sums[ids, i] / length for i, name in enumerate(rewards.TERMS)}
         log["Episode/length"] = length
         log["Episode/targets_reached"] = self.targets_reached[ids].astype(np.float64)
         log["Termination/fall"] = (fall[ids] & ~nan[ids]).astype(np.float64)
         log["Termination/self_collision"] = (self_collision[ids] & ~fall[ids] & ~nan[ids]).astype(np.float64)
         log["Termination/time_out"] = time_out[ids].astype(np.float64)
-        log["Episode/nan_resets"] = nan[ids].astype(np.float64)
-        return {k: torch.from_numpy(v).float().mean() for k, v in log.items()}
+        out = {k: torch.from_numpy(v).float().mean() for k, v in log.items()}
+        out["Episode/nan_resets"] = torch.tensor(float(self.nan_resets))  # running total of this env
+        return out
 
     # ------------------------------------------------------------------ observations
     def _compute_observations(self) -> None:
@@ -306,7 +313,7 @@ class JvrcStepEnv(VecEnv):
             self._randomize(ids)
             self._qpos[ids, 7:19] += self.rng.uniform(-dr.init_joint_noise, dr.init_joint_noise, size=(n, 12))
         self.batch.forward(ids)
-        self._warn_seen[ids] = self.batch.warning[ids][:, _BAD_STATE_WARNINGS, 0].sum(axis=1)
+        self._warn_seen[ids] = self.batch.warning[ids][:, _BAD_STATE_WARNINGS, _WARNING_COUNT].sum(axis=1)
 
         half = self.cycle // 2
         self.phase[ids] = self.rng.choice([0, half], size=n)
@@ -326,6 +333,7 @@ class JvrcStepEnv(VecEnv):
         self.targets_reached[ids] = 0
         self.prev_action[ids] = 0.0
         self._ep_len[ids] = 0
+        self._steps[ids] = 0
         self._term_sums[ids] = 0.0
         self._push_left[ids] = 0
         self._push_force[ids] = 0.0

@@ -60,7 +60,24 @@ class HumamRunner(OnPolicyRunner):
             first = str(err).strip().splitlines()[0]
             raise ValueError(f"checkpoint {path} does not match this policy/config: {first}") from None
         self.next_iteration = self.current_learning_iteration + 1
+        self._truncate_progress()
         return infos
+
+    def _truncate_progress(self) -> None:
+        """Drop progress rows at or after ``next_iteration`` (resuming from an older checkpoint) and continue the
+        sample and wall-clock totals from the last kept row."""
+        if self.progress_path is None or not self.progress_path.exists():
+            return
+        with self.progress_path.open() as f:
+            rows = list(csv.DictReader(f))
+        kept = [r for r in rows if int(r["iteration"]) < self.next_iteration]
+        if len(kept) != len(rows):
+            with self.progress_path.open("w", newline="") as f:
+                writer = csv.DictWriter(f, fieldnames=PROGRESS_FIELDS)
+                writer.writeheader()
+                writer.writerows(kept)
+        self._samples = int(kept[-1]["env_samples"]) if kept else 0
+        self._wall = float(kept[-1]["wall_s"]) if kept else 0.0
 
     def checkpoint_path(self, iteration: int) -> str:
         return os.path.join(self.logger.log_dir, f"model_{max(iteration, 0)}.pt")
@@ -78,6 +95,7 @@ class HumamRunner(OnPolicyRunner):
             self.alg.broadcast_parameters()
         self.logger.init_logging_writer()
         writer = self.logger.writer
+        self._stop_requested = self.interrupted = False
         start_it = self.next_iteration
         total_it = start_it + num_learning_iterations
         previous = signal.signal(signal.SIGINT, self._on_sigint)

@@ -114,7 +114,7 @@ def train(
 
         cfg = apply_overrides(saved, overrides)
     else:
-        cfg = resolve(task, policy, preset, {**overrides, "seed": seed, "device": device})
+        cfg = resolve(task, policy, preset, {"seed": seed, "device": device, **overrides})
     log_dir = Path(run_dir) if (run_dir is not None and rank == 0) else None
     if log_dir is not None:
         log_dir.mkdir(parents=True, exist_ok=True)

@@ -88,7 +88,11 @@ def replay(args: argparse.Namespace) -> int:
             raise FileNotFoundError(f"ONNX file not found: {args.onnx}")
         policy = OnnxPolicy(args.onnx)
         task = args.task or policy.metadata.get("task", "jvrc_forward")
-        env_cfg = envs.make_config(task, sim=json.loads(policy.metadata.get("rates", "{}")))
+        env_cfg = envs.make_config(
+            task,
+            sim=json.loads(policy.metadata.get("rates", "{}")),
+            action_smoothing=json.loads(policy.metadata.get("action_smoothing", "true")),
+        )
         out_dir = Path(args.out_dir or Path(args.onnx).parent / "play")
         print(f"policy: {args.onnx} ({policy.metadata.get('policy', '?')}, onnxruntime)")
     else:

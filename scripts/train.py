@@ -29,9 +29,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--policy", default="mamba", help=f"one of: {', '.join(POLICIES)}")
     p.add_argument("--preset", default="fast", help=f"one of: {', '.join(presets())}")
     p.add_argument("--num-envs", type=int, help="envs per process (overrides the preset)")
-    p.add_argument("--max-iterations", type=int, help="PPO iterations to run in this call")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--device", default="cpu", help="torch device for the learner, e.g. cpu or cuda:0")
+    p.add_argument("--max-iterations", type=int, help="total PPO iterations of the run; a resumed run continues to it")
+    p.add_argument("--seed", type=int, help="seed of env and learner (default 0; a resumed run keeps its own)")
+    p.add_argument("--device", help="torch device of the learner, e.g. cpu or cuda:0 (default cpu)")
     p.add_argument("--log-dir", default="logs", help="root of the run directories (logs/<task>/<time>_<name>)")
     p.add_argument("--run-name", default="", help="suffix of the run directory")
     p.add_argument("--resume", action="store_true", help="continue a run (in its own directory)")
@@ -50,6 +50,9 @@ def main(argv: list[str] | None = None) -> int:
             overrides["runner.num_envs"] = args.num_envs
         if args.max_iterations is not None:
             overrides["runner.max_iterations"] = args.max_iterations
+        for key in ("seed", "device"):
+            if getattr(args, key) is not None:
+                overrides[key] = getattr(args, key)
         resume_from = None
         run_dir = None
         if args.resume or args.load_run or args.checkpoint:
@@ -65,8 +68,6 @@ def main(argv: list[str] | None = None) -> int:
             task=args.task,
             policy=args.policy,
             preset=args.preset,
-            seed=args.seed,
-            device=args.device,
             overrides=overrides,
             run_dir=run_dir,
             resume_from=resume_from,

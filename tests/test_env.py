@@ -175,12 +175,18 @@ def test_auto_reset_and_time_outs():
     assert float(extras["log"]["Episode/length"]) == 5.0
 
 
-def test_nan_in_simulation_resets_that_env_and_counts_it():
+@pytest.mark.parametrize("field, index", [("qvel", 6), ("qpos", 0), ("action", 3)])
+def test_nan_in_simulation_resets_that_env_and_counts_it(field, index):
     env = make(num_envs=3)
-    env._qvel[1, 6] = np.nan
-    obs, reward, done, extras = env.step(zero(env))
+    actions = zero(env)
+    if field == "action":
+        actions[1, index] = float("nan")
+    else:
+        getattr(env, f"_{field}")[1, index] = np.nan
+    obs, reward, done, extras = env.step(actions)
     assert done.tolist() == [False, True, False]
     assert reward[1] == 0.0
+    np.testing.assert_allclose(env._qpos[1, 7:], HALF_SITTING, atol=1e-8)  # back at the keyframe, not qpos0
     assert float(extras["log"]["Episode/nan_resets"]) == 1.0
     assert env.nan_resets == 1
     assert torch.isfinite(obs["policy"]).all()
@@ -238,3 +244,14 @@ def test_bad_task_and_override_keys_raise_clear_errors():
         envs.make("jvrc_forward", 2, domain_rand={"frction": (0.5, 1.0)})
     with pytest.raises(ValueError, match="integer multiple"):
         envs.make("jvrc_forward", 2, sim={"physics_dt": 0.002})
+
+
+def test_every_walking_target_needs_a_real_step():
+    """No target after the first lies within the target radius of where that foot stood before it."""
+    radius = envs.make_config("jvrc_forward").footsteps.target_radius
+    for task in ("jvrc_forward", "jvrc_backward", "jvrc_lateral"):
+        env = make(task, num_envs=8)
+        plans = env.plans[:, :, :2]
+        # the foot of target i stood at target i - 2 (or at its start position for i = 1)
+        moved = np.linalg.norm(plans[:, 3:] - plans[:, 1:-2], axis=2)
+        assert np.all(moved > radius), (task, moved.min())
