@@ -124,6 +124,8 @@ class EnvConfig:
         episode_length: Control steps before truncation (400 = 10 s at 40 Hz).
         action_smoothing: Reference two-tap smoothing ``0.5 a_t + 0.5 a_{t-1}`` of the raw action.
         critic_privileged: Append privileged values to the ``critic`` group (see README).
+        plans_file: Plan set of the curved mode: our ``.npz`` or a text file of ``x,y,theta`` blocks; empty for
+            the shipped set. Given to a task without curved walking, every walking episode draws from it.
     """
 
     task: str = "jvrc_forward"
@@ -131,6 +133,7 @@ class EnvConfig:
     episode_length: int = 400
     action_smoothing: bool = True
     critic_privileged: bool = False
+    plans_file: str = ""
     sim: SimConfig = field(default_factory=SimConfig)
     gait: GaitConfig = field(default_factory=GaitConfig)
     footsteps: FootstepConfig = field(default_factory=FootstepConfig)
@@ -160,14 +163,17 @@ def _task(name: str, modes: dict[str, float], **kwargs: Any) -> EnvConfig:
 
 
 def task_configs() -> dict[str, EnvConfig]:
-    """Registered tasks. Mixture weights follow the reference; curved walking is not in the mixture yet,
-    so forward 0.30, lateral 0.30, backward 0.20 and standing 0.05 are renormalized over 0.85."""
+    """Registered tasks. ``jvrc_curved`` draws a planned path per episode from the plan set (``plans_file``,
+    default the shipped 1,000 plans); ``jvrc_mixed`` uses the reference mixture."""
     return {
         "jvrc_forward": _task("jvrc_forward", {"forward": 1.0}),
         "jvrc_backward": _task("jvrc_backward", {"backward": 1.0}),
         "jvrc_lateral": _task("jvrc_lateral", {"lateral": 1.0}),
+        "jvrc_curved": _task("jvrc_curved", {"curved": 1.0}),
         "jvrc_standing": _task("jvrc_standing", {"standing": 1.0}),
-        "jvrc_mixed": _task("jvrc_mixed", {"forward": 0.30, "lateral": 0.30, "backward": 0.20, "standing": 0.05}),
+        "jvrc_mixed": _task(
+            "jvrc_mixed", {"forward": 0.30, "lateral": 0.30, "backward": 0.20, "curved": 0.15, "standing": 0.05}
+        ),
     }
 
 

@@ -21,6 +21,7 @@ def build_plans(
     swing_first: np.ndarray,
     cfg: FootstepConfig,
     rng: np.random.Generator,
+    size: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Plans for ``n`` envs in their start frames.
 
@@ -29,16 +30,18 @@ def build_plans(
         swing_first: (n,) side of the foot that swings first (-1 right, +1 left).
         cfg: Plan parameters.
         rng: Random generator (unused by these deterministic plans; kept for plan sources that sample).
+        size: Rows of the returned buffer (>= ``cfg.num_steps``); curved plans from a plan set may be longer.
 
     Returns:
-        plans: (n, K, 4) targets (x, y, z, yaw), K = ``cfg.num_steps``; unused tail rows repeat the last target.
+        plans: (n, size, 4) targets (x, y, z, yaw); rows after a plan's end repeat its last target.
         lengths: (n,) number of valid targets per plan.
     """
     n, k = len(modes), cfg.num_steps
-    i = np.arange(k)[None, :]  # (1, K)
+    size = size or k
+    i = np.minimum(np.arange(size), k - 1)[None, :]  # (1, size): rows past the plan repeat its last step
     side = swing_first[:, None] * np.where(i % 2 == 1, 1.0, -1.0)  # step 0: stance side, then alternate
     moves = (i + 1) // 2  # how many times the foot of step i has moved
-    plans = np.zeros((n, k, 4))
+    plans = np.zeros((n, size, 4))
     y_walk = np.where(i == 0, side * STANCE_HALF_WIDTH, side * cfg.spread)
 
     forward = modes == MODE_IDS["forward"]

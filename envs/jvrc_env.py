@@ -7,6 +7,8 @@ randomization and resets by id.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import mujoco
 import numpy as np
 import torch
@@ -19,6 +21,7 @@ from envs.config import WALKING_MODES, EnvConfig
 from envs.footsteps import MODE_IDS, build_plans, to_world, update_window
 from envs.gait import cycle_length, force_clocks
 from envs.observations import NOISE_STD, NUM_OBS, policy_observation, quat_to_mat
+from envs.plans import load_plans
 from envs.robot import HALF_SITTING, ROBOT_MASS, load_model
 from envs.task import fallen, read_state, reward_terms, reward_weights
 
@@ -41,11 +44,13 @@ class JvrcStepEnv(VecEnv):
     def __init__(self, cfg: EnvConfig, num_envs: int, seed: int = 0, device: str | torch.device = "cpu"):
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
-        unknown = sorted(set(cfg.modes) - set(WALKING_MODES) - {"curved"})
-        if unknown or not cfg.modes or sum(cfg.modes.values()) <= 0:
-            raise ValueError(f"invalid modes {cfg.modes!r}; valid modes: {', '.join(WALKING_MODES[:-1])}")
-        if cfg.modes.get("curved", 0.0) > 0:
-            raise ValueError("mode 'curved' needs a plan set, which this version does not ship yet")
+        unknown = sorted(set(cfg.modes) - set(WALKING_MODES))
+        if unknown or not cfg.modes or sum(cfg.modes.values()) <= 0 or min(cfg.modes.values()) < 0:
+            raise ValueError(f"invalid modes {cfg.modes!r}; valid modes: {', '.join(WALKING_MODES)}")
+        if cfg.plans_file and cfg.modes.get("curved", 0.0) <= 0:
+            # an external plan file replaces the built-in plans of every walking mode
+            walking = sum(v for m, v in cfg.modes.items() if m != "standing")
+            cfg = replace(cfg, modes={"curved": walking, "standing": cfg.modes.get("standing", 0.0)})
         self.cfg = cfg
         self.num_envs = num_envs
         self.num_actions = 12
@@ -79,7 +84,10 @@ class JvrcStepEnv(VecEnv):
 
         self._clock = force_clocks(cfg.gait, cfg.sim.control_dt)  # (L, 2)
         self.cycle = cycle_length(cfg.gait, cfg.sim.control_dt)
-        k = cfg.footsteps.num_steps
+        self._curved_plans: list[np.ndarray] = []
+        if cfg.modes.get("curved", 0.0) > 0:
+            self._curved_plans = load_plans(cfg.plans_file or None)
+        k = max([cfg.footsteps.num_steps] + [len(p) for p in self._curved_plans])
         n = num_envs
         self.phase = np.zeros(n, dtype=np.int64)
         self.mode = np.zeros(n, dtype=np.int64)
@@ -317,9 +325,19 @@ class JvrcStepEnv(VecEnv):
 
         half = self.cycle // 2
         self.phase[ids] = self.rng.choice([0, half], size=n)
-        swing_first = np.where(self.phase[ids] == 0, -1.0, 1.0)  # phase 0 starts with the right swing
         self.mode[ids] = self.rng.choice(self._mode_ids, size=n, p=self._mode_probs)
-        plans, lengths = build_plans(self.mode[ids], swing_first, self.cfg.footsteps, self.rng)
+        curved = np.flatnonzero(self.mode[ids] == MODE_IDS["curved"])
+        if len(curved):
+            # a planned path fixes its own first stance foot; the other foot swings first
+            chosen = self.rng.integers(len(self._curved_plans), size=len(curved))
+            stance_right = np.array([self._curved_plans[c][0, 1] < 0 for c in chosen])
+            self.phase[ids[curved]] = np.where(stance_right, half, 0)
+        swing_first = np.where(self.phase[ids] == 0, -1.0, 1.0)  # phase 0 starts with the right swing
+        plans, lengths = build_plans(self.mode[ids], swing_first, self.cfg.footsteps, self.rng, self.plans.shape[1])
+        for row, c in zip(curved, chosen if len(curved) else [], strict=True):
+            plan = self._curved_plans[c]
+            plans[row] = plan[np.minimum(np.arange(plans.shape[1]), len(plan) - 1)]
+            lengths[row] = len(plan)
         if dr.enabled:
             plans[..., :2] += self.rng.uniform(-dr.target_jitter_xy, dr.target_jitter_xy, size=plans[..., :2].shape)
             plans[..., 3] += self.rng.uniform(-dr.target_jitter_yaw, dr.target_jitter_yaw, size=plans.shape[:2])
