@@ -125,3 +125,16 @@ def test_jvrc_curved_steps_and_takes_an_external_text_plan_file(tmp_path):
     assert len(load_plans(path)) == 2
     mixed = envs.make("jvrc_mixed", 64, seed=0)
     assert (mixed.mode == 4).any()  # curved episodes are in the mixture
+
+
+@pytest.mark.slow
+def test_shipped_plan_set_regenerates_bit_for_bit(tmp_path):
+    """python scripts/make_plans.py --num 1000 --seed 0 reproduces the shipped file (about 10 CPU-minutes)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    out = tmp_path / "plans.npz"
+    script = Path(__file__).resolve().parent.parent / "scripts" / "make_plans.py"
+    subprocess.run([sys.executable, str(script), "--num", "1000", "--seed", "0", "--output", str(out)], check=True)
+    assert out.read_bytes() == DEFAULT_PLANS.read_bytes()
