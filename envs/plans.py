@@ -13,7 +13,9 @@ soles), entry 0 the stance foot (the first target, already under a foot), entry 
 
 from __future__ import annotations
 
+import io
 import json
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -43,19 +45,24 @@ class PlanSet:
 
 
 def save_plan_set(plan_set: PlanSet, path: str | Path) -> None:
-    """Write ``plan_set`` deterministically (no timestamps), so the same inputs give the same bytes."""
+    """Write ``plan_set`` as ``.npz`` with fixed zip timestamps, so the same plans give the same bytes."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("wb") as f:
-        np.savez_compressed(
-            f,
-            steps=plan_set.steps,
-            offsets=plan_set.offsets,
-            goals=plan_set.goals,
-            obstacles=plan_set.obstacles,
-            obstacle_offsets=plan_set.obstacle_offsets,
-            meta=np.array(json.dumps({"version": PLAN_SET_VERSION, **plan_set.meta}, sort_keys=True)),
-        )
+    arrays = {
+        "steps": plan_set.steps,
+        "offsets": plan_set.offsets,
+        "goals": plan_set.goals,
+        "obstacles": plan_set.obstacles,
+        "obstacle_offsets": plan_set.obstacle_offsets,
+        "meta": np.array(json.dumps({"version": PLAN_SET_VERSION, **plan_set.meta}, sort_keys=True)),
+    }
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        for name, array in arrays.items():
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            buffer = io.BytesIO()
+            np.lib.format.write_array(buffer, np.asarray(array), allow_pickle=False)
+            archive.writestr(info, buffer.getvalue())
 
 
 def load_plan_set(path: str | Path) -> PlanSet:
