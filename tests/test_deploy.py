@@ -27,6 +27,7 @@ TINY = {
     "runner.max_iterations": 1,
     "algorithm.num_mini_batches": 2,
     "algorithm.num_learning_epochs": 1,
+    "runner.torch_compile_mode": "none",  # compiling costs more than these tiny runs
     "model.head_init": "torch",  # default torch init: actions of a useful size, so comparisons are not trivial
 }
 

@@ -23,6 +23,7 @@ TINY = {
     "runner.save_interval": 1,
     "algorithm.num_mini_batches": 2,
     "algorithm.num_learning_epochs": 1,
+    "runner.torch_compile_mode": "none",  # compiling costs more than these tiny runs
 }
 
 
