@@ -11,6 +11,7 @@ import onnx
 import onnxruntime as ort
 import pytest
 import torch
+from tiny import TINY as TINY_RUN
 
 from envs.jvrc_env import JvrcStepEnv
 from envs.observations import OBS_NAMES
@@ -21,13 +22,8 @@ from humam_legged.training import train
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = {
-    "runner.num_envs": 8,
-    "runner.num_steps_per_env": 8,
-    "runner.save_interval": 1,
+    **TINY_RUN,
     "runner.max_iterations": 1,
-    "algorithm.num_mini_batches": 2,
-    "algorithm.num_learning_epochs": 1,
-    "runner.torch_compile_mode": "none",  # compiling costs more than these tiny runs
     "model.head_init": "torch",  # default torch init: actions of a useful size, so comparisons are not trivial
 }
 

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 import torch
+from tiny import TINY
 
 import envs
 from humam_legged.config import from_yaml, resolve
@@ -17,14 +18,6 @@ from humam_legged.symmetry import mirror_actions, mirror_augmentation, mirror_ob
 from humam_legged.training import make_runner, train
 
 ROOT = Path(__file__).resolve().parent.parent
-TINY = {
-    "runner.num_envs": 8,
-    "runner.num_steps_per_env": 8,
-    "runner.save_interval": 1,
-    "algorithm.num_mini_batches": 2,
-    "algorithm.num_learning_epochs": 1,
-    "runner.torch_compile_mode": "none",  # compiling costs more than these tiny runs
-}
 
 
 @pytest.mark.parametrize("policy", ["mamba", "mlp"])
