@@ -1,6 +1,8 @@
-# Shortest wall-clock to a walking policy on 2 CPU cores (see docs/results/README.md for the evidence):
-# 256 envs x 24 steps per iteration, 8 minibatches of 768 x 3 epochs, a fixed lr of 3e-4 (the adaptive
-# KL schedule collapsed to its 1e-5 floor with the fixed 0.223 std over 12 joints), torch.compile.
+# The quickest learner we measured on 2 CPU cores (evidence in docs/results/README.md): 256 envs x 24 steps per
+# iteration, 8 minibatches of 768 x 3 epochs, a fixed lr of 3e-4, torch.compile (learning share 0.33).
+# With the adaptive KL schedule (desired_kl 0.01) the fixed 0.223 std over 12 joints kept the lr at a median
+# 7.6e-5, and the return stalled at ~140. Known issue: our 3e-4 run collapsed after ~70 minutes (7M samples);
+# we continued from the iteration-1100 checkpoint at 1e-4 (--set algorithm.learning_rate=1e-4).
 runner:
   num_envs: 256
   num_steps_per_env: 24
