@@ -122,6 +122,11 @@ def train(
     runner = make_runner(cfg, log_dir, rank)
     if resume_from is not None:
         runner.load(str(resume_from))
+        if "algorithm.learning_rate" in overrides:
+            # rsl-rl restores the checkpoint's optimizer learning rate; an explicit override wins
+            runner.alg.learning_rate = cfg.algorithm.learning_rate
+            for group in runner.alg.optimizer.param_groups:
+                group["lr"] = cfg.algorithm.learning_rate
         print(f"Resuming {resume_from} at iteration {runner.next_iteration}")
     remaining = cfg.runner.max_iterations - runner.next_iteration
     if remaining <= 0:

@@ -55,9 +55,15 @@ def test_save_load_reproduces_actions_bit_for_bit(tmp_path):
 def test_resume_continues_numbering_and_progress(tmp_path):
     train("jvrc_forward", "mlp", "fast", overrides={**TINY, "runner.max_iterations": 2}, run_dir=tmp_path)
     runner = train(
-        "jvrc_forward", "mlp", "fast", overrides={"runner.max_iterations": 4}, resume_from=tmp_path / "model_1.pt"
+        "jvrc_forward",
+        "mlp",
+        "fast",
+        overrides={"runner.max_iterations": 4, "algorithm.learning_rate": 1e-5},
+        resume_from=tmp_path / "model_1.pt",
     )
     assert runner.next_iteration == 4
+    assert runner.alg.learning_rate == 1e-5  # an explicit override beats the checkpoint's optimizer state
+    assert all(g["lr"] == 1e-5 for g in runner.alg.optimizer.param_groups)
     rows = list(csv.DictReader((tmp_path / "progress.csv").open()))
     assert [int(r["iteration"]) for r in rows] == [0, 1, 2, 3]
     assert int(rows[-1]["env_samples"]) == 4 * 64
