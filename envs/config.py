@@ -142,7 +142,7 @@ class EnvConfig:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain nested dict (tuples become lists) for YAML and loggers."""
-        return _plain(dataclasses.asdict(self))
+        return to_plain(dataclasses.asdict(self))
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> EnvConfig:
@@ -150,11 +150,12 @@ class EnvConfig:
         return apply_overrides(cls(), data)
 
 
-def _plain(value: Any) -> Any:
+def to_plain(value: Any) -> Any:
+    """Nested dicts, lists and tuples of a config as plain dicts and lists (for YAML)."""
     if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
+        return {k: to_plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
+        return [to_plain(v) for v in value]
     return value
 
 

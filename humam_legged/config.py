@@ -10,7 +10,7 @@ from typing import Any
 import yaml
 
 import envs
-from envs.config import EnvConfig, apply_overrides
+from envs.config import EnvConfig, apply_overrides, to_plain
 from humam_legged.models import model_cfgs, model_options
 
 PRESET_DIR = Path(__file__).resolve().parent / "presets"
@@ -75,7 +75,7 @@ class TrainConfig:
     def to_dict(self) -> dict[str, Any]:
         data = dataclasses.asdict(self)
         data["env"] = self.env.to_dict()
-        return _plain(data)
+        return to_plain(data)
 
     def rsl_rl_cfg(self, log_dir: str | None = None) -> dict[str, Any]:
         """The rsl-rl 5.5 ``train_cfg`` dict for ``OnPolicyRunner``."""
@@ -105,14 +105,6 @@ class TrainConfig:
             "torch_compile_mode": None if self.runner.torch_compile_mode == "none" else self.runner.torch_compile_mode,
             "run_name": None,
         }
-
-
-def _plain(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    return value
 
 
 def _check(name: str, value: str, choices: tuple[str, ...]) -> None:
