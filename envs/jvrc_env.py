@@ -76,6 +76,7 @@ class JvrcStepEnv(VecEnv):
         }
         self._pelvis_id = self.model.body("PELVIS_S").id
         self.mass = ROBOT_MASS
+        self._weights = reward_weights(cfg.rewards)  # (6,), fixed for the env's life
 
         mode_names = [m for m in WALKING_MODES if cfg.modes.get(m, 0.0) > 0]
         probs = np.array([cfg.modes[m] for m in mode_names])
@@ -193,10 +194,6 @@ class JvrcStepEnv(VecEnv):
         )
 
     # ------------------------------------------------------------------ task logic
-    @property
-    def _weights(self) -> np.ndarray:
-        return reward_weights(self.cfg.rewards)
-
     def _read_state(self) -> dict[str, np.ndarray]:
         return read_state(self._qpos, self._sensordata, self._sensor)
 
