@@ -39,9 +39,22 @@ class JvrcStepEnv(VecEnv):
 
     Observation groups: ``policy`` (num_envs, 39) and ``critic`` (num_envs, 39, or 48 with
     ``critic_privileged``). Actions: (num_envs, 12) joint-position offsets (rad) from the half-sitting pose.
+
+    With ``record_substeps`` the physics is stepped one substep at a time (same trajectory, slower) and every
+    ``step()`` leaves ``substep_torque`` and ``substep_joint_vel`` (substeps, num_envs, 12): the actuator torque
+    (N·m) applied during each physics step and the joint velocity (rad/s) at its end, for energy metrics.
+    After every ``step()``, ``last_terms`` (num_envs, 6), ``last_sole`` (num_envs, 2, 3), ``last_pelvis_xy``
+    (num_envs, 2) and ``last_reached`` (num_envs,) describe the step's final state before any auto-reset.
     """
 
-    def __init__(self, cfg: EnvConfig, num_envs: int, seed: int = 0, device: str | torch.device = "cpu"):
+    def __init__(
+        self,
+        cfg: EnvConfig,
+        num_envs: int,
+        seed: int = 0,
+        device: str | torch.device = "cpu",
+        record_substeps: bool = False,
+    ):
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
         unknown = sorted(set(cfg.modes) - set(WALKING_MODES))
@@ -68,6 +81,11 @@ class JvrcStepEnv(VecEnv):
         self._ctrl = self.batch.bind("ctrl")
         self._xfrc = self.batch.bind("xfrc_applied")
         self._sensordata = self.batch.bind("sensordata")
+        self.record_substeps = record_substeps
+        if record_substeps:
+            self._actuator_force = self.batch.bind("actuator_force")
+            self.substep_torque = np.zeros((self.substeps, num_envs, 12))
+            self.substep_joint_vel = np.zeros((self.substeps, num_envs, 12))
         self._sensor = {
             self.model.sensor(i).name: slice(
                 self.model.sensor_adr[i], self.model.sensor_adr[i] + self.model.sensor_dim[i]
@@ -156,11 +174,7 @@ class JvrcStepEnv(VecEnv):
         self._ctrl[:] = HALF_SITTING + applied
         self._apply_pushes()
 
-        failed = np.zeros(self.num_envs, dtype=bool)
-        try:
-            self.batch.step(None, nstep=self.substeps, stage=mujoco.mjtStage.mjSTAGE_VEL)
-        except mj_batch.SimulationError as err:
-            failed[err.ids] = True
+        failed = self._step_physics()
         warn = self.batch.warning[:, _BAD_STATE_WARNINGS, _WARNING_COUNT].sum(axis=1)
         nan = failed | bad_action | (warn > self._warn_seen)
         nan |= ~np.isfinite(self._qpos).all(axis=1) | ~np.isfinite(self._qvel).all(axis=1)
@@ -193,6 +207,20 @@ class JvrcStepEnv(VecEnv):
             extras,
         )
 
+    def _step_physics(self) -> np.ndarray:
+        """Run the control step's physics; returns (num_envs,) True where MuJoCo reported a failure."""
+        failed = np.zeros(self.num_envs, dtype=bool)
+        chunks = [self.substeps] if not self.record_substeps else [1] * self.substeps
+        for k, nstep in enumerate(chunks):
+            try:
+                self.batch.step(None, nstep=nstep, stage=mujoco.mjtStage.mjSTAGE_VEL)
+            except mj_batch.SimulationError as err:
+                failed[err.ids] = True
+            if self.record_substeps:
+                self.substep_torque[k] = self._actuator_force
+                self.substep_joint_vel[k] = self._qvel[:, 6:]
+        return failed
+
     # ------------------------------------------------------------------ task logic
     def _read_state(self) -> dict[str, np.ndarray]:
         return read_state(self._qpos, self._sensordata, self._sensor)
@@ -215,7 +243,10 @@ class JvrcStepEnv(VecEnv):
         force_clock[self.mode == MODE_IDS["standing"]] = 1.0
         terms = reward_terms(st, t1, t2, dist, on_target & ~advance, force_clock, self.mass, self.cfg.rewards)
 
-        self.targets_reached += advance & (self.target_idx < self.plan_len - 1)
+        self.last_reached = advance & (self.target_idx < self.plan_len - 1)
+        self.targets_reached += self.last_reached
+        self.last_sole = st["sole"]
+        self.last_pelvis_xy = st["pelvis_pos"][:, :2].copy()  # qpos is overwritten by an auto-reset
         self.target_idx = np.where(advance, np.minimum(self.target_idx + 1, self.plan_len - 1), self.target_idx)
 
         return terms, fallen(st), st["leg_leg"], advance

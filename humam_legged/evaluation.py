@@ -1,0 +1,187 @@
+"""Batched evaluation of exported policies: fixed-seed rollouts per task and the paper's metrics.
+
+A policy is an ONNX file (``scripts/export_onnx.py``) or a training run, which is exported and verified
+first, so every number comes from the artifact that would be deployed. Rollouts use the training env
+(``JvrcStepEnv``) with physics recorded at every substep; domain randomization is off unless asked for.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+import envs
+from envs.config import EnvConfig, apply_overrides
+from humam_legged import metrics
+
+EVAL_TASKS: tuple[str, ...] = ("jvrc_forward", "jvrc_backward", "jvrc_lateral", "jvrc_curved", "jvrc_standing")
+
+
+@dataclass
+class EvalTrace:
+    """One policy on one task: T control steps of N envs (S physics substeps per control step).
+
+    Attributes:
+        terms: (T, N, 6) weighted reward terms. done / terminated / reached: (T, N) an episode ended, ended
+        by a fall (or self-collision, NaN), a target was reached. torque, joint_vel: (T·S, N, 12) N·m and
+        rad/s per physics step. start_xy, end_xy: (T, N, 2) pelvis before and after each control step
+        (m, world). sole: (T, N, 2, 3) right/left sole centres after each step. target: (T, N, 4) target 1
+        (x, y, z, yaw) seen at each step. physics_dt: s. mass: kg.
+    """
+
+    task: str
+    terms: np.ndarray
+    done: np.ndarray
+    terminated: np.ndarray
+    reached: np.ndarray
+    torque: np.ndarray
+    joint_vel: np.ndarray
+    start_xy: np.ndarray
+    end_xy: np.ndarray
+    sole: np.ndarray
+    target: np.ndarray
+    physics_dt: float
+    mass: float
+
+
+class OnnxActor:
+    """Batched numpy policy over an ONNX file, with the env settings stored in its metadata."""
+
+    def __init__(self, path: str | Path) -> None:
+        from humam_legged.deploy import OnnxPolicy
+
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise FileNotFoundError(f"ONNX file not found: {self.path}")
+        self.policy = OnnxPolicy(str(self.path), threads=1)
+        self.metadata = self.policy.metadata
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        return self.policy(obs)
+
+    def env_overrides(self) -> dict:
+        """Rates and action smoothing the policy was trained with."""
+        return {
+            "sim": json.loads(self.metadata.get("rates", "{}")),
+            "action_smoothing": json.loads(self.metadata.get("action_smoothing", "true")),
+        }
+
+
+def resolve_policy(source: str | Path, work_dir: str | Path, label: str) -> Path:
+    """ONNX path of a policy source: an ``.onnx`` file as is, a run directory exported to ``work_dir``.
+
+    Raises:
+        FileNotFoundError: ``source`` is neither an ONNX file nor a run directory.
+    """
+    source = Path(source)
+    if source.suffix == ".onnx":
+        if not source.is_file():
+            raise FileNotFoundError(f"ONNX file not found: {source}")
+        return source
+    if not (source / "config.yaml").is_file():
+        raise FileNotFoundError(f"{source} is neither an .onnx file nor a run directory (no config.yaml)")
+    from humam_legged.policy_io import export_run
+
+    out = Path(work_dir) / f"{label}.onnx"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    export_run(source, out)
+    return out
+
+
+def task_config(task: str, actor: OnnxActor, domain_rand: bool = False, plans_file: str = "") -> EnvConfig:
+    """The evaluation env of ``task`` for ``actor``: its rates, randomization on or off, optional plans."""
+    overrides = actor.env_overrides()
+    cfg = envs.make_config(task, **overrides)
+    changes: dict = {"domain_rand.enabled": domain_rand}
+    if plans_file and task == "jvrc_curved":
+        changes["plans_file"] = plans_file
+    return apply_overrides(cfg, changes)
+
+
+def rollout_batch(actor, cfg: EnvConfig, num_envs: int, steps: int, seed: int = 0, task: str = "") -> EvalTrace:
+    """Roll ``actor`` (numpy (N, 39) -> (N, 12)) for ``steps`` control steps in ``num_envs`` envs.
+
+    Envs reset themselves after a fall or time-out, so every env contributes exactly ``steps`` steps.
+    """
+    import torch
+
+    from envs.jvrc_env import JvrcStepEnv
+
+    env = JvrcStepEnv(cfg, num_envs=num_envs, seed=seed, record_substeps=True)
+    s, n = env.substeps, num_envs
+    out = {
+        "terms": np.zeros((steps, n, 6)),
+        "done": np.zeros((steps, n), dtype=bool),
+        "terminated": np.zeros((steps, n), dtype=bool),
+        "reached": np.zeros((steps, n), dtype=bool),
+        "torque": np.zeros((steps * s, n, 12)),
+        "joint_vel": np.zeros((steps * s, n, 12)),
+        "start_xy": np.zeros((steps, n, 2)),
+        "end_xy": np.zeros((steps, n, 2)),
+        "sole": np.zeros((steps, n, 2, 3)),
+        "target": np.zeros((steps, n, 4)),
+    }
+    obs = env.get_observations()["policy"].numpy()
+    for t in range(steps):
+        out["start_xy"][t] = env._qpos[:, :2]
+        out["target"][t] = env.plans[env._arange, env.target_idx]
+        action = np.asarray(actor(obs.astype(np.float32)), dtype=np.float32)
+        observations, _, done, extras = env.step(torch.from_numpy(action))
+        out["terms"][t] = env.last_terms
+        out["done"][t] = done.numpy()
+        out["terminated"][t] = done.numpy() & ~extras["time_outs"].numpy()
+        out["reached"][t] = env.last_reached
+        out["torque"][t * s : (t + 1) * s] = env.substep_torque
+        out["joint_vel"][t * s : (t + 1) * s] = env.substep_joint_vel
+        out["end_xy"][t] = env.last_pelvis_xy
+        out["sole"][t] = env.last_sole
+        obs = observations["policy"].numpy()
+    return EvalTrace(task=task, physics_dt=cfg.sim.physics_dt, mass=env.mass, **out)
+
+
+def trace_metrics(trace: EvalTrace) -> dict[str, dict]:
+    """Reward decomposition, torque statistics, energy and episode success of one trace."""
+    standing = trace.task == "jvrc_standing"
+    distance = None if standing else metrics.pelvis_distance(trace.start_xy, trace.end_xy)
+    return {
+        "reward": metrics.reward_decomposition(trace.terms),
+        "torque": metrics.torque_statistics(trace.torque),
+        "energy": metrics.energy_statistics(trace.torque, trace.joint_vel, trace.physics_dt, trace.mass, distance),
+        "success": metrics.episode_statistics(trace.done, trace.terminated, trace.reached),
+    }
+
+
+def evaluate_policy(
+    onnx_path: str | Path,
+    tasks: tuple[str, ...] = EVAL_TASKS,
+    total_steps: int = 10_000,
+    num_envs: int = 25,
+    seed: int = 0,
+    domain_rand: bool = False,
+    plans_file: str = "",
+) -> tuple[dict[str, dict], dict[str, EvalTrace]]:
+    """Evaluate one ONNX policy on each task over ``total_steps`` control steps (split across ``num_envs``).
+
+    Returns:
+        ``({task: trace_metrics}, {task: EvalTrace})``.
+
+    Raises:
+        ValueError: Unknown task (naming the valid ones) or non-positive sizes.
+    """
+    unknown = [t for t in tasks if t not in envs.TASKS]
+    if unknown:
+        raise ValueError(f"unknown task {unknown[0]!r}; valid choices: {', '.join(envs.TASKS)}")
+    if total_steps < 1 or num_envs < 1:
+        raise ValueError(f"total_steps and num_envs must be >= 1, got {total_steps} and {num_envs}")
+    actor = OnnxActor(onnx_path)
+    steps = -(-total_steps // num_envs)
+    results, traces = {}, {}
+    for task in tasks:
+        cfg = task_config(task, actor, domain_rand, plans_file)
+        trace = rollout_batch(actor, cfg, num_envs, steps, seed=seed, task=task)
+        results[task] = trace_metrics(trace)
+        traces[task] = trace
+    return results, traces

@@ -1,0 +1,35 @@
+"""Evaluation metrics: pure functions over rollout arrays and training curves (numpy only).
+
+* ``reward``: per-step weighted reward decomposition (paper Table 4).
+* ``torque``: per-joint mean, spread and peak of absolute torque (Table 5).
+* ``energy``: mechanical power, energy per distance (Table 6).
+* ``success``: episodes, falls and footstep targets reached.
+* ``learning``: sample efficiency, stability and final performance across seeds (Table 3).
+"""
+
+from humam_legged.metrics.energy import energy_statistics, mechanical_power, pelvis_distance
+from humam_legged.metrics.learning import (
+    bootstrap_ci,
+    learning_statistics,
+    read_progress,
+    samples_to_threshold,
+    seed_statistics,
+)
+from humam_legged.metrics.reward import reward_decomposition
+from humam_legged.metrics.success import episode_statistics
+from humam_legged.metrics.torque import percent_change, torque_statistics
+
+__all__ = [
+    "bootstrap_ci",
+    "energy_statistics",
+    "episode_statistics",
+    "learning_statistics",
+    "mechanical_power",
+    "pelvis_distance",
+    "percent_change",
+    "read_progress",
+    "reward_decomposition",
+    "samples_to_threshold",
+    "seed_statistics",
+    "torque_statistics",
+]

@@ -1,0 +1,107 @@
+"""Learning efficiency and stability across seeds, from the ``progress.csv`` of each training run.
+
+Per seed: env samples to reach a return threshold, peak return, final return (mean over the last 10 % of
+iterations) and late-training variance (variance of the return over those iterations). Across seeds: the
+learning-curve deviation, the mean over iterations of the cross-seed standard deviation of the return. The
+return is the ``mean_return`` column (rsl-rl's mean over the last 100 finished training episodes); iterations
+before the first finished episode (NaN) are skipped. Standard deviations use ``ddof=0`` (numpy's default).
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+
+def read_progress(path: str | Path) -> dict[str, np.ndarray]:
+    """Columns of a ``progress.csv`` as float arrays (empty cells are NaN).
+
+    Raises:
+        FileNotFoundError: ``path`` does not exist. ValueError: it lacks ``env_samples`` or ``mean_return``.
+    """
+    path = Path(path)
+    with path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows or not {"env_samples", "mean_return"} <= set(rows[0]):
+        raise ValueError(f"{path} is not a training progress file (needs env_samples and mean_return columns)")
+    return {k: np.array([float(r[k]) if r[k] not in ("", None) else np.nan for r in rows]) for k in rows[0]}
+
+
+def samples_to_threshold(samples: np.ndarray, returns: np.ndarray, threshold: float) -> float:
+    """Env samples at the first iteration whose return is >= ``threshold``; NaN if it is never reached."""
+    hit = np.flatnonzero(np.nan_to_num(np.asarray(returns, dtype=np.float64), nan=-np.inf) >= threshold)
+    return float(np.asarray(samples)[hit[0]]) if len(hit) else float("nan")
+
+
+def bootstrap_ci(
+    values: np.ndarray, level: float = 0.95, resamples: int = 10_000, seed: int = 0
+) -> tuple[float, float]:
+    """Percentile bootstrap confidence interval of the mean of ``values`` (NaNs dropped); NaNs if < 2 values."""
+    values = np.asarray(values, dtype=np.float64)
+    values = values[np.isfinite(values)]
+    if len(values) < 2:
+        return float("nan"), float("nan")
+    rng = np.random.default_rng(seed)
+    means = values[rng.integers(len(values), size=(resamples, len(values)))].mean(axis=1)
+    tail = 100 * (1 - level) / 2
+    return float(np.percentile(means, tail)), float(np.percentile(means, 100 - tail))
+
+
+def seed_statistics(values: list[float] | np.ndarray) -> dict[str, float | list[float] | int]:
+    """Mean, std, 95 % bootstrap CI and count of the finite per-seed ``values`` (which are kept as a list)."""
+    values = np.asarray(values, dtype=np.float64)
+    finite = values[np.isfinite(values)]
+    low, high = bootstrap_ci(finite)
+    return {
+        "values": values.tolist(),
+        "count": int(len(finite)),
+        "mean": float(finite.mean()) if len(finite) else float("nan"),
+        "std": float(finite.std()) if len(finite) else float("nan"),
+        "ci_low": low,
+        "ci_high": high,
+    }
+
+
+def learning_statistics(
+    curves: list[dict[str, np.ndarray]], thresholds: tuple[float, ...] = (240.0, 260.0), late_fraction: float = 0.1
+) -> dict[str, dict]:
+    """Paper Table 3 for one policy over seeds.
+
+    Args:
+        curves: One ``read_progress`` result per seed (``env_samples`` and ``mean_return`` are used).
+        thresholds: Returns whose first crossing is reported in env samples.
+        late_fraction: Share of the last iterations that counts as late training / final performance.
+
+    Returns:
+        ``{"samples_to_<thr>": stats, "peak": stats, "final": stats, "late_variance": stats,
+        "curve_deviation": {"value": float}}`` with ``stats`` from ``seed_statistics``; the curves are aligned
+        on iteration index and cut to the shortest for the cross-seed deviation.
+    """
+    if not curves:
+        raise ValueError("learning_statistics needs at least one curve")
+    if not 0 < late_fraction <= 1:
+        raise ValueError(f"late_fraction must be in (0, 1], got {late_fraction}")
+    out: dict[str, dict] = {}
+    for thr in thresholds:
+        out[f"samples_to_{thr:g}"] = seed_statistics(
+            [samples_to_threshold(c["env_samples"], c["mean_return"], thr) for c in curves]
+        )
+    peaks, finals, late_vars = [], [], []
+    for c in curves:
+        ret = np.asarray(c["mean_return"], dtype=np.float64)
+        late = ret[-max(1, int(round(late_fraction * len(ret)))) :]
+        late = late[np.isfinite(late)]
+        peaks.append(float(np.nanmax(ret)) if np.isfinite(ret).any() else float("nan"))
+        finals.append(float(late.mean()) if len(late) else float("nan"))
+        late_vars.append(float(late.var()) if len(late) else float("nan"))
+    out["peak"] = seed_statistics(peaks)
+    out["final"] = seed_statistics(finals)
+    out["late_variance"] = seed_statistics(late_vars)
+    length = min(len(c["mean_return"]) for c in curves)
+    stacked = np.stack([np.asarray(c["mean_return"][:length], dtype=np.float64) for c in curves])
+    valid = np.isfinite(stacked).all(axis=0)
+    deviation = float(stacked[:, valid].std(axis=0).mean()) if valid.any() and len(curves) > 1 else float("nan")
+    out["curve_deviation"] = {"value": deviation, "iterations": int(valid.sum())}
+    return out

@@ -1,0 +1,26 @@
+"""Reward decomposition: the mean weighted value of each reward term per control step."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from envs.rewards import TERMS
+
+
+def reward_decomposition(weighted_terms: np.ndarray) -> dict[str, float]:
+    """Mean per-step weighted reward of each term and their total.
+
+    Args:
+        weighted_terms: (..., 6) weighted terms (weight × term value in [0, 1]) of every evaluated control
+            step, in the order of ``envs.rewards.TERMS``; any leading shape, e.g. (T, N).
+
+    Returns:
+        ``{term: mean}`` for the six terms plus ``"total"`` (their sum, in [0, 0.9] with the default weights).
+    """
+    flat = np.asarray(weighted_terms, dtype=np.float64).reshape(-1, len(TERMS))
+    if len(flat) == 0:
+        raise ValueError("reward_decomposition needs at least one control step")
+    means = flat.mean(axis=0)
+    out = {name: float(v) for name, v in zip(TERMS, means, strict=True)}
+    out["total"] = float(means.sum())
+    return out

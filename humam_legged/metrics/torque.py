@@ -1,0 +1,35 @@
+"""Joint torque profiles: mean absolute torque, its spread and its peak, per joint."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from envs.robot import LEG_JOINTS
+
+
+def torque_statistics(torque: np.ndarray) -> dict[str, dict[str, float]]:
+    """Per-joint statistics of absolute torque over every sample.
+
+    Args:
+        torque: (..., 12) actuator torques (N·m) in ``LEG_JOINTS`` order, e.g. (physics steps, envs, 12).
+
+    Returns:
+        ``{joint: {"mean": mean |τ|, "std": std of |τ|, "peak": max |τ|}}`` for the 12 joints and ``"total"``,
+        whose mean and std are the averages over joints and whose peak is the largest joint peak (the layout
+        of the paper's Table 5). All in N·m.
+    """
+    flat = np.abs(np.asarray(torque, dtype=np.float64).reshape(-1, len(LEG_JOINTS)))
+    if len(flat) == 0:
+        raise ValueError("torque_statistics needs at least one sample")
+    mean, std, peak = flat.mean(axis=0), flat.std(axis=0), flat.max(axis=0)
+    out = {
+        joint: {"mean": float(mean[j]), "std": float(std[j]), "peak": float(peak[j])}
+        for j, joint in enumerate(LEG_JOINTS)
+    }
+    out["total"] = {"mean": float(mean.mean()), "std": float(std.mean()), "peak": float(peak.max())}
+    return out
+
+
+def percent_change(new: float, reference: float) -> float:
+    """100 · (new − reference) / reference; negative means ``new`` is smaller. NaN if reference is 0."""
+    return float("nan") if reference == 0 else 100.0 * (new - reference) / reference

@@ -1,0 +1,355 @@
+"""Markdown report, CSV tables and figures of an evaluation (and of a multi-seed study).
+
+Layout follows the paper's Tables 3–6: learning efficiency and stability, reward decomposition per task,
+joint torques on the forward task, energy per task, plus task success. A *group* is one policy type
+(e.g. ``mamba``) with one member per seed; every table entry is the mean over the group's members (± the
+standard deviation across members when there are several). With exactly two groups, the first is compared
+against the second (the baseline) in percent.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from envs.rewards import TERMS
+from envs.robot import LEG_JOINTS
+from humam_legged.metrics import percent_change
+
+TASK_LABELS = {
+    "jvrc_standing": "Standing",
+    "jvrc_lateral": "Lateral",
+    "jvrc_curved": "Curved",
+    "jvrc_forward": "Forward",
+    "jvrc_backward": "Backward",
+    "jvrc_mixed": "Mixed",
+}
+LEARNING_ROWS = (  # key, label, lower is better, scale, format
+    ("samples_to_240", "Samples to reach 240 returns (M)", True, 1e-6, "{:.2f}"),
+    ("samples_to_260", "Samples to reach 260 returns (M)", True, 1e-6, "{:.2f}"),
+    ("curve_deviation", "Learning curve deviation", True, 1.0, "{:.2f}"),
+    ("late_variance", "Late training variance", True, 1.0, "{:.2f}"),
+    ("peak", "Peak performance", False, 1.0, "{:.2f}"),
+    ("final", "Final performance (last 10%)", False, 1.0, "{:.2f}"),
+)
+
+
+def _member_values(members: list[dict], task: str, section: str, key: str, field: str | None = None) -> np.ndarray:
+    values = []
+    for m in members:
+        entry = m[task][section][key]
+        values.append(entry[field] if field else entry)
+    return np.asarray(values, dtype=np.float64)
+
+
+def _fmt(values: np.ndarray, fmt: str = "{:.3f}", spread: bool = True) -> str:
+    finite = values[np.isfinite(values)]
+    if len(finite) == 0:
+        return "–"
+    text = fmt.format(finite.mean())
+    if spread and len(finite) > 1:
+        text += " ± " + fmt.format(finite.std())
+    return text
+
+
+def _change(a: np.ndarray, b: np.ndarray) -> str:
+    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
+    if not len(a) or not len(b):
+        return "–"
+    return f"{percent_change(a.mean(), b.mean()):+.1f}%"
+
+
+def reward_table(groups: dict[str, list[dict]], tasks: list[str]) -> str:
+    names = list(groups)
+    header = "| Task | " + " | ".join(f"{t} ({g})" for t in (*TERMS, "total") for g in names) + " |"
+    lines = [header, "|---" * (1 + len(names) * (len(TERMS) + 1)) + "|"]
+    for task in [*tasks, "average"]:
+        cells = []
+        for term in (*TERMS, "total"):
+            for g in names:
+                if task == "average":
+                    v = np.array([_member_values(groups[g], t, "reward", term).mean() for t in tasks])
+                    cells.append(f"{v.mean():.3f}")
+                else:
+                    cells.append(_fmt(_member_values(groups[g], task, "reward", term), spread=term == "total"))
+        lines.append(f"| {TASK_LABELS.get(task, task.capitalize())} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def torque_table(groups: dict[str, list[dict]], task: str) -> str:
+    names = list(groups)
+    compare = len(names) == 2
+    header = ["Joint", *(f"mean ± std ({g})" for g in names), *(f"peak ({g})" for g in names)]
+    if compare:
+        header += [f"change mean ({names[0]} vs {names[1]})", "change peak"]
+    lines = ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
+    for joint in (*LEG_JOINTS, "total"):
+        means = {g: _member_values(groups[g], task, "torque", joint, "mean") for g in names}
+        stds = {g: _member_values(groups[g], task, "torque", joint, "std") for g in names}
+        peaks = {g: _member_values(groups[g], task, "torque", joint, "peak") for g in names}
+        row = [joint, *(f"{means[g].mean():.2f} ± {stds[g].mean():.2f}" for g in names)]
+        row += [f"{peaks[g].mean():.2f}" for g in names]
+        if compare:
+            row += [_change(means[names[0]], means[names[1]]), _change(peaks[names[0]], peaks[names[1]])]
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
+def energy_table(groups: dict[str, list[dict]], tasks: list[str]) -> str:
+    names = list(groups)
+    cols = (("j_per_m", "J/m", "{:.0f}"), ("power_w", "W", "{:.1f}"), ("power_w_per_kg", "W/kg", "{:.2f}"))
+    header = ["Task", *(f"{label} ({g})" for _, label, _ in cols for g in names)]
+    lines = ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
+    for task in tasks:
+        row = [TASK_LABELS.get(task, task)]
+        for key, _, fmt in cols:
+            row += [_fmt(_member_values(groups[g], task, "energy", key), fmt) for g in names]
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
+def success_table(groups: dict[str, list[dict]], tasks: list[str]) -> str:
+    names = list(groups)
+    header = ["Task", *(f"targets/episode ({g})" for g in names), *(f"fall rate ({g})" for g in names)]
+    lines = ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
+    for task in tasks:
+        row = [TASK_LABELS.get(task, task)]
+        row += [_fmt(_member_values(groups[g], task, "success", "targets_per_episode"), "{:.1f}") for g in names]
+        row += [_fmt(_member_values(groups[g], task, "success", "fall_rate"), "{:.2f}") for g in names]
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
+def learning_table(learning: dict[str, dict]) -> str:
+    names = list(learning)
+    compare = len(names) == 2
+    header = ["Metric", *names] + ([f"improvement ({names[0]} vs {names[1]})"] if compare else [])
+    lines = ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
+    for key, label, lower_better, scale, fmt in LEARNING_ROWS:
+        if key not in learning[names[0]]:
+            continue
+        row, means = [label], []
+        for g in names:
+            stats = learning[g][key]
+            if "value" in stats:
+                mean = stats["value"] * scale
+                row.append(fmt.format(mean) if np.isfinite(mean) else "–")
+            else:
+                mean = stats["mean"] * scale
+                if not np.isfinite(mean):
+                    row.append(f"not reached (0 of {len(stats['values'])})")
+                else:
+                    cell = f"{fmt.format(mean)} ± {fmt.format(stats['std'] * scale)}"
+                    if np.isfinite(stats["ci_low"]):
+                        cell += f" [{fmt.format(stats['ci_low'] * scale)}, {fmt.format(stats['ci_high'] * scale)}]"
+                    if stats["count"] < len(stats["values"]):
+                        cell += f" ({stats['count']} of {len(stats['values'])} seeds)"
+                    row.append(cell)
+            means.append(mean)
+        if compare:
+            a, b = means
+            if np.isfinite(a) and np.isfinite(b) and b != 0:
+                row.append(f"{(b - a) / abs(b) * 100 if lower_better else (a - b) / abs(b) * 100:+.1f}%")
+            else:
+                row.append("–")
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
+def write_csvs(out_dir: Path, groups: dict[str, list[dict]], labels: dict[str, list[str]], tasks: list[str]) -> None:
+    """``reward.csv``, ``torque.csv``, ``energy.csv``, ``success.csv``: one row per member (and task/joint)."""
+    sections = {
+        "reward": [*TERMS, "total"],
+        "energy": ["power_w", "power_w_per_kg", "energy_j", "distance_m", "j_per_m"],
+        "success": ["episodes", "falls", "fall_rate", "targets_per_episode"],
+    }
+    for section, keys in sections.items():
+        with (out_dir / f"{section}.csv").open("w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["group", "policy", "task", *keys])
+            for g, members in groups.items():
+                for label, m in zip(labels[g], members, strict=True):
+                    for task in tasks:
+                        w.writerow([g, label, task, *(f"{m[task][section][k]:.6g}" for k in keys)])
+    with (out_dir / "torque.csv").open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["group", "policy", "task", "joint", "mean_abs_nm", "std_abs_nm", "peak_abs_nm"])
+        for g, members in groups.items():
+            for label, m in zip(labels[g], members, strict=True):
+                for task in tasks:
+                    for joint in (*LEG_JOINTS, "total"):
+                        s = m[task]["torque"][joint]
+                        w.writerow([g, label, task, joint, f"{s['mean']:.6g}", f"{s['std']:.6g}", f"{s['peak']:.6g}"])
+
+
+def write_learning_csv(out_dir: Path, learning: dict[str, dict]) -> None:
+    with (out_dir / "learning.csv").open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["group", "metric", "mean", "std", "ci_low", "ci_high", "per_seed"])
+        for g, stats in learning.items():
+            for key, s in stats.items():
+                if "value" in s:
+                    w.writerow([g, key, f"{s['value']:.6g}", "", "", "", ""])
+                else:
+                    per_seed = " ".join(f"{v:.6g}" for v in s["values"])
+                    w.writerow([g, key, *(f"{s[k]:.6g}" for k in ("mean", "std", "ci_low", "ci_high")), per_seed])
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_learning_curves(path: Path, curves: dict[str, list[dict[str, np.ndarray]]]) -> Path:
+    """Mean training return across seeds against env samples, ± one std shaded, one line per group."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for g, runs in curves.items():
+        length = min(len(r["mean_return"]) for r in runs)
+        samples = runs[0]["env_samples"][:length] / 1e6
+        ret = np.stack([r["mean_return"][:length] for r in runs])
+        mean, std = np.nanmean(ret, axis=0), np.nanstd(ret, axis=0)
+        (line,) = ax.plot(samples, mean, lw=1.5, label=f"{g} ({len(runs)} seeds)")
+        ax.fill_between(samples, mean - std, mean + std, color=line.get_color(), alpha=0.25, lw=0)
+    ax.set_xlabel("env samples (M)")
+    ax.set_ylabel("mean training return")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_torque_profiles(path: Path, traces: dict[str, object], seconds: float = 2.0) -> Path:
+    """Torque of each of the 12 joints over the first ``seconds`` of env 0, one line per group."""
+    plt = _plt()
+    fig, axes = plt.subplots(4, 3, figsize=(11, 9), sharex=True)
+    for g, trace in traces.items():
+        count = min(len(trace.torque), int(round(seconds / trace.physics_dt)))
+        time = np.arange(count) * trace.physics_dt
+        for j, ax in enumerate(axes.T.reshape(-1)):
+            ax.plot(time, trace.torque[:count, 0, j], lw=0.9, label=g)
+    for j, ax in enumerate(axes.T.reshape(-1)):
+        ax.set_title(LEG_JOINTS[j], fontsize=9)
+        ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("N·m")
+    axes[0, 0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_foot_trajectories(path: Path, traces: dict[str, object], title: str) -> Path:
+    """Top view of both soles over env 0's first episode against its targets, one panel per group."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(traces), figsize=(5.5 * len(traces), 4.5), squeeze=False)
+    for ax, (g, trace) in zip(axes[0], traces.items(), strict=True):
+        ends = np.flatnonzero(trace.done[:, 0])
+        stop = ends[0] + 1 if len(ends) else len(trace.done)
+        for side, color, name in ((0, "tab:red", "right sole"), (1, "tab:blue", "left sole")):
+            ax.plot(trace.sole[:stop, 0, side, 0], trace.sole[:stop, 0, side, 1], color=color, lw=1.2, label=name)
+        targets = np.unique(np.round(trace.target[:stop, 0, :2], 4), axis=0)
+        ax.scatter(targets[:, 0], targets[:, 1], marker="s", s=70, facecolors="none", edgecolors="k", label="targets")
+        ax.plot(trace.end_xy[:stop, 0, 0], trace.end_xy[:stop, 0, 1], color="0.5", ls="--", lw=1, label="pelvis")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_title(f"{title}: {g}")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def write_report(
+    out_dir: str | Path,
+    groups: dict[str, list[dict]],
+    labels: dict[str, list[str]],
+    traces: dict[str, dict[str, object]],
+    tasks: list[str],
+    title: str,
+    preamble: str = "",
+    learning: dict[str, dict] | None = None,
+    curves: dict[str, list[dict[str, np.ndarray]]] | None = None,
+) -> Path:
+    """Write ``report.md`` with every table, the CSVs and the PNGs into ``out_dir``; returns the report path.
+
+    Args:
+        groups: ``{group: [member metrics {task: evaluation.trace_metrics(...)}]}``.
+        labels: ``{group: [member label]}`` (e.g. run names), same order as ``groups``.
+        traces: ``{group: {task: EvalTrace}}`` of one member per group, for the figures.
+        learning: ``{group: metrics.learning_statistics(...)}`` for Table 3, if training curves exist.
+        curves: ``{group: [progress columns]}`` for the learning-curve figure.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_csvs(out_dir, groups, labels, tasks)
+    parts = [f"# {title}", ""]
+    if preamble:
+        parts += [preamble.strip(), ""]
+    parts += ["Policies: " + "; ".join(f"**{g}**: {', '.join(labels[g])}" for g in groups), ""]
+    if learning:
+        write_learning_csv(out_dir, learning)
+        parts += [
+            "## Learning efficiency and stability (Table 3)",
+            "",
+            "Mean ± std across seeds [95% bootstrap CI of the mean]; returns are rsl-rl's training means.",
+            "",
+            learning_table(learning),
+            "",
+        ]
+        if curves:
+            plot_learning_curves(out_dir / "learning_curves.png", curves)
+            parts += ["![learning curves](learning_curves.png)", ""]
+    parts += [
+        "## Reward decomposition (Table 4)",
+        "",
+        "Mean weighted reward per control step of each term (total in [0, 0.9]).",
+        "",
+        reward_table(groups, tasks),
+        "",
+    ]
+    if "jvrc_forward" in tasks:
+        parts += ["## Joint torques, forward walking (Table 5)", "", "Absolute torque (N·m), every physics step.", ""]
+        parts += [torque_table(groups, "jvrc_forward"), ""]
+        first = {g: t["jvrc_forward"] for g, t in traces.items()}
+        plot_torque_profiles(out_dir / "torque_forward.png", first)
+        parts += ["![torque profiles](torque_forward.png)", ""]
+    parts += [
+        "## Energy (Table 6)",
+        "",
+        "P = Σ_j |τ_j q̇_j| per physics step; J/m is energy over the pelvis path length (– for standing).",
+        "",
+        energy_table(groups, tasks),
+        "",
+        "## Task success",
+        "",
+        "Over the episodes that finished inside the evaluation window.",
+        "",
+        success_table(groups, tasks),
+        "",
+        "## Foot trajectories",
+        "",
+    ]
+    for task in tasks:
+        name = f"feet_{task.removeprefix('jvrc_')}.png"
+        plot_foot_trajectories(out_dir / name, {g: t[task] for g, t in traces.items()}, TASK_LABELS.get(task, task))
+        parts += [f"![{task}]({name})", ""]
+    csvs = ["reward", "torque", "energy", "success"] + (["learning"] if learning else [])
+    parts += ["CSV files: " + ", ".join(f"`{name}.csv`" for name in csvs) + "."]
+    path = out_dir / "report.md"
+    path.write_text("\n".join(parts) + "\n")
+    return path

@@ -1,0 +1,87 @@
+"""Evaluate trained policies: reward decomposition, joint torques, energy and task success per task.
+
+Each policy (an ``.onnx`` file or a training run directory, exported and verified first) is rolled out with
+fixed seeds and domain randomization off, for ``--steps`` control steps per task spread over ``--num-envs``
+envs. Writes ``report.md``, CSVs and PNGs (torque profiles, foot trajectories) into ``--output``.
+
+Examples:
+    python scripts/evaluate.py logs/jvrc_forward/<run> --output eval/forward
+    python scripts/evaluate.py mamba.onnx mlp.onnx --labels mamba mlp --tasks jvrc_forward jvrc_standing
+    python scripts/evaluate.py policy.onnx --tasks jvrc_curved --plans-file my_plans.txt
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+
+import envs  # noqa: E402
+from humam_legged.evaluation import EVAL_TASKS, evaluate_policy, resolve_policy  # noqa: E402
+from humam_legged.report import write_report  # noqa: E402
+from humam_legged.training import TrainingError  # noqa: E402
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("policies", nargs="+", help=".onnx files or run directories")
+    p.add_argument("--labels", nargs="+", help="one name per policy (default: file or run name)")
+    p.add_argument("--tasks", nargs="+", default=list(EVAL_TASKS), help=f"of: {', '.join(envs.TASKS)}")
+    p.add_argument("--steps", type=int, default=10_000, help="control steps per task and policy (default 10000)")
+    p.add_argument("--num-envs", type=int, default=25, help="envs stepped together (default 25)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--domain-rand", action="store_true", help="evaluate with domain randomization on")
+    p.add_argument("--plans-file", default="", help="plan file for jvrc_curved (our .npz or the text format)")
+    p.add_argument("--output", default="eval", help="report directory (default: eval)")
+    args = p.parse_args(argv)
+    command = "python scripts/evaluate.py " + " ".join(sys.argv[1:] if argv is None else argv)
+    try:
+        return run(args, command)
+    except (TrainingError, ValueError, FileNotFoundError, RuntimeError) as err:
+        p.exit(2, f"{p.prog}: error: {err}\n")
+
+
+def run(args: argparse.Namespace, command: str) -> int:
+    unknown = [t for t in args.tasks if t not in envs.TASKS]
+    if unknown:
+        raise ValueError(f"unknown task {unknown[0]!r}; valid choices: {', '.join(envs.TASKS)}")
+    if args.labels and len(args.labels) != len(args.policies):
+        raise ValueError(f"--labels has {len(args.labels)} names for {len(args.policies)} policies")
+    if args.steps < 1 or args.num_envs < 1:
+        raise ValueError(f"--steps and --num-envs must be >= 1, got {args.steps} and {args.num_envs}")
+    if args.plans_file and not Path(args.plans_file).is_file():
+        raise FileNotFoundError(f"plans file not found: {args.plans_file}")
+    labels = args.labels or [Path(s).stem if s.endswith(".onnx") else Path(s).resolve().name for s in args.policies]
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"policy labels must be unique, got {labels}; pass --labels")
+    out = Path(args.output)
+    groups, traces = {}, {}
+    for label, source in zip(labels, args.policies, strict=True):
+        onnx_path = resolve_policy(source, out / "policies", label)
+        print(f"evaluating {label} ({onnx_path}) on {', '.join(args.tasks)}", flush=True)
+        results, task_traces = evaluate_policy(
+            onnx_path, tuple(args.tasks), args.steps, args.num_envs, args.seed, args.domain_rand, args.plans_file
+        )
+        for task, r in results.items():
+            print(
+                f"  {task:14s} reward/step {r['reward']['total']:.3f}  power {r['energy']['power_w']:6.1f} W  "
+                f"J/m {r['energy']['j_per_m']:7.1f}  targets/episode {r['success']['targets_per_episode']:.1f}  "
+                f"fall rate {r['success']['fall_rate']:.2f}"
+            )
+        groups[label], traces[label] = [results], task_traces
+    preamble = (
+        f"{args.steps} control steps per task and policy over {args.num_envs} envs, seed {args.seed}, domain "
+        f"randomization {'on' if args.domain_rand else 'off'}"
+        + (f", curved plans from `{args.plans_file}`" if args.plans_file else "")
+        + f". Command: `{command}`"
+    )
+    path = write_report(out, groups, {g: [g] for g in groups}, traces, list(args.tasks), "Policy evaluation", preamble)
+    print(f"report: {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
