@@ -10,6 +10,7 @@ against the second (the baseline) in percent.
 from __future__ import annotations
 
 import csv
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -139,7 +140,7 @@ def learning_table(learning: dict[str, dict]) -> str:
             else:
                 mean = stats["mean"] * scale
                 if not np.isfinite(mean):
-                    row.append(f"not reached (0 of {len(stats['values'])})")
+                    row.append(f"not reached (0 of {len(stats['values'])})" if key.startswith("samples_to") else "–")
                 else:
                     cell = f"{fmt.format(mean)} ± {fmt.format(stats['std'] * scale)}"
                     if np.isfinite(stats["ci_low"]):
@@ -214,7 +215,9 @@ def plot_learning_curves(path: Path, curves: dict[str, list[dict[str, np.ndarray
         length = min(len(r["mean_return"]) for r in runs)
         samples = runs[0]["env_samples"][:length] / 1e6
         ret = np.stack([r["mean_return"][:length] for r in runs])
-        mean, std = np.nanmean(ret, axis=0), np.nanstd(ret, axis=0)
+        with warnings.catch_warnings():  # iterations before any finished episode are NaN in every seed
+            warnings.simplefilter("ignore", RuntimeWarning)
+            mean, std = np.nanmean(ret, axis=0), np.nanstd(ret, axis=0)
         (line,) = ax.plot(samples, mean, lw=1.5, label=f"{g} ({len(runs)} seeds)")
         ax.fill_between(samples, mean - std, mean + std, color=line.get_color(), alpha=0.25, lw=0)
     ax.set_xlabel("env samples (M)")

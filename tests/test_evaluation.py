@@ -1,0 +1,89 @@
+"""Evaluation on a real exported policy: substep recording, metrics from real rollouts, the report and the CLI."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from tiny import TINY
+
+import envs
+from envs.jvrc_env import JvrcStepEnv
+from humam_legged.evaluation import evaluate_policy, resolve_policy
+from humam_legged.report import write_report
+from humam_legged.training import train
+
+ROOT = Path(__file__).resolve().parent.parent
+TASKS = ("jvrc_forward", "jvrc_standing")
+
+
+def test_recording_substeps_keeps_the_trajectory_and_records_the_physics():
+    cfg = envs.make_config("jvrc_forward")
+    finals = []
+    for record in (False, True):
+        env = JvrcStepEnv(cfg, num_envs=4, seed=1, record_substeps=record)
+        g = torch.Generator().manual_seed(0)
+        for _ in range(20):
+            _, _, done, _ = env.step(0.2 * torch.randn(4, 12, generator=g))
+        finals.append(env._qpos.copy())
+    np.testing.assert_array_equal(finals[0], finals[1])  # the same physics, one substep at a time
+    assert env.substep_torque.shape == (25, 4, 12)
+    alive = ~done.numpy()
+    np.testing.assert_array_equal(env.substep_joint_vel[-1][alive], env._qvel[alive, 6:])
+    assert np.abs(env.substep_torque).max() > 1.0  # the PD servos are working against gravity
+    assert len(np.unique(env.substep_torque[:, 0, 3])) > 1  # a new torque every physics step
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    run_dir = tmp_path_factory.mktemp("run")
+    train("jvrc_forward", "mlp", "fast", overrides={**TINY, "runner.max_iterations": 1}, run_dir=run_dir)
+    onnx_path = resolve_policy(run_dir, run_dir / "export", "mlp")
+    return run_dir, onnx_path
+
+
+def test_evaluation_metrics_of_a_real_policy(exported):
+    _, onnx_path = exported
+    results, traces = evaluate_policy(onnx_path, TASKS, total_steps=120, num_envs=4)
+    assert set(results) == set(TASKS)
+    forward, trace = results["jvrc_forward"], traces["jvrc_forward"]
+    assert trace.torque.shape == (30 * 25, 4, 12) and trace.terms.shape == (30, 4, 6)
+    assert 0.0 < forward["reward"]["total"] <= 0.9
+    assert forward["energy"]["power_w"] > 0.0 and forward["energy"]["distance_m"] > 0.0
+    assert forward["energy"]["j_per_m"] == pytest.approx(
+        forward["energy"]["energy_j"] / forward["energy"]["distance_m"]
+    )
+    assert np.isnan(results["jvrc_standing"]["energy"]["j_per_m"])  # no distance for standing
+    assert forward["torque"]["total"]["peak"] >= forward["torque"]["R_KNEE"]["mean"] > 0.0
+    # the same seed gives the same numbers
+    again, _ = evaluate_policy(onnx_path, ("jvrc_forward",), total_steps=120, num_envs=4)
+    assert again["jvrc_forward"]["energy"]["energy_j"] == forward["energy"]["energy_j"]
+
+
+def test_report_contains_every_table(exported, tmp_path):
+    _, onnx_path = exported
+    results, traces = evaluate_policy(onnx_path, TASKS, total_steps=60, num_envs=2)
+    groups = {"a": [results], "b": [results]}
+    path = write_report(tmp_path, groups, {"a": ["a"], "b": ["b"]}, {"a": traces, "b": traces}, list(TASKS), "T")
+    text = path.read_text()
+    for heading in ("Reward decomposition (Table 4)", "Joint torques, forward walking (Table 5)", "Energy (Table 6)",
+                    "Task success", "Foot trajectories"):  # fmt: skip
+        assert f"## {heading}" in text
+    assert "| L_ANKLE_P |" in text and "+0.0%" in text  # a policy against itself changes nothing
+    for name in ("reward.csv", "torque.csv", "energy.csv", "success.csv", "torque_forward.png", "feet_forward.png"):
+        assert (tmp_path / name).stat().st_size > 0
+
+
+def test_evaluate_cli_writes_a_report_and_rejects_bad_input(exported, tmp_path):
+    _, onnx_path = exported
+    script = [sys.executable, str(ROOT / "scripts" / "evaluate.py")]
+    args = ["--tasks", "jvrc_lateral", "--steps", "40", "--num-envs", "2", "--output", str(tmp_path)]
+    ok = subprocess.run([*script, str(onnx_path), *args], capture_output=True, text=True, timeout=300)
+    assert ok.returncode == 0, ok.stderr
+    assert "reward/step" in ok.stdout and (tmp_path / "report.md").is_file()
+    bad = subprocess.run([*script, str(onnx_path), "--tasks", "jvrc_flying"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "unknown task 'jvrc_flying'" in bad.stderr and "jvrc_forward" in bad.stderr
+    missing = subprocess.run([*script, str(tmp_path / "nope.onnx")], capture_output=True, text=True)
+    assert missing.returncode == 2 and "nope.onnx" in missing.stderr

@@ -1,0 +1,95 @@
+"""Each metric on hand-made arrays with known answers."""
+
+import numpy as np
+import pytest
+
+from humam_legged import metrics
+from humam_legged.metrics import percent_change
+
+
+def test_constant_torque_and_velocity_give_the_exact_power_and_energy():
+    steps, envs, dt = 1000, 3, 0.001
+    torque = np.full((steps, envs, 12), 2.0)
+    joint_vel = np.full((steps, envs, 12), 3.0)
+    joint_vel[..., ::2] *= -1.0  # negative work costs as much as positive work
+    power = metrics.mechanical_power(torque, joint_vel)
+    np.testing.assert_allclose(power, 72.0)
+    stats = metrics.energy_statistics(torque, joint_vel, dt, mass=62.4, distance=2.0)
+    assert stats["power_w"] == pytest.approx(72.0)
+    assert stats["power_w_per_kg"] == pytest.approx(72.0 / 62.4)
+    assert stats["energy_j"] == pytest.approx(72.0 * steps * envs * dt)
+    assert stats["j_per_m"] == pytest.approx(72.0 * steps * envs * dt / 2.0)
+    assert np.isnan(metrics.energy_statistics(torque, joint_vel, dt, 62.4, distance=None)["j_per_m"])
+    with pytest.raises(ValueError, match="same shape"):
+        metrics.mechanical_power(torque, joint_vel[:10])
+
+
+def test_pelvis_distance_sums_per_step_displacements():
+    start = np.array([[[0.0, 0.0]], [[0.3, 0.4]], [[5.0, 5.0]]])  # (T=3, N=1, 2); the last step starts after a reset
+    end = np.array([[[0.3, 0.4]], [[0.6, 0.8]], [[5.0, 5.1]]])
+    assert metrics.pelvis_distance(start, end) == pytest.approx(0.5 + 0.5 + 0.1)
+
+
+def test_torque_statistics_per_joint_and_total():
+    t = np.zeros((4, 12))
+    t[:, 0] = [10.0, -10.0, 10.0, -10.0]  # |τ| constant 10
+    t[:, 3] = [0.0, 0.0, 40.0, -40.0]  # |τ| 0, 0, 40, 40: mean 20, std 20, peak 40
+    stats = metrics.torque_statistics(t)
+    assert stats["R_HIP_P"] == {"mean": 10.0, "std": 0.0, "peak": 10.0}
+    assert stats["R_KNEE"] == pytest.approx({"mean": 20.0, "std": 20.0, "peak": 40.0})
+    assert stats["total"] == pytest.approx({"mean": 30.0 / 12, "std": 20.0 / 12, "peak": 40.0})
+    assert percent_change(90.0, 100.0) == pytest.approx(-10.0)
+
+
+def test_reward_decomposition_means_each_term_and_sums_the_total():
+    terms = np.tile(np.array([0.15, 0.1, 0.45, 0.05, 0.0, 0.05]), (10, 4, 1))
+    terms[:5, :, 2] = 0.0  # step reward only half the time
+    out = metrics.reward_decomposition(terms)
+    assert out["step"] == pytest.approx(0.225)
+    assert out["foot_force"] == pytest.approx(0.15)
+    assert out["total"] == pytest.approx(0.15 + 0.1 + 0.225 + 0.05 + 0.05)
+
+
+def test_episode_statistics_count_finished_episodes_only():
+    done = np.zeros((10, 2), dtype=bool)
+    terminated = np.zeros_like(done)
+    reached = np.zeros_like(done)
+    done[9, 0] = True  # env 0: one full episode (time-out) with 3 targets
+    reached[[2, 5, 8], 0] = True
+    done[3, 1] = terminated[3, 1] = True  # env 1: falls at step 3 after 1 target, then an unfinished episode
+    reached[[1, 6], 1] = True  # the second target is in the unfinished episode
+    out = metrics.episode_statistics(done, terminated, reached)
+    assert out == {"episodes": 2.0, "falls": 1.0, "fall_rate": 0.5, "targets_per_episode": 2.0}
+
+
+def test_samples_to_threshold_on_a_synthetic_curve():
+    samples = np.arange(1, 101) * 100_000.0  # 0.1 M per iteration
+    returns = samples / 30_000.0  # crosses 240 at 7.2 M, 260 at 7.8 M
+    returns[:3] = np.nan  # no finished episode yet
+    assert metrics.samples_to_threshold(samples, returns, 240.0) == pytest.approx(7.2e6)
+    assert metrics.samples_to_threshold(samples, returns, 260.0) == pytest.approx(7.8e6)
+    assert np.isnan(metrics.samples_to_threshold(samples, returns, 1e9))
+
+
+def test_learning_statistics_across_seeds():
+    samples = np.arange(1, 101) * 1000.0
+    base = np.linspace(0.0, 300.0, 100)
+    curves = [{"env_samples": samples, "mean_return": base + d} for d in (-5.0, 5.0)]
+    out = metrics.learning_statistics(curves, thresholds=(240.0,))
+    assert out["curve_deviation"]["value"] == pytest.approx(5.0)  # population std of ±5 at every iteration
+    assert out["peak"]["values"] == pytest.approx([295.0, 305.0])
+    assert out["peak"]["mean"] == pytest.approx(300.0)
+    last10 = base[-10:]
+    assert out["final"]["mean"] == pytest.approx(last10.mean())
+    assert out["late_variance"]["mean"] == pytest.approx(last10.var())
+    crossing = [samples[np.flatnonzero(base + d >= 240.0)[0]] for d in (-5.0, 5.0)]
+    assert out["samples_to_240"]["values"] == pytest.approx(crossing)
+    assert out["samples_to_240"]["count"] == 2
+
+
+def test_bootstrap_ci_brackets_the_mean_and_needs_two_values():
+    values = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
+    low, high = metrics.bootstrap_ci(values)
+    assert low < values.mean() < high
+    assert low >= 1.0 and high <= 5.0
+    assert all(np.isnan(metrics.bootstrap_ci(np.array([1.0, np.nan]))))
