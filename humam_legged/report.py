@@ -356,3 +356,24 @@ def write_report(
     path = out_dir / "report.md"
     path.write_text("\n".join(parts) + "\n")
     return path
+
+
+def policy_summary(name: str, results: dict[str, dict], total_steps: int, num_envs: int) -> str:
+    """A short Markdown table of one policy's evaluation (reward, success and energy per task)."""
+    lines = [
+        f"# {name}: evaluation summary",
+        "",
+        f"{total_steps} control steps per task over {num_envs} envs, seed 0, domain randomization off "
+        "(`humam_legged.evaluation.evaluate_policy`).",
+        "",
+        "| task | reward/step | targets/episode | fall rate | power (W) | W/kg | J/m |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for task, r in results.items():
+        e, s = r["energy"], r["success"]
+        j_per_m = f"{e['j_per_m']:.0f}" if np.isfinite(e["j_per_m"]) else "–"
+        lines.append(
+            f"| {task} | {r['reward']['total']:.3f} | {s['targets_per_episode']:.1f} | {s['fall_rate']:.2f} | "
+            f"{e['power_w']:.1f} | {e['power_w_per_kg']:.2f} | {j_per_m} |"
+        )
+    return "\n".join(lines) + "\n"

@@ -1,6 +1,8 @@
 """Replay a trained policy deterministically: summary, per-step trace, plots, and optionally a video or viewer.
 
 Examples:
+    python scripts/play.py --task jvrc_forward --pretrained             # the shipped Mamba policy, no training
+    python scripts/play.py --task jvrc_forward --pretrained mlp         # the shipped MLP baseline
     python scripts/play.py --task jvrc_forward                          # newest run of the task
     python scripts/play.py --task jvrc_forward --load-run <run> --checkpoint 500 --episodes 3
     python scripts/play.py --onnx policy.onnx --video walk.mp4           # exported policy, torch-free loop
@@ -39,6 +41,9 @@ from envs.footsteps import MODE_IDS, build_plans  # noqa: E402
 from envs.gait import cycle_length  # noqa: E402
 from humam_legged.training import TrainingError, find_run  # noqa: E402
 
+ROOT = Path(__file__).resolve().parent.parent
+PRETRAINED = ROOT / "resources" / "policies"
+
 
 def torch_policy(run_dir: Path, checkpoint: str | None):
     """(config, numpy policy) of a run's checkpoint."""
@@ -64,6 +69,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--load-run", help="run directory name or path (default: newest run of --task)")
     p.add_argument("--checkpoint", help="checkpoint file name or iteration (default: newest)")
     p.add_argument("--onnx", help="replay an exported .onnx policy instead (torch-free loop)")
+    p.add_argument(
+        "--pretrained", nargs="?", const="mamba", metavar="POLICY",
+        help=f"replay a policy shipped in {PRETRAINED.relative_to(ROOT)}/ (mamba, the default, or mlp)",
+    )  # fmt: skip
     p.add_argument("--episodes", type=int, default=1)
     p.add_argument("--steps", type=int, help="control steps per episode (default: the task's episode length)")
     p.add_argument("--seed", type=int, default=0)
@@ -83,6 +92,14 @@ def replay(args: argparse.Namespace) -> int:
 
     if args.task is not None and args.task not in envs.TASKS:
         raise ValueError(f"unknown task {args.task!r}; valid choices: {', '.join(envs.TASKS)}")
+    if args.pretrained is not None:
+        shipped = sorted(p.name for p in PRETRAINED.glob("*") if (p / "config.yaml").is_file())
+        if args.pretrained not in shipped:
+            raise ValueError(f"no shipped policy {args.pretrained!r}; valid choices: {', '.join(shipped) or 'none'}")
+        if args.load_run or args.onnx:
+            raise ValueError("--pretrained replaces --load-run and --onnx; pass only one of them")
+        args.load_run = str(PRETRAINED / args.pretrained)
+        args.out_dir = args.out_dir or str(Path("play") / f"pretrained_{args.pretrained}")
     if args.onnx:
         if not Path(args.onnx).is_file():
             raise FileNotFoundError(f"ONNX file not found: {args.onnx}")

@@ -1,0 +1,60 @@
+"""Ship a trained policy under ``resources/policies/<name>/`` for ``play.py --pretrained <name>``.
+
+Copies the run's ``config.yaml`` and one checkpoint, exports and verifies ``policy.onnx``, evaluates it on the
+five evaluation tasks and writes ``summary.md``.
+
+Example:
+    python scripts/ship_policy.py logs/jvrc_forward/<run> --name mamba --checkpoint 2500
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import sys
+from pathlib import Path
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+
+from humam_legged.evaluation import EVAL_TASKS, evaluate_policy  # noqa: E402
+from humam_legged.policy_io import export_run  # noqa: E402
+from humam_legged.report import policy_summary  # noqa: E402
+from humam_legged.training import TrainingError, find_checkpoint  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("run", help="training run directory")
+    p.add_argument("--name", required=True, help="name under resources/policies (e.g. mamba, mlp)")
+    p.add_argument("--checkpoint", help="checkpoint file name or iteration (default: newest)")
+    p.add_argument("--note", default="", help="a line on where the policy comes from, for summary.md")
+    p.add_argument("--steps", type=int, default=10_000, help="evaluation control steps per task")
+    args = p.parse_args(argv)
+    try:
+        run = Path(args.run)
+        if not (run / "config.yaml").is_file():
+            raise TrainingError(f"{run} is not a run directory (no config.yaml)")
+        checkpoint = find_checkpoint(run, args.checkpoint)
+        out = ROOT / "resources" / "policies" / args.name
+        if out.exists():
+            shutil.rmtree(out)
+        out.mkdir(parents=True)
+        shutil.copy(run / "config.yaml", out / "config.yaml")
+        shutil.copy(checkpoint, out / checkpoint.name)
+        check = export_run(out, out / "policy.onnx")
+        results, _ = evaluate_policy(out / "policy.onnx", EVAL_TASKS, total_steps=args.steps, num_envs=25)
+        text = policy_summary(args.name, results, args.steps, 25)
+        source = f"Source: run `{run.resolve().name}`, `{checkpoint.name}`. {args.note}".strip()
+        check_line = f"ONNX check: max error {max(check['max_abs_err_batch1'], check['max_abs_err_batch1024']):.1e}."
+        (out / "summary.md").write_text(text.replace("\n\n", f"\n\n{source}\n\n{check_line}\n\n", 1))
+        print((out / "summary.md").read_text())
+    except (TrainingError, ValueError, FileNotFoundError, RuntimeError) as err:
+        p.exit(2, f"{p.prog}: error: {err}\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
