@@ -32,13 +32,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--checkpoint", help="checkpoint file name or iteration (default: newest)")
     p.add_argument("--note", default="", help="a line on where the policy comes from, for summary.md")
     p.add_argument("--steps", type=int, default=10_000, help="evaluation control steps per task")
+    p.add_argument("--dest", default=str(ROOT / "resources" / "policies"), help="where <name>/ is written")
     args = p.parse_args(argv)
     try:
         run = Path(args.run)
         if not (run / "config.yaml").is_file():
             raise TrainingError(f"{run} is not a run directory (no config.yaml)")
         checkpoint = find_checkpoint(run, args.checkpoint)
-        out = ROOT / "resources" / "policies" / args.name
+        if not args.name or "/" in args.name or args.name.startswith("."):
+            raise ValueError(f"invalid policy name {args.name!r}: use a plain directory name such as mamba")
+        out = Path(args.dest) / args.name
         if out.exists():
             shutil.rmtree(out)
         out.mkdir(parents=True)

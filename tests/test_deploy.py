@@ -135,3 +135,28 @@ def test_bad_checkpoint_and_policy_mismatch_give_clear_errors(trained, tmp_path)
     shutil.copy(other_dir / "model_0.pt", mixed / "model_7.pt")
     result = play("--load-run", str(mixed), "--checkpoint", "7", "--steps", "2")
     assert result.returncode == 2 and "does not match this policy" in result.stderr
+
+
+@pytest.mark.parametrize("name", ["mamba", "mlp"])
+def test_shipped_policy_replays_without_training(name, tmp_path):
+    shipped = ROOT / "resources" / "policies" / name
+    assert (shipped / "policy.onnx").is_file() and (shipped / "summary.md").is_file()
+    result = play("--task", "jvrc_forward", "--pretrained", name, "--steps", "80", "--out-dir", str(tmp_path))
+    assert result.returncode == 0, result.stderr
+    assert "episode 0 [forward]" in result.stdout and "no fall" in result.stdout
+    # the shipped ONNX file is the shipped checkpoint
+    meta = {p.key: p.value for p in onnx.load(str(shipped / "policy.onnx")).metadata_props}
+    assert meta["policy"] == name and (shipped / f"model_{meta['checkpoint_iteration']}.pt").is_file()
+    bad = play("--pretrained", "transformer")
+    assert bad.returncode == 2 and "no shipped policy 'transformer'" in bad.stderr and "mamba" in bad.stderr
+
+
+def test_ship_policy_writes_checkpoint_onnx_and_summary(trained, tmp_path):
+    policy, run_dir, _, _ = trained
+    script = [sys.executable, str(ROOT / "scripts" / "ship_policy.py"), str(run_dir), "--name", policy]
+    result = subprocess.run([*script, "--dest", str(tmp_path), "--steps", "50"], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    out = tmp_path / policy
+    assert {"config.yaml", "model_0.pt", "policy.onnx", "summary.md"} <= {p.name for p in out.iterdir()}
+    summary = (out / "summary.md").read_text()
+    assert "| jvrc_curved |" in summary and "ONNX check: max error" in summary
