@@ -17,6 +17,7 @@ import envs
 from envs.config import EnvConfig, apply_overrides
 from humam_legged import metrics
 
+POLICY_ENV_FIELDS = ("sim", "gait", "rewards", "action_smoothing", "episode_length")
 EVAL_TASKS: tuple[str, ...] = ("jvrc_forward", "jvrc_backward", "jvrc_lateral", "jvrc_curved", "jvrc_standing")
 
 
@@ -63,8 +64,14 @@ class OnnxActor:
         return self.policy(obs)
 
     def env_overrides(self) -> dict:
-        """Rates and action smoothing the policy was trained with."""
-        return {
+        """What the policy was trained with and depends on: rates, gait clock, rewards, smoothing, episode length.
+
+        The task itself (modes, footstep plans, randomization) comes from the evaluated task.
+        """
+        if "env_config" in self.metadata:
+            trained = json.loads(self.metadata["env_config"])
+            return {key: trained[key] for key in POLICY_ENV_FIELDS}
+        return {  # files exported before the full env config was stored
             "sim": json.loads(self.metadata.get("rates", "{}")),
             "action_smoothing": json.loads(self.metadata.get("action_smoothing", "true")),
         }

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -9,6 +10,7 @@ import numpy as np
 import onnx
 import torch
 
+from envs.config import to_plain
 from envs.jvrc_env import JvrcStepEnv
 from envs.observations import OBS_NAMES
 from envs.robot import HALF_SITTING, KD, KP, LEG_JOINTS
@@ -56,6 +58,7 @@ def onnx_metadata(cfg: TrainConfig, run_dir: Path, iteration: int) -> dict[str, 
         "action_smoothing": json.dumps(cfg.env.action_smoothing),
         "nominal_pose": json.dumps(dict(zip(LEG_JOINTS, HALF_SITTING.round(6).tolist(), strict=True))),
         "rates": json.dumps({"control_dt": cfg.env.sim.control_dt, "physics_dt": cfg.env.sim.physics_dt}),
+        "env_config": json.dumps(to_plain(dataclasses.asdict(cfg.env))),
         "pd_gains": json.dumps({"kp": KP.tolist(), "kd": KD.tolist()}),
         "task": cfg.task,
         "policy": cfg.policy,

@@ -3,7 +3,7 @@
 Layout follows the paper's Tables 3–6: learning efficiency and stability, reward decomposition per task,
 joint torques on the forward task, energy per task, plus task success. A *group* is one policy type
 (e.g. ``mamba``) with one member per seed; every table entry is the mean over the group's members (± the
-standard deviation across members when there are several). With exactly two groups, the first is compared
+sample standard deviation across members when there are several). With exactly two groups, the first is compared
 against the second (the baseline) in percent.
 """
 
@@ -51,7 +51,7 @@ def _fmt(values: np.ndarray, fmt: str = "{:.3f}", spread: bool = True) -> str:
         return "–"
     text = fmt.format(finite.mean())
     if spread and len(finite) > 1:
-        text += " ± " + fmt.format(finite.std())
+        text += " ± " + fmt.format(finite.std(ddof=1))
     return text
 
 
@@ -87,10 +87,11 @@ def torque_table(groups: dict[str, list[dict]], task: str) -> str:
         header += [f"change mean ({names[0]} vs {names[1]})", "change peak"]
     lines = ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
     for joint in (*LEG_JOINTS, "total"):
+        label = "Total (mean of joints, max peak)" if joint == "total" else joint
         means = {g: _member_values(groups[g], task, "torque", joint, "mean") for g in names}
         stds = {g: _member_values(groups[g], task, "torque", joint, "std") for g in names}
         peaks = {g: _member_values(groups[g], task, "torque", joint, "peak") for g in names}
-        row = [joint, *(f"{means[g].mean():.2f} ± {stds[g].mean():.2f}" for g in names)]
+        row = [label, *(f"{means[g].mean():.2f} ± {stds[g].mean():.2f}" for g in names)]
         row += [f"{peaks[g].mean():.2f}" for g in names]
         if compare:
             row += [_change(means[names[0]], means[names[1]]), _change(peaks[names[0]], peaks[names[1]])]
@@ -164,7 +165,7 @@ def write_csvs(out_dir: Path, groups: dict[str, list[dict]], labels: dict[str, l
     sections = {
         "reward": [*TERMS, "total"],
         "energy": ["power_w", "power_w_per_kg", "energy_j", "distance_m", "j_per_m"],
-        "success": ["episodes", "falls", "fall_rate", "targets_per_episode"],
+        "success": ["episodes", "unfinished", "falls", "fall_rate", "targets_per_episode"],
     }
     for section, keys in sections.items():
         with (out_dir / f"{section}.csv").open("w", newline="") as f:
@@ -217,7 +218,7 @@ def plot_learning_curves(path: Path, curves: dict[str, list[dict[str, np.ndarray
         ret = np.stack([r["mean_return"][:length] for r in runs])
         with warnings.catch_warnings():  # iterations before any finished episode are NaN in every seed
             warnings.simplefilter("ignore", RuntimeWarning)
-            mean, std = np.nanmean(ret, axis=0), np.nanstd(ret, axis=0)
+            mean, std = np.nanmean(ret, axis=0), np.nanstd(ret, axis=0, ddof=1 if len(runs) > 1 else 0)
         (line,) = ax.plot(samples, mean, lw=1.5, label=f"{g} ({len(runs)} seeds)")
         ax.fill_between(samples, mean - std, mean + std, color=line.get_color(), alpha=0.25, lw=0)
     ax.set_xlabel("env samples (M)")
@@ -340,7 +341,7 @@ def write_report(
         "",
         "## Task success",
         "",
-        "Over the episodes that finished inside the evaluation window.",
+        "Fall rate per started episode; targets per episode over the episodes that finished inside the window.",
         "",
         success_table(groups, tasks),
         "",

@@ -53,6 +53,9 @@ class StudySpec:
             raise ValueError(f"policies and seeds must not repeat, got {self.policies} and {self.seeds}")
         if not self.seeds:
             raise ValueError("a study needs at least one seed")
+        fixed = sorted({"seed", "runner.max_iterations"} & set(self.overrides))
+        if fixed:
+            raise ValueError(f"--set {fixed[0]} is set by the study itself (use --seeds / --budget-samples)")
         if self.preset not in presets():
             raise ValueError(f"unknown preset {self.preset!r}; valid choices: {', '.join(presets())}")
         per_iteration = self.samples_per_iteration()
@@ -210,9 +213,11 @@ def evaluate_all(
     for policy, seed in spec.members():
         name = member_name(policy, seed)
         onnx_path = out / "policies" / f"{name}.onnx"
-        if not onnx_path.exists():
-            log(f"{name}: exporting")
-            resolve_policy(out / "runs" / name, out / "policies", name)
+        checkpoint = run_state(out / "runs" / name, iterations)[1]
+        if not onnx_path.exists() or onnx_path.stat().st_mtime < checkpoint.stat().st_mtime:
+            log(f"{name}: exporting {checkpoint.name}")
+            staged = resolve_policy(out / "runs" / name, out / "policies", f".{name}.partial")
+            staged.replace(onnx_path)  # a crash mid-export never leaves a file that looks finished
         log(f"{name}: evaluating on {', '.join(tasks)}")
         results, task_traces = evaluate_policy(onnx_path, tasks, total_steps, num_envs)
         groups.setdefault(policy, []).append(results)
@@ -268,6 +273,9 @@ def paper_table(learning: dict[str, dict], groups: dict[str, list[dict]]) -> str
             return "not reached" if key.startswith("samples_to") else "–"
         return f"{s['mean'] * scale:.2f}"
 
+    def number(value: float, fmt: str) -> str:
+        return fmt.format(value) if np.isfinite(value) else "–"
+
     def forward(policy: str, key: str) -> float:
         if policy not in groups or "jvrc_forward" not in groups[policy][0]:
             return float("nan")
@@ -288,8 +296,10 @@ def paper_table(learning: dict[str, dict], groups: dict[str, list[dict]]) -> str
         f"| final return (last 10%) | 277.50 | 263.03 | {ours('mamba', 'final')} | {ours('mlp', 'final')} |",
         f"| samples to 240 (M) | 15.8 | 18.2 | {ours('mamba', 'samples_to_240', 1e-6)} | "
         f"{ours('mlp', 'samples_to_240', 1e-6)} |",
-        f"| forward mean torque change | −9.6% | | {change:+.1f}% (mamba vs mlp) | |",
-        f"| forward J/m | 421 | 673 | {forward('mamba', 'j_per_m'):.0f} | {forward('mlp', 'j_per_m'):.0f} |",
-        f"| forward power (W) | 107.6 | 183.3 | {forward('mamba', 'power_w'):.1f} | {forward('mlp', 'power_w'):.1f} |",
+        f"| forward mean torque change | −9.6% | | {number(change, '{:+.1f}%')} (mamba vs mlp) | |",
+        f"| forward J/m | 421 | 673 | {number(forward('mamba', 'j_per_m'), '{:.0f}')} | "
+        f"{number(forward('mlp', 'j_per_m'), '{:.0f}')} |",
+        f"| forward power (W) | 107.6 | 183.3 | {number(forward('mamba', 'power_w'), '{:.1f}')} | "
+        f"{number(forward('mlp', 'power_w'), '{:.1f}')} |",
     ]
     return "\n".join(lines)

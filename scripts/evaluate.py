@@ -52,6 +52,10 @@ def run(args: argparse.Namespace, command: str) -> int:
         raise ValueError(f"--labels has {len(args.labels)} names for {len(args.policies)} policies")
     if args.steps < 1 or args.num_envs < 1:
         raise ValueError(f"--steps and --num-envs must be >= 1, got {args.steps} and {args.num_envs}")
+    if len(set(args.tasks)) != len(args.tasks):
+        raise ValueError(f"--tasks lists a task twice: {' '.join(args.tasks)}")
+    if args.plans_file and "jvrc_curved" not in args.tasks:
+        raise ValueError("--plans-file applies to jvrc_curved, which is not in --tasks")
     if args.plans_file and not Path(args.plans_file).is_file():
         raise FileNotFoundError(f"plans file not found: {args.plans_file}")
     labels = args.labels or [Path(s).stem if s.endswith(".onnx") else Path(s).resolve().name for s in args.policies]
@@ -68,13 +72,14 @@ def run(args: argparse.Namespace, command: str) -> int:
         for task, r in results.items():
             print(
                 f"  {task:14s} reward/step {r['reward']['total']:.3f}  power {r['energy']['power_w']:6.1f} W  "
-                f"J/m {r['energy']['j_per_m']:7.1f}  targets/episode {r['success']['targets_per_episode']:.1f}  "
+                f"J/m {r['energy']['j_per_m']:7.1f}  targets/episode {r['success']['targets_per_episode']:4.1f}  "
                 f"fall rate {r['success']['fall_rate']:.2f}"
             )
         groups[label], traces[label] = [results], task_traces
+    per_env = -(-args.steps // args.num_envs)
     preamble = (
-        f"{args.steps} control steps per task and policy over {args.num_envs} envs, seed {args.seed}, domain "
-        f"randomization {'on' if args.domain_rand else 'off'}"
+        f"{per_env * args.num_envs} control steps per task and policy ({per_env} in each of {args.num_envs} envs), "
+        f"seed {args.seed}, domain randomization {'on' if args.domain_rand else 'off'}"
         + (f", curved plans from `{args.plans_file}`" if args.plans_file else "")
         + f". Command: `{command}`"
     )

@@ -42,17 +42,23 @@ def main(argv: list[str] | None = None) -> int:
         if not args.name or "/" in args.name or args.name.startswith("."):
             raise ValueError(f"invalid policy name {args.name!r}: use a plain directory name such as mamba")
         out = Path(args.dest) / args.name
-        if out.exists():
-            shutil.rmtree(out)
-        out.mkdir(parents=True)
-        shutil.copy(run / "config.yaml", out / "config.yaml")
-        shutil.copy(checkpoint, out / checkpoint.name)
-        check = export_run(out, out / "policy.onnx")
-        results, _ = evaluate_policy(out / "policy.onnx", EVAL_TASKS, total_steps=args.steps, num_envs=25)
+        if out.resolve() in (run.resolve(), *run.resolve().parents):
+            raise ValueError(f"{run} lies inside {out}: ship from a training run, not from the shipped copy")
+        staged = Path(args.dest) / f".{args.name}.partial"  # the shipped policy is replaced only on success
+        if staged.exists():
+            shutil.rmtree(staged)
+        staged.mkdir(parents=True)
+        shutil.copy(run / "config.yaml", staged / "config.yaml")
+        shutil.copy(checkpoint, staged / checkpoint.name)
+        check = export_run(staged, staged / "policy.onnx")
+        results, _ = evaluate_policy(staged / "policy.onnx", EVAL_TASKS, total_steps=args.steps, num_envs=25)
         text = policy_summary(args.name, results, args.steps, 25)
         source = f"Source: run `{run.resolve().name}`, `{checkpoint.name}`. {args.note}".strip()
         check_line = f"ONNX check: max error {max(check['max_abs_err_batch1'], check['max_abs_err_batch1024']):.1e}."
-        (out / "summary.md").write_text(text.replace("\n\n", f"\n\n{source}\n\n{check_line}\n\n", 1))
+        (staged / "summary.md").write_text(text.replace("\n\n", f"\n\n{source}\n\n{check_line}\n\n", 1))
+        if out.exists():
+            shutil.rmtree(out)
+        staged.rename(out)
         print((out / "summary.md").read_text())
     except (TrainingError, ValueError, FileNotFoundError, RuntimeError) as err:
         p.exit(2, f"{p.prog}: error: {err}\n")

@@ -12,6 +12,7 @@ Examples:
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from pathlib import Path
@@ -30,7 +31,7 @@ def budget(text: str) -> int:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"invalid budget {text!r}: expected a number of env samples") from None
-    if not value >= 1 or value != int(value):
+    if not (math.isfinite(value) and value >= 1 and value == int(value)):
         raise argparse.ArgumentTypeError(f"invalid budget {text!r}: expected a positive whole number of samples")
     return int(value)
 

@@ -62,6 +62,16 @@ def test_evaluation_metrics_of_a_real_policy(exported):
     assert again["jvrc_forward"]["energy"]["energy_j"] == forward["energy"]["energy_j"]
 
 
+def test_success_counts_whole_episodes(exported):
+    _, onnx_path = exported
+    results, traces = evaluate_policy(onnx_path, ("jvrc_forward",), total_steps=800, num_envs=2)  # 400 steps each
+    success, trace = results["jvrc_forward"]["success"], traces["jvrc_forward"]
+    assert trace.done.shape == (400, 2)
+    assert success["episodes"] == trace.done.sum() >= 2  # every env ends at least one episode in 400 steps
+    assert success["falls"] == trace.terminated.sum() <= success["episodes"]
+    assert 0.0 <= success["fall_rate"] <= 1.0 and np.isfinite(success["targets_per_episode"])
+
+
 def test_report_contains_every_table(exported, tmp_path):
     _, onnx_path = exported
     results, traces = evaluate_policy(onnx_path, TASKS, total_steps=60, num_envs=2)

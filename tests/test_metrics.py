@@ -50,7 +50,7 @@ def test_reward_decomposition_means_each_term_and_sums_the_total():
     assert out["total"] == pytest.approx(0.15 + 0.1 + 0.225 + 0.05 + 0.05)
 
 
-def test_episode_statistics_count_finished_episodes_only():
+def test_episode_statistics_over_finished_and_unfinished_episodes():
     done = np.zeros((10, 2), dtype=bool)
     terminated = np.zeros_like(done)
     reached = np.zeros_like(done)
@@ -59,7 +59,8 @@ def test_episode_statistics_count_finished_episodes_only():
     done[3, 1] = terminated[3, 1] = True  # env 1: falls at step 3 after 1 target, then an unfinished episode
     reached[[1, 6], 1] = True  # the second target is in the unfinished episode
     out = metrics.episode_statistics(done, terminated, reached)
-    assert out == {"episodes": 2.0, "falls": 1.0, "fall_rate": 0.5, "targets_per_episode": 2.0}
+    # 3 started episodes (1 unfinished), 1 fall; targets over the 2 finished episodes: (3 + 1) / 2
+    assert out == {"episodes": 2.0, "unfinished": 1.0, "falls": 1.0, "fall_rate": 1 / 3, "targets_per_episode": 2.0}
 
 
 def test_samples_to_threshold_on_a_synthetic_curve():
@@ -76,9 +77,10 @@ def test_learning_statistics_across_seeds():
     base = np.linspace(0.0, 300.0, 100)
     curves = [{"env_samples": samples, "mean_return": base + d} for d in (-5.0, 5.0)]
     out = metrics.learning_statistics(curves, thresholds=(240.0,))
-    assert out["curve_deviation"]["value"] == pytest.approx(5.0)  # population std of ±5 at every iteration
+    assert out["curve_deviation"]["value"] == pytest.approx(np.sqrt(50.0))  # sample std of ±5 at every iteration
     assert out["peak"]["values"] == pytest.approx([295.0, 305.0])
     assert out["peak"]["mean"] == pytest.approx(300.0)
+    assert out["peak"]["std"] == pytest.approx(np.sqrt(50.0))
     last10 = base[-10:]
     assert out["final"]["mean"] == pytest.approx(last10.mean())
     assert out["late_variance"]["mean"] == pytest.approx(last10.var())

@@ -37,6 +37,8 @@ def test_study_trains_resumes_and_reports(tmp_path):
     assert second.returncode == 0, second.stdout + second.stderr
     assert "mamba_seed0: finished, skipped" in second.stdout
     assert "mlp_seed0: resuming model_0.pt" in second.stdout
+    assert "mlp_seed0: exporting model_1.pt" in second.stdout  # the retrained run is evaluated anew
+    assert "mamba_seed0: exporting" not in second.stdout
     progress = read_progress(tmp_path / "runs" / "mlp_seed0" / "progress.csv")
     assert progress["iteration"].tolist() == [0.0, 1.0]  # iteration 1 re-run once, numbering continued
 
@@ -52,6 +54,8 @@ def test_study_rejects_bad_arguments(tmp_path):
         (["--budget-samples", "100", "--task", "jvrc_moon"], "unknown task 'jvrc_moon'"),
         (["--budget-samples", "10"], "less than one iteration"),
         (["--budget-samples", "1e6", "--set", "runner.bogus=1"], "bogus"),
+        (["--budget-samples", "1e6", "--set", "seed=3"], "--set seed is set by the study itself"),
+        (["--budget-samples", "inf"], "invalid budget 'inf'"),
         ([], "--budget-samples is required"),
     ]
     for args, message in cases:

@@ -4,7 +4,8 @@ Per seed: env samples to reach a return threshold, peak return, final return (me
 iterations) and late-training variance (variance of the return over those iterations). Across seeds: the
 learning-curve deviation, the mean over iterations of the cross-seed standard deviation of the return. The
 return is the ``mean_return`` column (rsl-rl's mean over the last 100 finished training episodes); iterations
-before the first finished episode (NaN) are skipped. Standard deviations use ``ddof=0`` (numpy's default).
+before the first finished episode (NaN) are skipped. Standard deviations across seeds are sample standard
+deviations (``ddof=1``); the late-training variance over iterations uses ``ddof=0``.
 """
 
 from __future__ import annotations
@@ -58,7 +59,7 @@ def seed_statistics(values: list[float] | np.ndarray) -> dict[str, float | list[
         "values": values.tolist(),
         "count": int(len(finite)),
         "mean": float(finite.mean()) if len(finite) else float("nan"),
-        "std": float(finite.std()) if len(finite) else float("nan"),
+        "std": float(finite.std(ddof=1)) if len(finite) > 1 else (0.0 if len(finite) else float("nan")),
         "ci_low": low,
         "ci_high": high,
     }
@@ -102,6 +103,6 @@ def learning_statistics(
     length = min(len(c["mean_return"]) for c in curves)
     stacked = np.stack([np.asarray(c["mean_return"][:length], dtype=np.float64) for c in curves])
     valid = np.isfinite(stacked).all(axis=0)
-    deviation = float(stacked[:, valid].std(axis=0).mean()) if valid.any() and len(curves) > 1 else float("nan")
+    deviation = float(stacked[:, valid].std(axis=0, ddof=1).mean()) if valid.any() and len(curves) > 1 else float("nan")
     out["curve_deviation"] = {"value": deviation, "iterations": int(valid.sum())}
     return out

@@ -17,7 +17,10 @@ def reward_decomposition(weighted_terms: np.ndarray) -> dict[str, float]:
     Returns:
         ``{term: mean}`` for the six terms plus ``"total"`` (their sum, in [0, 0.9] with the default weights).
     """
-    flat = np.asarray(weighted_terms, dtype=np.float64).reshape(-1, len(TERMS))
+    weighted_terms = np.asarray(weighted_terms, dtype=np.float64)
+    if weighted_terms.ndim < 1 or weighted_terms.shape[-1] != len(TERMS):
+        raise ValueError(f"weighted_terms must end in the {len(TERMS)} terms, got shape {weighted_terms.shape}")
+    flat = weighted_terms.reshape(-1, len(TERMS))
     if len(flat) == 0:
         raise ValueError("reward_decomposition needs at least one control step")
     means = flat.mean(axis=0)

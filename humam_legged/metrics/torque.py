@@ -18,7 +18,10 @@ def torque_statistics(torque: np.ndarray) -> dict[str, dict[str, float]]:
         whose mean and std are the averages over joints and whose peak is the largest joint peak (the layout
         of the paper's Table 5). All in N·m.
     """
-    flat = np.abs(np.asarray(torque, dtype=np.float64).reshape(-1, len(LEG_JOINTS)))
+    torque = np.asarray(torque, dtype=np.float64)
+    if torque.ndim < 1 or torque.shape[-1] != len(LEG_JOINTS):
+        raise ValueError(f"torque must end in {len(LEG_JOINTS)} joints, got shape {torque.shape}")
+    flat = np.abs(torque.reshape(-1, len(LEG_JOINTS)))
     if len(flat) == 0:
         raise ValueError("torque_statistics needs at least one sample")
     mean, std, peak = flat.mean(axis=0), flat.std(axis=0), flat.max(axis=0)
