@@ -77,8 +77,9 @@ class OnnxActor:
         }
 
 
-def resolve_policy(source: str | Path, work_dir: str | Path, label: str) -> Path:
-    """ONNX path of a policy source: an ``.onnx`` file as is, a run directory exported to ``work_dir``.
+def resolve_policy(source: str | Path, work_dir: str | Path, label: str, checkpoint: str | None = None) -> Path:
+    """ONNX path of a policy source: an ``.onnx`` file as is, a run directory (its ``checkpoint``, default the
+    newest) exported to ``work_dir``.
 
     Raises:
         FileNotFoundError: ``source`` is neither an ONNX file nor a run directory.
@@ -94,7 +95,7 @@ def resolve_policy(source: str | Path, work_dir: str | Path, label: str) -> Path
 
     out = Path(work_dir) / f"{label}.onnx"
     out.parent.mkdir(parents=True, exist_ok=True)
-    export_run(source, out)
+    export_run(source, out, checkpoint)
     return out
 
 

@@ -28,6 +28,7 @@ from humam_legged.training import TrainingError  # noqa: E402
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("policies", nargs="+", help=".onnx files or run directories")
+    p.add_argument("--checkpoint", help="checkpoint of the run directories: file name or iteration (default newest)")
     p.add_argument("--labels", nargs="+", help="one name per policy (default: file or run name)")
     p.add_argument("--tasks", nargs="+", default=list(EVAL_TASKS), help=f"of: {', '.join(envs.TASKS)}")
     p.add_argument("--steps", type=int, default=10_000, help="control steps per task and policy (default 10000)")
@@ -64,7 +65,7 @@ def run(args: argparse.Namespace, command: str) -> int:
     out = Path(args.output)
     groups, traces = {}, {}
     for label, source in zip(labels, args.policies, strict=True):
-        onnx_path = resolve_policy(source, out / "policies", label)
+        onnx_path = resolve_policy(source, out / "policies", label, args.checkpoint)
         print(f"evaluating {label} ({onnx_path}) on {', '.join(args.tasks)}", flush=True)
         results, task_traces = evaluate_policy(
             onnx_path, tuple(args.tasks), args.steps, args.num_envs, args.seed, args.domain_rand, args.plans_file
