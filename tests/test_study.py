@@ -1,9 +1,11 @@
 """The multi-seed study end to end on a tiny budget: training, resume, evaluation, report, bad input."""
 
+import importlib.util
 import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from tiny import TINY
 
 from humam_legged.metrics import read_progress
@@ -46,19 +48,31 @@ def test_study_trains_resumes_and_reports(tmp_path):
     assert changed.returncode == 2 and "budget_samples=128" in changed.stderr
 
 
-def test_study_rejects_bad_arguments(tmp_path):
-    script = [sys.executable, str(ROOT / "scripts" / "study.py"), "--out", str(tmp_path)]
+def load_script(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_study_rejects_bad_arguments(tmp_path, capsys):
+    main = load_script("study").main
     cases = [
         (["--budget-samples", "lots"], "invalid budget 'lots'"),
+        (["--budget-samples", "inf"], "invalid budget 'inf'"),
         (["--budget-samples", "100", "--policies", "transformer"], "unknown policy 'transformer'"),
         (["--budget-samples", "100", "--task", "jvrc_moon"], "unknown task 'jvrc_moon'"),
         (["--budget-samples", "10"], "less than one iteration"),
         (["--budget-samples", "1e6", "--set", "runner.bogus=1"], "bogus"),
         (["--budget-samples", "1e6", "--set", "seed=3"], "--set seed is set by the study itself"),
-        (["--budget-samples", "inf"], "invalid budget 'inf'"),
+        (["--budget-samples", "1e6", "--jobs", "0"], "--jobs must be >= 1"),
         ([], "--budget-samples is required"),
+        (["--report-only"], "no study in"),
     ]
     for args, message in cases:
-        result = subprocess.run([*script, *args], capture_output=True, text=True, timeout=120)
-        assert result.returncode == 2, (args, result.stderr)
-        assert message in result.stderr, (args, result.stderr)
+        with pytest.raises(SystemExit) as exit_info:
+            main(["--out", str(tmp_path / "s"), *args])
+        err = capsys.readouterr().err
+        assert exit_info.value.code == 2, (args, err)
+        assert message in err, (args, err)
+    assert not (tmp_path / "s" / "runs").exists()  # nothing was trained
