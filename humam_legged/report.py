@@ -278,6 +278,10 @@ def plot_foot_trajectories(path: Path, traces: dict[str, object], title: str) ->
     return path
 
 
+def _section(title: str, caption: str, body: str) -> list[str]:
+    return [f"## {title}", "", caption, "", body, ""]
+
+
 def write_report(
     out_dir: str | Path,
     groups: dict[str, list[dict]],
@@ -307,47 +311,39 @@ def write_report(
     parts += ["Policies: " + "; ".join(f"**{g}**: {', '.join(labels[g])}" for g in groups), ""]
     if learning:
         write_learning_csv(out_dir, learning)
-        parts += [
-            "## Learning efficiency and stability (Table 3)",
-            "",
+        parts += _section(
+            "Learning efficiency and stability (Table 3)",
             "Mean ± std across seeds [95% bootstrap CI of the mean]; returns are rsl-rl's training means.",
-            "",
             learning_table(learning),
-            "",
-        ]
+        )
         if curves:
             plot_learning_curves(out_dir / "learning_curves.png", curves)
             parts += ["![learning curves](learning_curves.png)", ""]
-    parts += [
-        "## Reward decomposition (Table 4)",
-        "",
+    parts += _section(
+        "Reward decomposition (Table 4)",
         "Mean weighted reward per control step of each term (total in [0, 0.9]).",
-        "",
         reward_table(groups, tasks),
-        "",
-    ]
+    )
     if "jvrc_forward" in tasks:
-        parts += ["## Joint torques, forward walking (Table 5)", "", "Absolute torque (N·m), every physics step.", ""]
-        parts += [torque_table(groups, "jvrc_forward"), ""]
+        parts += _section(
+            "Joint torques, forward walking (Table 5)",
+            "Absolute torque (N·m), every physics step.",
+            torque_table(groups, "jvrc_forward"),
+        )
         first = {g: t["jvrc_forward"] for g, t in traces.items()}
         plot_torque_profiles(out_dir / "torque_forward.png", first)
         parts += ["![torque profiles](torque_forward.png)", ""]
-    parts += [
-        "## Energy (Table 6)",
-        "",
+    parts += _section(
+        "Energy (Table 6)",
         "P = Σ_j |τ_j q̇_j| per physics step; J/m is energy over the pelvis path length (– for standing).",
-        "",
         energy_table(groups, tasks),
-        "",
-        "## Task success",
-        "",
+    )
+    parts += _section(
+        "Task success",
         "Fall rate per started episode; targets per episode over the episodes that finished inside the window.",
-        "",
         success_table(groups, tasks),
-        "",
-        "## Foot trajectories",
-        "",
-    ]
+    )
+    parts += ["## Foot trajectories", ""]
     for task in tasks:
         name = f"feet_{task.removeprefix('jvrc_')}.png"
         plot_foot_trajectories(out_dir / name, {g: t[task] for g, t in traces.items()}, TASK_LABELS.get(task, task))
