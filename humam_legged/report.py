@@ -313,7 +313,9 @@ def write_report(
         write_learning_csv(out_dir, learning)
         parts += _section(
             "Learning efficiency and stability (Table 3)",
-            "Mean ± std across seeds [95% bootstrap CI of the mean]; returns are rsl-rl's training means.",
+            "Mean ± std across seeds [95% bootstrap CI of the mean]; returns are rsl-rl's training means. "
+            "Improvement is positive where the first policy is better (fewer samples, less deviation or variance, "
+            "higher return).",
             learning_table(learning),
         )
         if curves:
