@@ -18,6 +18,8 @@ class RMSNorm(nn.Module):
 
     Written out because the TorchScript ONNX exporter has no ``aten::rms_norm`` below opset 23; the parameter
     name ``weight`` matches ``nn.RMSNorm`` and mamba_ssm's RMSNorm. Shape: (..., dim) -> (..., dim).
+    A division by ``sqrt`` (not a product with ``rsqrt``) is the pattern onnxruntime fuses into one
+    SimplifiedLayerNormalization node: 70 instead of 82 nodes in the Mamba actor, about 3 µs at batch 1.
     """
 
     def __init__(self, dim: int, eps: float = 1e-5) -> None:
@@ -26,7 +28,7 @@ class RMSNorm(nn.Module):
         self.weight = nn.Parameter(torch.ones(dim))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return x * torch.rsqrt(x.pow(2).mean(-1, keepdim=True) + self.eps) * self.weight
+        return x / torch.sqrt(x.pow(2).mean(-1, keepdim=True) + self.eps) * self.weight
 
 
 def _check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:
