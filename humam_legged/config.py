@@ -107,14 +107,15 @@ class TrainConfig:
         }
 
 
-def _check(name: str, value: str, choices: tuple[str, ...]) -> None:
+def check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:
+    """Raise ``ValueError("unknown <name> 'value'; valid choices: ...")`` unless ``value`` is a choice."""
     if value not in choices:
         raise ValueError(f"unknown {name} {value!r}; valid choices: {', '.join(choices)}")
 
 
 def load_preset(name: str) -> dict[str, Any]:
     """Raw preset dict from ``humam_legged/presets/<name>.yaml``."""
-    _check("preset", name, presets())
+    check_choice("preset", name, presets())
     return yaml.safe_load((PRESET_DIR / f"{name}.yaml").read_text()) or {}
 
 
@@ -129,8 +130,8 @@ def resolve(
     Raises:
         ValueError: On an unknown task, policy, preset or config key, naming the valid choices.
     """
-    _check("task", task, envs.TASKS)
-    _check("policy", policy, POLICIES)
+    check_choice("task", task, envs.TASKS)
+    check_choice("policy", policy, POLICIES)
     cfg = TrainConfig(task=task, policy=policy, preset=preset, model=model_options(policy), env=envs.make_config(task))
     data = load_preset(preset)
     cfg = apply_overrides(cfg, {k: v for k, v in data.items() if k != "model"})
@@ -142,8 +143,8 @@ def resolve(
             "env.critic_privileged=true gives the critic 48 inputs: set model.obs_normalization=empirical (the fixed "
             "constants cover the 39 policy inputs) and, for mamba, model.shared_encoder=false"
         )
-    _check("algorithm.schedule", cfg.algorithm.schedule, ("fixed", "adaptive"))
-    _check("algorithm.symmetry", cfg.algorithm.symmetry, ("off", "augment", "mirror_loss"))
+    check_choice("algorithm.schedule", cfg.algorithm.schedule, ("fixed", "adaptive"))
+    check_choice("algorithm.symmetry", cfg.algorithm.symmetry, ("off", "augment", "mirror_loss"))
     return cfg
 
 

@@ -16,6 +16,7 @@ import numpy as np
 import envs
 from envs.config import EnvConfig, apply_overrides
 from humam_legged import metrics
+from humam_legged.config import check_choice
 
 POLICY_ENV_FIELDS = ("sim", "gait", "rewards", "action_smoothing", "episode_length")
 EVAL_TASKS: tuple[str, ...] = ("jvrc_forward", "jvrc_backward", "jvrc_lateral", "jvrc_curved", "jvrc_standing")
@@ -99,6 +100,14 @@ def resolve_policy(source: str | Path, work_dir: str | Path, label: str, checkpo
     return out
 
 
+def check_tasks(tasks) -> None:
+    """Every task is registered and none repeats (one table row and one figure per task)."""
+    for task in tasks:
+        check_choice("task", task, envs.TASKS)
+    if len(set(tasks)) != len(tasks):
+        raise ValueError(f"a task is listed twice: {' '.join(tasks)}")
+
+
 def task_config(task: str, actor: OnnxActor, domain_rand: bool = False, plans_file: str = "") -> EnvConfig:
     """The evaluation env of ``task`` for ``actor``: its rates, randomization on or off, optional plans."""
     overrides = actor.env_overrides()
@@ -109,7 +118,7 @@ def task_config(task: str, actor: OnnxActor, domain_rand: bool = False, plans_fi
     return apply_overrides(cfg, changes)
 
 
-def rollout_batch(actor, cfg: EnvConfig, num_envs: int, steps: int, seed: int = 0, task: str = "") -> EvalTrace:
+def rollout_batch(actor, cfg: EnvConfig, num_envs: int, steps: int, seed: int = 0) -> EvalTrace:
     """Roll ``actor`` (numpy (N, 39) -> (N, 12)) for ``steps`` control steps in ``num_envs`` envs.
 
     Envs reset themselves after a fall or time-out, so every env contributes exactly ``steps`` steps.
@@ -147,7 +156,7 @@ def rollout_batch(actor, cfg: EnvConfig, num_envs: int, steps: int, seed: int = 
         out["end_xy"][t] = env.last_pelvis_xy
         out["sole"][t] = env.last_sole
         obs = observations["policy"].numpy()
-    return EvalTrace(task=task, physics_dt=cfg.sim.physics_dt, mass=env.mass, **out)
+    return EvalTrace(task=cfg.task, physics_dt=cfg.sim.physics_dt, mass=env.mass, **out)
 
 
 def trace_metrics(trace: EvalTrace) -> dict[str, dict]:
@@ -179,9 +188,7 @@ def evaluate_policy(
     Raises:
         ValueError: Unknown task (naming the valid ones) or non-positive sizes.
     """
-    unknown = [t for t in tasks if t not in envs.TASKS]
-    if unknown:
-        raise ValueError(f"unknown task {unknown[0]!r}; valid choices: {', '.join(envs.TASKS)}")
+    check_tasks(tasks)
     if total_steps < 1 or num_envs < 1:
         raise ValueError(f"total_steps and num_envs must be >= 1, got {total_steps} and {num_envs}")
     actor = OnnxActor(onnx_path)
@@ -189,7 +196,7 @@ def evaluate_policy(
     results, traces = {}, {}
     for task in tasks:
         cfg = task_config(task, actor, domain_rand, plans_file)
-        trace = rollout_batch(actor, cfg, num_envs, steps, seed=seed, task=task)
+        trace = rollout_batch(actor, cfg, num_envs, steps, seed=seed)
         results[task] = trace_metrics(trace)
         traces[task] = trace
     return results, traces

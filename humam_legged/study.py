@@ -13,6 +13,7 @@ Each run trains in its own spawned process, so ``jobs`` runs can go side by side
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import multiprocessing
 import os
@@ -28,7 +29,7 @@ import yaml
 
 import envs
 from humam_legged import metrics
-from humam_legged.config import POLICIES, presets, resolve
+from humam_legged.config import POLICIES, check_choice, presets, resolve
 from humam_legged.training import TrainingError, checkpoint_iteration
 
 
@@ -44,11 +45,11 @@ class StudySpec:
     overrides: dict[str, Any] = field(default_factory=dict)
 
     def validate(self) -> None:
-        if self.task not in envs.TASKS:
-            raise ValueError(f"unknown task {self.task!r}; valid choices: {', '.join(envs.TASKS)}")
-        bad = [p for p in self.policies if p not in POLICIES]
-        if bad or not self.policies:
-            raise ValueError(f"unknown policy {bad[0] if bad else None!r}; valid choices: {', '.join(POLICIES)}")
+        check_choice("task", self.task, envs.TASKS)
+        if not self.policies:
+            raise ValueError(f"a study needs at least one policy; valid choices: {', '.join(POLICIES)}")
+        for policy in self.policies:
+            check_choice("policy", policy, POLICIES)
         if len(set(self.policies)) != len(self.policies) or len(set(self.seeds)) != len(self.seeds):
             raise ValueError(f"policies and seeds must not repeat, got {self.policies} and {self.seeds}")
         if not self.seeds:
@@ -56,8 +57,7 @@ class StudySpec:
         fixed = sorted({"seed", "runner.max_iterations"} & set(self.overrides))
         if fixed:
             raise ValueError(f"--set {fixed[0]} is set by the study itself (use --seeds / --budget-samples)")
-        if self.preset not in presets():
-            raise ValueError(f"unknown preset {self.preset!r}; valid choices: {', '.join(presets())}")
+        check_choice("preset", self.preset, presets())
         per_iteration = self.samples_per_iteration()
         if self.budget_samples < per_iteration:
             raise ValueError(
@@ -96,14 +96,7 @@ def prepare(out: Path, spec: StudySpec) -> None:
     """Create the study directory, or check that it holds the same study."""
     spec.validate()
     path = out / "study.yaml"
-    settings = {
-        "task": spec.task,
-        "policies": spec.policies,
-        "seeds": spec.seeds,
-        "budget_samples": spec.budget_samples,
-        "preset": spec.preset,
-        "overrides": spec.overrides,
-    }
+    settings = dataclasses.asdict(spec)
     if path.exists():
         saved = yaml.safe_load(path.read_text())
         for key in ("task", "budget_samples", "preset", "overrides"):
@@ -199,6 +192,7 @@ def evaluate_all(
     labels: dict[str, list[str]] = {}
     curves: dict[str, list[dict[str, np.ndarray]]] = {}
     best: dict[str, tuple[float, str]] = {}
+    per_run: dict[str, tuple[dict[str, np.ndarray], dict]] = {}  # name -> (progress, its learning statistics)
     for policy, seed in spec.members():
         name = member_name(policy, seed)
         run_dir = out / "runs" / name
@@ -206,7 +200,8 @@ def evaluate_all(
             raise TrainingError(f"run {name} is not finished; train the study first")
         progress = metrics.read_progress(run_dir / "progress.csv")
         curves.setdefault(policy, []).append(progress)
-        final = metrics.learning_statistics([progress])["final"]["mean"]
+        per_run[name] = (progress, metrics.learning_statistics([progress]))
+        final = per_run[name][1]["final"]["mean"]
         if policy not in best or final > best[policy][0]:
             best[policy] = (final, name)
     traces: dict[str, dict] = {}
@@ -225,19 +220,21 @@ def evaluate_all(
         if best[policy][1] == name:
             traces[policy] = task_traces
     learning = {policy: metrics.learning_statistics(runs) for policy, runs in curves.items()}
-    preamble = study_preamble(out, spec, tasks, total_steps, num_envs, best) + "\n\n" + paper_table(learning, groups)
+    preamble = study_preamble(spec, total_steps, num_envs, best, per_run) + "\n\n" + paper_table(learning, groups)
     title = f"Study: {' vs '.join(spec.policies)} on {spec.task}, {len(spec.seeds)} seeds"
     return write_report(out, groups, labels, traces, list(tasks), title, preamble, learning, curves)
 
 
 def study_preamble(
-    out: Path, spec: StudySpec, tasks, total_steps: int, num_envs: int, best: dict[str, tuple[float, str]]
+    spec: StudySpec,
+    total_steps: int,
+    num_envs: int,
+    best: dict[str, tuple[float, str]],
+    per_run: dict[str, tuple[dict[str, np.ndarray], dict]],
 ) -> str:
+    """Command, settings and one row per run (iterations, samples, wall time, final and peak return)."""
     rows = ["| run | iterations | env samples | wall (min) | final return | peak return |", "|---|---|---|---|---|---|"]
-    for policy, seed in spec.members():
-        name = member_name(policy, seed)
-        p = metrics.read_progress(out / "runs" / name / "progress.csv")
-        stats = metrics.learning_statistics([p])
+    for name, (p, stats) in per_run.items():
         rows.append(
             f"| {name} | {len(p['iteration'])} | {p['env_samples'][-1] / 1e6:.2f} M | {p['wall_s'][-1] / 60:.1f} | "
             f"{stats['final']['mean']:.1f} | {stats['peak']['mean']:.1f} |"

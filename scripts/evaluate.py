@@ -20,7 +20,7 @@ from pathlib import Path
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 import envs  # noqa: E402
-from humam_legged.evaluation import EVAL_TASKS, evaluate_policy, resolve_policy  # noqa: E402
+from humam_legged.evaluation import EVAL_TASKS, check_tasks, evaluate_policy, resolve_policy  # noqa: E402
 from humam_legged.report import write_report  # noqa: E402
 from humam_legged.training import TrainingError  # noqa: E402
 
@@ -46,15 +46,11 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def run(args: argparse.Namespace, command: str) -> int:
-    unknown = [t for t in args.tasks if t not in envs.TASKS]
-    if unknown:
-        raise ValueError(f"unknown task {unknown[0]!r}; valid choices: {', '.join(envs.TASKS)}")
+    check_tasks(args.tasks)  # before any export
     if args.labels and len(args.labels) != len(args.policies):
         raise ValueError(f"--labels has {len(args.labels)} names for {len(args.policies)} policies")
     if args.steps < 1 or args.num_envs < 1:
         raise ValueError(f"--steps and --num-envs must be >= 1, got {args.steps} and {args.num_envs}")
-    if len(set(args.tasks)) != len(args.tasks):
-        raise ValueError(f"--tasks lists a task twice: {' '.join(args.tasks)}")
     if args.plans_file and "jvrc_curved" not in args.tasks:
         raise ValueError("--plans-file applies to jvrc_curved, which is not in --tasks")
     if args.plans_file and not Path(args.plans_file).is_file():

@@ -21,7 +21,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 import envs  # noqa: E402
 from humam_legged.config import POLICIES, presets  # noqa: E402
-from humam_legged.evaluation import EVAL_TASKS  # noqa: E402
+from humam_legged.evaluation import EVAL_TASKS, check_tasks  # noqa: E402
 from humam_legged.study import StudySpec, evaluate_all, prepare, train_all  # noqa: E402
 from humam_legged.training import TrainingError, parse_set  # noqa: E402
 
@@ -63,9 +63,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if args.jobs < 1:
         raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
-    unknown = [t for t in args.eval_tasks if t not in envs.TASKS]
-    if unknown:
-        raise ValueError(f"unknown task {unknown[0]!r} in --eval-tasks; valid choices: {', '.join(envs.TASKS)}")
+    check_tasks(args.eval_tasks)
     if args.eval_steps < 1 or args.eval_envs < 1:
         raise ValueError(f"--eval-steps and --eval-envs must be >= 1, got {args.eval_steps} and {args.eval_envs}")
     if args.report_only:
