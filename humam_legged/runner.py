@@ -17,6 +17,7 @@ from rsl_rl.utils import check_nan
 
 from envs.rewards import TERMS
 
+SECOND_SIGINT_S = 1.0  # a Ctrl-C this long after the first aborts at once
 PROGRESS_FIELDS = (
     ["iteration", "env_samples", "wall_s", "mean_return", "mean_episode_length"]
     + [f"Reward/{t}" for t in TERMS]
@@ -29,7 +30,8 @@ class HumamRunner(OnPolicyRunner):
     """On-policy runner whose iteration numbers continue across resumes.
 
     ``save()`` stores the last *completed* iteration; ``load()`` makes ``learn()`` start at the next one. A SIGINT
-    (Ctrl-C) stops after the current env step, writes ``model_<last completed>.pt`` and returns.
+    (Ctrl-C) stops after the current env step, writes ``model_<last completed>.pt`` and returns. Under torchrun the
+    ranks finish the current rollout and agree to stop before the update, so none is left in a collective.
     """
 
     def __init__(self, env, train_cfg: dict, log_dir: str | None = None, device: str = "cpu") -> None:
@@ -37,6 +39,7 @@ class HumamRunner(OnPolicyRunner):
         self.next_iteration = 0
         self.interrupted = False
         self._stop_requested = False
+        self._stop_time = 0.0
         self._samples = 0
         self._wall = 0.0
         self.timings: list[tuple[float, float]] = []  # (collect_s, learn_s) per iteration of this process
@@ -112,9 +115,9 @@ class HumamRunner(OnPolicyRunner):
                         obs, rewards, dones = obs.to(self.device), rewards.to(self.device), dones.to(self.device)
                         self.alg.process_env_step(obs, rewards, dones, extras)
                         self.logger.process_env_step(rewards, dones, extras, None)
-                        if self._stop_requested:
+                        if self._stop_requested and not self.is_distributed:
                             break
-                    if self._stop_requested:
+                    if self._stop_agreed():
                         self.alg.storage.clear()
                         self.interrupted = True
                         break
@@ -135,10 +138,22 @@ class HumamRunner(OnPolicyRunner):
                 print(f"Interrupted: saved {self.checkpoint_path(self.next_iteration - 1)}; resume with --resume")
             self.logger.stop_logging_writer()
 
+    def _stop_agreed(self) -> bool:
+        """Whether any rank was asked to stop (a MAX all-reduce of the flag in a distributed run)."""
+        if not self.is_distributed:
+            return self._stop_requested
+        flag = torch.tensor([float(self._stop_requested)], device=self.device)
+        torch.distributed.all_reduce(flag, op=torch.distributed.ReduceOp.MAX)
+        return bool(flag.item())
+
     def _on_sigint(self, signum, frame) -> None:
-        if self._stop_requested:  # a second Ctrl-C stops at once
+        # A terminal's Ctrl-C reaches every process of the group and torchrun forwards its own copy to the ranks:
+        # only a second Ctrl-C well after the first aborts.
+        if self._stop_requested and time.monotonic() - self._stop_time > SECOND_SIGINT_S:
             raise KeyboardInterrupt
-        self._stop_requested = True
+        if self._stop_requested:
+            return
+        self._stop_requested, self._stop_time = True, time.monotonic()
         print("\nCtrl-C: finishing this env step, then saving a checkpoint (Ctrl-C again to abort)", flush=True)
 
     # ------------------------------------------------------------------ logging

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import copy
 import io
 import os
 import random
@@ -80,9 +81,12 @@ def make_runner(cfg: TrainConfig, log_dir: str | Path | None, rank: int = 0, qui
     ``quiet`` hides rsl-rl's printout of the model structure (for replay and export).
     """
     seed_everything(cfg.seed + 1000 * rank)
-    if cfg.runner.torch_threads > 0:
-        torch.set_num_threads(cfg.runner.torch_threads)
-    env = JvrcStepEnv(cfg.env, num_envs=cfg.runner.num_envs, seed=cfg.seed + 1000 * rank, device="cpu")
+    # "0 threads" means all cores; the ranks of one machine split them instead of each taking all of them
+    cores = max(1, (os.cpu_count() or 1) // int(os.getenv("LOCAL_WORLD_SIZE", "1")))
+    torch.set_num_threads(cfg.runner.torch_threads or cores)
+    env_cfg = copy.deepcopy(cfg.env)
+    env_cfg.sim.nthread = env_cfg.sim.nthread or cores
+    env = JvrcStepEnv(env_cfg, num_envs=cfg.runner.num_envs, seed=cfg.seed + 1000 * rank, device="cpu")
     with contextlib.redirect_stdout(io.StringIO()) if quiet else contextlib.nullcontext():
         return HumamRunner(env, cfg.rsl_rl_cfg(), log_dir=str(log_dir) if log_dir else None, device=cfg.device)
 

@@ -1,10 +1,12 @@
 """Training-iteration benchmark: collection vs learning time for the Mamba and MLP policies under a preset.
 
 Both policies are measured in one run, with the same env, preset and machine. Each row reports the median
-over ``--iterations`` timed PPO iterations (after one warm-up iteration).
+over ``--iterations`` timed PPO iterations (after one warm-up iteration). ``--ranks 1 2`` also measures each
+policy as K processes (gloo, as ``torchrun --nproc_per_node=K`` runs it) that split the preset's envs and the
+cores, so every row collects the same samples per iteration; K-rank rows report rank 0's timings.
 
 Usage:
-    python scripts/bench_train.py [--preset fast] [--task jvrc_forward] [--iterations 4] [--json]
+    python scripts/bench_train.py [--preset fast] [--task jvrc_forward] [--iterations 4] [--ranks 1 2] [--json]
         [--set KEY=VALUE ...]
 """
 
@@ -12,7 +14,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing as mp
 import os
+import socket
 import statistics
 import sys
 
@@ -23,11 +27,52 @@ from humam_legged.config import POLICIES, presets, resolve  # noqa: E402
 from humam_legged.training import make_runner, parse_set  # noqa: E402
 
 
-def measure(task: str, policy: str, preset: str, iterations: int, overrides: dict) -> dict:
-    cfg = resolve(task, policy, preset, overrides)
-    runner = make_runner(cfg, log_dir=None)
+def _timings(task: str, policy: str, preset: str, iterations: int, overrides: dict, rank: int = 0) -> list:
+    """(collect s, learn s) of each timed iteration of one process (rank ``rank`` of a multi-process run)."""
+    runner = make_runner(resolve(task, policy, preset, overrides), log_dir=None, rank=rank, quiet=rank > 0)
     runner.learn(1 + iterations)
-    timings = runner.timings[1:]
+    return runner.timings[1:]
+
+
+def _rank_main(rank: int, ranks: int, port: int, args: tuple, queue) -> None:
+    os.environ.update(
+        RANK=str(rank),
+        LOCAL_RANK=str(rank),
+        WORLD_SIZE=str(ranks),
+        LOCAL_WORLD_SIZE=str(ranks),
+        MASTER_ADDR="127.0.0.1",
+        MASTER_PORT=str(port),
+    )
+    queue.put((rank, _timings(*args, rank=rank)))
+
+
+def _multi_rank_timings(ranks: int, args: tuple) -> list:
+    with socket.socket() as s:  # a free port for the gloo rendezvous
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    ctx = mp.get_context("spawn")
+    queue = ctx.Queue()
+    procs = [ctx.Process(target=_rank_main, args=(r, ranks, port, args, queue)) for r in range(ranks)]
+    for p in procs:
+        p.start()
+    results = dict(queue.get() for _ in procs)
+    for p in procs:
+        p.join()
+        if p.exitcode != 0:
+            raise RuntimeError(f"benchmark rank process exited with code {p.exitcode}")
+    return results[0]
+
+
+def measure(task: str, policy: str, preset: str, iterations: int, overrides: dict, ranks: int = 1) -> dict:
+    cfg = resolve(task, policy, preset, overrides)
+    if ranks > 1:
+        per_rank = cfg.runner.num_envs // ranks
+        if per_rank * ranks != cfg.runner.num_envs:
+            raise SystemExit(f"--ranks {ranks} does not divide num_envs={cfg.runner.num_envs}")
+        overrides = {**overrides, "runner.num_envs": per_rank}
+        timings = _multi_rank_timings(ranks, (task, policy, preset, iterations, overrides))
+    else:
+        timings = _timings(task, policy, preset, iterations, overrides)
     collect = statistics.median(t[0] for t in timings)
     learn = statistics.median(t[1] for t in timings)
     samples = cfg.runner.num_envs * cfg.runner.num_steps_per_env
@@ -35,6 +80,7 @@ def measure(task: str, policy: str, preset: str, iterations: int, overrides: dic
         "policy": policy,
         "preset": preset,
         "task": task,
+        "ranks": ranks,
         "num_envs": cfg.runner.num_envs,
         "samples_per_iteration": samples,
         "epochs": cfg.algorithm.num_learning_epochs,
@@ -53,20 +99,28 @@ def main() -> None:
     parser.add_argument("--preset", default="fast", choices=presets())
     parser.add_argument("--policies", nargs="+", default=list(POLICIES), choices=POLICIES)
     parser.add_argument("--iterations", type=int, default=4, help="timed iterations per policy")
+    parser.add_argument("--ranks", nargs="+", type=int, default=[1], help="process counts to measure (e.g. 1 2)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--json", action="store_true", help="print one line holding a JSON list of rows")
     args = parser.parse_args()
     overrides = parse_set(args.set)
-    rows = [measure(args.task, p, args.preset, args.iterations, overrides) for p in args.policies]
+    if any(k < 1 for k in args.ranks):
+        parser.error(f"--ranks must be positive, got {args.ranks}")
+    rows = [
+        measure(args.task, policy, args.preset, args.iterations, overrides, ranks)
+        for policy in args.policies
+        for ranks in args.ranks
+    ]
     if args.json:
         print(json.dumps(rows))
         return
     print(
-        f"{'policy':>7} {'preset':>7} {'samples/it':>10} {'collect s':>9} {'learn s':>8} {'share':>6} {'samples/s':>9}"
+        f"{'policy':>7} {'preset':>7} {'ranks':>5} {'samples/it':>10} {'collect s':>9} {'learn s':>8} {'share':>6}"
+        f" {'samples/s':>9}"
     )
     for r in rows:
         print(
-            f"{r['policy']:>7} {r['preset']:>7} {r['samples_per_iteration']:>10} {r['collect_s']:>9.2f}"
+            f"{r['policy']:>7} {r['preset']:>7} {r['ranks']:>5} {r['samples_per_iteration']:>10} {r['collect_s']:>9.2f}"
             f" {r['learn_s']:>8.2f} {r['learn_share']:>6.2f} {r['samples_per_s']:>9.0f}"
         )
 

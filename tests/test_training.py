@@ -37,6 +37,18 @@ def test_real_runner_trains_two_iterations_and_writes_a_checkpoint(tmp_path, pol
     assert len(params) == len({id(p) for p in params})
 
 
+def test_fast_preset_learns_the_action_std_in_log_space(tmp_path):
+    runner = train("jvrc_forward", "mlp", "fast", overrides={**TINY, "runner.max_iterations": 2}, run_dir=tmp_path)
+    actor = runner.alg.get_policy()
+    ((name, param),) = [(n, p) for n, p in actor.named_parameters() if "std" in n]
+    assert name.endswith("log_std_param") and any(
+        p is param for g in runner.alg.optimizer.param_groups for p in g["params"]
+    )
+    std = actor.output_std
+    assert not torch.allclose(std, torch.full_like(std, 0.223))  # two updates moved it from its initial value
+    assert torch.allclose(std, param.detach().exp())
+
+
 def test_save_load_reproduces_actions_bit_for_bit(tmp_path):
     train("jvrc_forward", "mamba", "fast", overrides={**TINY, "runner.max_iterations": 1}, run_dir=tmp_path)
     cfg = from_yaml(tmp_path / "config.yaml")
@@ -101,29 +113,48 @@ def test_cli_rejects_bad_values_with_exit_code_2(args, message):
     assert len(result.stderr.strip().splitlines()) <= 2  # usage line + one error line, no traceback
 
 
-def test_sigint_leaves_a_loadable_checkpoint(tmp_path):
-    cmd = [sys.executable, str(ROOT / "scripts" / "train.py"), "--task", "jvrc_forward", "--policy", "mlp"]
-    cmd += ["--log-dir", str(tmp_path), "--run-name", "sig", "--max-iterations", "1000"]
+def interrupt_and_load(
+    cmd: list[str], log_dir: Path, after_iteration: int, process_group: bool = False
+) -> tuple[str, int]:
+    """Run a training command until it logs ``after_iteration``, send SIGINT, check the checkpoint.
+
+    Returns the log and the exit code.
+
+    ``process_group`` sends the signal to the whole group, as a terminal's Ctrl-C does.
+    """
+    cmd = cmd + ["--log-dir", str(log_dir), "--max-iterations", "1000"]
     cmd += [f"--set={k}={v}" for k, v in {**TINY, "runner.save_interval": 1000}.items()]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, start_new_session=process_group
+    )
     lines = []
-    deadline = time.time() + 120
+    deadline = time.time() + 300
     for line in proc.stdout:
         lines.append(line)
-        if line.startswith("it     2/"):
+        if line.startswith(f"it {after_iteration:5d}/"):
             break
         assert time.time() < deadline, "".join(lines)
-    proc.send_signal(signal.SIGINT)
-    out, _ = proc.communicate(timeout=60)
-    assert proc.returncode == 0, "".join(lines) + out
-    run_dir = next((tmp_path / "jvrc_forward").iterdir())
-    checkpoints = sorted(run_dir.glob("model_*.pt"))
-    last = max(checkpoints, key=lambda p: int(p.stem.split("_")[1]))
+    if process_group:
+        os.killpg(proc.pid, signal.SIGINT)
+    else:
+        proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=120)
+    log = "".join(lines) + out
+    run_dir = next((log_dir / "jvrc_forward").iterdir())
+    last = max(run_dir.glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1]))
     saved = torch.load(last, weights_only=False)
-    assert saved["iter"] >= 2 and "Interrupted" in out
+    assert saved["iter"] >= after_iteration and "Interrupted" in log, log[-3000:]
     runner = make_runner(from_yaml(run_dir / "config.yaml"), None)
     runner.load(str(last))
     assert runner.next_iteration == saved["iter"] + 1
+    return log, proc.returncode
+
+
+def test_sigint_leaves_a_loadable_checkpoint(tmp_path):
+    cmd = [sys.executable, str(ROOT / "scripts" / "train.py"), "--task", "jvrc_forward", "--policy", "mlp"]
+    log, returncode = interrupt_and_load(cmd, tmp_path, after_iteration=2)
+    assert returncode == 0, log[-3000:]
 
 
 def test_mirror_is_an_involution_and_maps_a_left_step_to_a_right_step():
@@ -160,3 +191,12 @@ def test_torchrun_two_cpu_ranks(tmp_path):
     run_dir = next((tmp_path / "jvrc_forward").iterdir())
     rows = list(csv.DictReader((run_dir / "progress.csv").open()))
     assert int(rows[-1]["env_samples"]) == 2 * 2 * 64  # two ranks' samples per iteration
+
+
+@pytest.mark.slow
+def test_torchrun_ctrl_c_leaves_a_loadable_checkpoint(tmp_path):
+    # torchrun forwards its own SIGINT to the ranks, so each rank gets two; the ranks agree to stop together
+    cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node=2"]
+    cmd += [str(ROOT / "scripts" / "train.py"), "--policy", "mlp"]
+    log, _ = interrupt_and_load(cmd, tmp_path, after_iteration=3, process_group=True)
+    assert "KeyboardInterrupt" not in log and "Connection closed" not in log, log[-3000:]

@@ -67,11 +67,13 @@ def gaussian_distribution_cfg(init_std: float = DEFAULT_INIT_STD, learn_std: boo
 
     ``learn_std=False`` (the reference's fixed noise) makes rsl-rl's ``std_param`` a ``requires_grad=False``
     parameter: it never receives a gradient, so Adam never changes it, and it is still saved/loaded.
+    A learned std is parameterized in log space: an Adam step then changes it by a fraction of its value, where a
+    scalar std of 0.223 could be driven to rsl-rl's 1e-6 floor by a few dozen steps at lr 3e-4.
     """
     return {
         "class_name": "rsl_rl.modules.distribution:GaussianDistribution",
         "init_std": float(init_std),
-        "std_type": "scalar",
+        "std_type": "log" if learn_std else "scalar",
         "learn_std": bool(learn_std),
     }
 

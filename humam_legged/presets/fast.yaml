@@ -1,8 +1,12 @@
 # The quickest learner we measured on 2 CPU cores (evidence in docs/results/README.md): 256 envs x 24 steps per
-# iteration, 8 minibatches of 768 x 3 epochs, a fixed lr of 3e-4, torch.compile (learning share 0.33).
-# With the adaptive KL schedule (desired_kl 0.01) the fixed 0.223 std over 12 joints kept the lr at a median
-# 7.6e-5, and the return stalled at ~140. Known issue: our 3e-4 run collapsed after ~70 minutes (7M samples);
-# we continued from the iteration-1100 checkpoint at 1e-4 (--set algorithm.learning_rate=1e-4).
+# iteration, 8 minibatches of 768 x 3 epochs, a fixed lr of 3e-4, torch.compile; a learned action std
+# (log space, from 0.223) and, for Mamba, separate actor and critic encoders. Fastest as two processes:
+#   torchrun --nproc_per_node=2 scripts/train.py --task jvrc_forward --num-envs 128
+# Measured: with the paper's shared encoder, lr 3e-4 collapsed after 4-7 M samples (value-loss spike, positive
+# surrogate, return to ~5), with a fixed or a learned std; separate encoders learned twice as fast per sample
+# and ran without a collapse. With the adaptive KL schedule (desired_kl 0.01) the fixed 0.223 std kept the lr at
+# a median 7.6e-5 and the return stalled at ~140. Mirror augmentation (algorithm.symmetry=augment) was more
+# sample-efficient but no faster per wall-clock minute.
 runner:
   num_envs: 256
   num_steps_per_env: 24
@@ -22,3 +26,9 @@ algorithm:
   value_loss_coef: 1.0
   max_grad_norm: 1.0
   symmetry: "off"
+model:
+  mamba:
+    learn_std: true
+    shared_encoder: false
+  mlp:
+    learn_std: true
