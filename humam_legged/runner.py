@@ -171,7 +171,7 @@ class HumamRunner(OnPolicyRunner):
         mean_return = statistics.mean(lg.rewbuffer) if lg.rewbuffer else float("nan")
         mean_length = statistics.mean(lg.lenbuffer) if lg.lenbuffer else float("nan")
         fps = samples / max(collect + learn, 1e-9)
-        std = float(self.alg.get_policy().output_std.mean())
+        std = float(self.alg.get_policy().output_std.detach().mean())
         if lg.writer is None:
             return
         scalars = {

@@ -6,7 +6,7 @@ device: cpu
 model:
   obs_normalization: fixed
   init_std: 0.223
-  learn_std: false
+  learn_std: true
   head_init: lhw
   activation: relu
   actor_hidden_dims:
@@ -21,9 +21,9 @@ model:
   norm: prenorm_residual
   token_order: robot_first
   robot_obs_dim: 29
-  shared_encoder: true
+  shared_encoder: false
 algorithm:
-  learning_rate: 0.0001
+  learning_rate: 0.0003
   schedule: fixed
   desired_kl: 0.01
   num_learning_epochs: 3
@@ -39,9 +39,9 @@ algorithm:
   symmetry: 'off'
   mirror_loss_coeff: 0.4
 runner:
-  num_envs: 256
+  num_envs: 128
   num_steps_per_env: 24
-  max_iterations: 5000
+  max_iterations: 3000
   save_interval: 50
   init_at_random_ep_len: true
   logger: tensorboard
@@ -69,8 +69,8 @@ env:
   footsteps:
     step_length: 0.25
     spread: 0.12
-    backward_step_length: 0.1
-    lateral_step: 0.1
+    backward_step_length: 0.15
+    lateral_step: 0.25
     num_steps: 20
     target_radius: 0.2
     hold_steps: 30
