@@ -15,7 +15,7 @@ from envs.jvrc_env import JvrcStepEnv
 from envs.observations import OBS_NAMES
 from envs.robot import HALF_SITTING, KD, KP, LEG_JOINTS
 from humam_legged.config import TrainConfig, from_yaml
-from humam_legged.models import export_policy_onnx
+from humam_legged.models import export_policy_onnx, onnx_module
 from humam_legged.runner import HumamRunner
 from humam_legged.training import TrainingError, find_checkpoint, make_runner
 
@@ -94,7 +94,7 @@ def export_run(
 
     obs = rollout_observations(cfg, actor, max(num_obs, 1024))
     with torch.inference_mode():
-        reference = actor.as_onnx(verbose=False)(torch.from_numpy(obs)).numpy()
+        reference = onnx_module(actor)(torch.from_numpy(obs)).numpy()
     options = ort.SessionOptions()
     options.intra_op_num_threads = 1
     session = ort.InferenceSession(str(output), options, providers=["CPUExecutionProvider"])

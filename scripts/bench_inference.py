@@ -21,7 +21,7 @@ import torch
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from humam_legged.config import POLICIES, resolve  # noqa: E402
-from humam_legged.models import export_policy_onnx  # noqa: E402
+from humam_legged.models import export_policy_onnx, onnx_module  # noqa: E402
 from humam_legged.training import make_runner  # noqa: E402
 
 
@@ -41,7 +41,7 @@ def measure(policy: str, repeats: int) -> list[dict]:
 
     cfg = resolve("jvrc_forward", policy, "fast", {"runner.num_envs": 1, "runner.torch_compile_mode": "none"})
     actor = make_runner(cfg, None, quiet=True).get_inference_policy()
-    module = actor.as_onnx(verbose=False).eval()
+    module = onnx_module(actor).eval()
     obs = torch.from_numpy(np.random.default_rng(0).normal(size=(1, 39)).astype(np.float32))
     rows = []
     jit = torch.jit.script(actor.as_jit().eval())

@@ -49,10 +49,11 @@ def torch_policy(run_dir: Path, checkpoint: str | None):
     """(config, numpy policy) of a run's checkpoint."""
     import torch
 
+    from humam_legged.models import onnx_module
     from humam_legged.policy_io import load_run
 
     cfg, runner, path = load_run(run_dir, checkpoint)
-    module = runner.get_inference_policy().as_onnx(verbose=False).eval()
+    module = onnx_module(runner.get_inference_policy()).eval()
     print(f"policy: {path} ({cfg.policy})")
 
     def act(obs: np.ndarray) -> np.ndarray:

@@ -8,7 +8,7 @@ Use in a runner cfg::
 
 from .configs import POLICY_CHOICES, model_cfgs, model_options
 from .encoder import MIXER_CHOICES, NORM_CHOICES, TOKEN_ORDER_CHOICES, TokenMambaEncoder
-from .export import export_policy_onnx
+from .export import export_policy_onnx, onnx_module
 from .mamba import MambaMixer, PaperGateMixer, mamba_reference_forward, selective_scan_reference
 from .normalization import (
     EXTERNAL_OBS_DIM,
@@ -58,6 +58,7 @@ __all__ = [
     "PaperGateMixer",
     "TokenMambaEncoder",
     "export_policy_onnx",
+    "onnx_module",
     "gaussian_distribution_cfg",
     "make_obs_normalizer",
     "mamba_reference_forward",

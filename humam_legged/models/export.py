@@ -7,6 +7,7 @@ in) with a symbolic batch, as one self-contained file.
 
 from __future__ import annotations
 
+import inspect
 import os
 import warnings
 
@@ -15,6 +16,16 @@ import torch.nn as nn
 
 EXPORT_BATCH = 3
 """Batch of the tracing input: not 1 (specialised by torch.export) and not 2 (the token count)."""
+
+
+def onnx_module(model: nn.Module, verbose: bool = False) -> nn.Module:
+    """``model.as_onnx()``: the deterministic export module of an rsl-rl model (ours or rsl-rl's own).
+
+    rsl-rl 5.5.2 dropped the ``verbose`` argument that 5.5.0/5.5.1 and our models take; both are accepted.
+    """
+    if "verbose" in inspect.signature(model.as_onnx).parameters:
+        return model.as_onnx(verbose=verbose)
+    return model.as_onnx()
 
 
 def export_policy_onnx(
@@ -40,7 +51,7 @@ def export_policy_onnx(
     Returns:
         The written path as ``str``.
     """
-    module = model.as_onnx(verbose=verbose) if hasattr(model, "as_onnx") else model
+    module = onnx_module(model, verbose) if hasattr(model, "as_onnx") else model
     module = module.to("cpu").eval()
     dummy = tuple(x.expand(EXPORT_BATCH, *x.shape[1:]).contiguous() for x in module.get_dummy_inputs())
     input_names = list(module.input_names)

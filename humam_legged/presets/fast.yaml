@@ -3,10 +3,10 @@
 # (log space, from 0.223) and, for Mamba, separate actor and critic encoders. Fastest as two processes:
 #   torchrun --nproc_per_node=2 scripts/train.py --task jvrc_forward --num-envs 128
 # Measured: with the paper's shared encoder, lr 3e-4 collapsed after 4-7 M samples (value-loss spike, positive
-# surrogate, return to ~5), with a fixed or a learned std; separate encoders learned twice as fast per sample
-# and ran without a collapse. With the adaptive KL schedule (desired_kl 0.01) the fixed 0.223 std kept the lr at
-# a median 7.6e-5 and the return stalled at ~140. Mirror augmentation (algorithm.symmetry=augment) was more
-# sample-efficient but no faster per wall-clock minute.
+# surrogate, return to ~5), with a fixed or a learned std; separate encoders gave a return of 184 against ~130
+# after 3 M samples and ran 9 M without a collapse (learning share 0.47 instead of 0.33). With the adaptive KL
+# schedule (desired_kl 0.01) the fixed 0.223 std kept the lr at a median 7.6e-5 and the return stalled at ~140.
+# Mirror augmentation (algorithm.symmetry=augment) was more sample-efficient but no faster per wall-clock minute.
 runner:
   num_envs: 256
   num_steps_per_env: 24
