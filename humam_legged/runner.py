@@ -149,9 +149,9 @@ class HumamRunner(OnPolicyRunner):
     def _on_sigint(self, signum, frame) -> None:
         # A terminal's Ctrl-C reaches every process of the group and torchrun forwards its own copy to the ranks:
         # only a second Ctrl-C well after the first aborts.
-        if self._stop_requested and time.monotonic() - self._stop_time > SECOND_SIGINT_S:
-            raise KeyboardInterrupt
         if self._stop_requested:
+            if time.monotonic() - self._stop_time > SECOND_SIGINT_S:
+                raise KeyboardInterrupt
             return
         self._stop_requested, self._stop_time = True, time.monotonic()
         print("\nCtrl-C: finishing this env step, then saving a checkpoint (Ctrl-C again to abort)", flush=True)

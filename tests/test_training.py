@@ -117,9 +117,8 @@ def interrupt_and_load(
 ) -> tuple[str, int]:
     """Run a training command until it logs ``after_iteration``, send SIGINT, check the checkpoint.
 
-    Returns the log and the exit code.
-
     ``process_group`` sends the signal to the whole group, as a terminal's Ctrl-C does.
+    Returns the log and the exit code.
     """
     cmd = cmd + ["--log-dir", str(log_dir), "--max-iterations", "1000"]
     cmd += [f"--set={k}={v}" for k, v in {**TINY, "runner.save_interval": 1000}.items()]
