@@ -138,10 +138,10 @@ def resolve(
     cfg = apply_overrides(cfg, {f"model.{k}": v for k, v in (data.get("model", {}) or {}).get(policy, {}).items()})
     cfg = apply_overrides(cfg, overrides or {})
     model_cfgs(cfg.policy, **cfg.model)  # validates option values
-    if cfg.env.critic_privileged and (cfg.model["obs_normalization"] == "fixed" or cfg.model.get("shared_encoder")):
+    if cfg.env.critic_privileged and cfg.model.get("shared_encoder"):
         raise ValueError(
-            "env.critic_privileged=true gives the critic 48 inputs: set model.obs_normalization=empirical (the fixed "
-            "constants cover the 39 policy inputs) and, for mamba, model.shared_encoder=false"
+            "env.critic_privileged=true gives the critic 48 inputs and the actor 39, so they cannot share one "
+            "encoder: set model.shared_encoder=false"
         )
     check_choice("algorithm.schedule", cfg.algorithm.schedule, ("fixed", "adaptive"))
     check_choice("algorithm.symmetry", cfg.algorithm.symmetry, ("off", "augment", "mirror_loss"))

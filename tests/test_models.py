@@ -213,6 +213,21 @@ def test_fixed_normalization_constants_and_modes() -> None:
         TokenMambaEncoder(mixer="s4")
 
 
+def test_fixed_normalization_covers_the_privileged_critic_inputs() -> None:
+    from envs.observations import PRIVILEGED_NAMES
+    from humam_legged.models.normalization import PRIVILEGED_MEAN, PRIVILEGED_OBS_DIM, make_obs_normalizer
+
+    assert len(PRIVILEGED_NAMES) == PRIVILEGED_OBS_DIM
+    norm = make_obs_normalizer("fixed", OBS_DIM + PRIVILEGED_OBS_DIM)
+    assert torch.equal(norm.mean[:OBS_DIM], obs_mean()) and torch.equal(norm.std[:OBS_DIM], obs_std())
+    assert torch.equal(norm.mean[OBS_DIM:], torch.tensor(PRIVILEGED_MEAN))
+    # a standing robot (pelvis 0.80 m above the soles, half its weight on each foot, nominal friction) maps to 0
+    standing = torch.cat([obs_mean(), torch.tensor([0.0, 0.0, 0.0, 0.8, 0.5, 0.5, 0.9, 0.0, 0.0])])
+    assert norm(standing).abs().max() < 1e-6
+    with pytest.raises(ValueError, match="39-dim.*48-dim.*got 40"):
+        make_obs_normalizer("fixed", OBS_DIM + 1)
+
+
 def test_empirical_normalization_shared_encoder_updates_once() -> None:
     torch.manual_seed(0)
     obs = TensorDict({"policy": torch.randn(NUM_ENVS, OBS_DIM) * 3 + 1}, batch_size=[NUM_ENVS])
@@ -307,6 +322,14 @@ def test_model_cfgs() -> None:
         model_cfgs("mamba", norm="layer")
     with pytest.raises(TypeError, match="d_model"):
         model_cfgs("mlp", d_model=64)
+    actor, critic = model_cfgs("mamba", shared_encoder=False, critic_model="mlp", critic_hidden_dims=(256, 256))
+    assert actor["class_name"] == "humam_legged.models:MambaActor" and not actor["shared_encoder"]
+    assert critic["class_name"] == "humam_legged.models:MLPCritic" and critic["hidden_dims"] == [256, 256]
+    assert "d_model" not in critic and "shared_encoder" not in critic
+    with pytest.raises(ValueError, match="critic_model='mlp'.*shared_encoder=False"):
+        model_cfgs("mamba", critic_model="mlp")
+    with pytest.raises(ValueError, match="critic_model='lstm'"):
+        model_cfgs("mamba", shared_encoder=False, critic_model="lstm")
 
 
 def test_param_counts() -> None:

@@ -37,6 +37,27 @@ def test_real_runner_trains_two_iterations_and_writes_a_checkpoint(tmp_path, pol
     assert len(params) == len({id(p) for p in params})
 
 
+def test_privileged_mlp_critic_trains_on_the_real_env(tmp_path):
+    overrides = {
+        **TINY,
+        "runner.max_iterations": 2,
+        "env.critic_privileged": True,
+        "model.shared_encoder": False,
+        "model.critic_model": "mlp",
+        "model.critic_hidden_dims": [256, 256],
+    }
+    runner = train("jvrc_forward", "mamba", "fast", overrides=overrides, run_dir=tmp_path)
+    critic = runner.alg.critic
+    critic = getattr(critic, "_orig_mod", critic)
+    assert type(critic).__name__ == "MLPCritic" and critic.obs_dim == 48
+    assert critic.obs_normalizer.mean.shape == (48,)  # fixed constants for the 9 privileged inputs too
+    assert from_yaml(tmp_path / "config.yaml").model["critic_model"] == "mlp"
+    rows = list(csv.DictReader((tmp_path / "progress.csv").open()))
+    assert [int(r["iteration"]) for r in rows] == [0, 1] and float(rows[-1]["Loss/value"]) > 0
+    with pytest.raises(ValueError, match="cannot share one encoder"):
+        resolve("jvrc_forward", "mamba", "paper", {"env.critic_privileged": True})
+
+
 def test_fast_preset_learns_the_action_std_in_log_space(tmp_path):
     runner = train("jvrc_forward", "mlp", "fast", overrides={**TINY, "runner.max_iterations": 2}, run_dir=tmp_path)
     actor = runner.alg.get_policy()

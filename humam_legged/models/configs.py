@@ -7,6 +7,8 @@ from .normalization import OBS_NORMALIZATION_CHOICES, ROBOT_OBS_DIM
 from .policies import DEFAULT_INIT_STD, HEAD_INIT_CHOICES, gaussian_distribution_cfg
 
 POLICY_CHOICES = ("mamba", "mlp")
+CRITIC_MODEL_CHOICES = ("mamba", "mlp")
+"""Critic architecture of the Mamba policy: its own (or the shared) Mamba encoder, or the baseline's MLP."""
 
 _COMMON_OPTS: dict = dict(
     obs_normalization="fixed",
@@ -29,6 +31,7 @@ _POLICY_OPTS: dict[str, dict] = {
         token_order="robot_first",
         robot_obs_dim=ROBOT_OBS_DIM,
         shared_encoder=True,
+        critic_model="mamba",
     ),
     "mlp": dict(_COMMON_OPTS, actor_hidden_dims=(256, 256), critic_hidden_dims=(256, 256)),
 }
@@ -38,6 +41,7 @@ _CHOICES = {
     "mixer": MIXER_CHOICES,
     "norm": NORM_CHOICES,
     "token_order": TOKEN_ORDER_CHOICES,
+    "critic_model": CRITIC_MODEL_CHOICES,
 }
 
 
@@ -65,7 +69,8 @@ def model_cfgs(policy: str, **opts) -> tuple[dict, dict]:
             mamba only: ``d_model`` (128), ``d_state`` (16), ``d_conv`` (4), ``expand`` (2),
             ``mixer`` ("mamba" | "paper_gate"), ``norm`` ("prenorm_residual" | "post_ln"),
             ``token_order`` ("robot_first" | "external_first"), ``robot_obs_dim`` (29),
-            ``shared_encoder`` (True).
+            ``shared_encoder`` (True), ``critic_model`` ("mamba" | "mlp": a feed-forward critic of
+            ``critic_hidden_dims``; it cannot share the actor's encoder).
 
     Raises:
         ValueError: unknown ``policy`` or an option value outside its choices.
@@ -88,6 +93,8 @@ def model_cfgs(policy: str, **opts) -> tuple[dict, dict]:
         critic = dict(class_name="humam_legged.models:MLPCritic", hidden_dims=list(o["critic_hidden_dims"]))
         return {**actor, **common, "distribution_cfg": dist}, {**critic, **common}
 
+    if o["critic_model"] == "mlp" and o["shared_encoder"]:
+        raise ValueError("critic_model='mlp' has no encoder to share: set shared_encoder=False")
     encoder = {k: o[k] for k in ("robot_obs_dim", "d_model", "d_state", "d_conv", "expand", "mixer", "norm")}
     encoder["token_order"] = o["token_order"]
     # The shared critic repeats the encoder options: they are checked against the actor's encoder, which makes
@@ -95,6 +102,9 @@ def model_cfgs(policy: str, **opts) -> tuple[dict, dict]:
     shared = dict(shared_encoder=bool(o["shared_encoder"]))
     actor = dict(class_name="humam_legged.models:MambaActor", hidden_dims=list(o["actor_hidden_dims"]))
     critic = dict(class_name="humam_legged.models:MambaCritic", hidden_dims=list(o["critic_hidden_dims"]))
+    if o["critic_model"] == "mlp":
+        critic = dict(class_name="humam_legged.models:MLPCritic", hidden_dims=list(o["critic_hidden_dims"]))
+        return {**actor, **common, **encoder, **shared, "distribution_cfg": dist}, {**critic, **common}
     return (
         {**actor, **common, **encoder, **shared, "distribution_cfg": dist},
         {**critic, **common, **encoder, **shared},

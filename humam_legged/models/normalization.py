@@ -45,17 +45,26 @@ OBS_STD: tuple[float, ...] = (0.2, 0.2) + (1.0,) * 3 + (0.5,) * 12 + (4.0,) * 12
 
 OBS_NORMALIZATION_CHOICES = ("fixed", "empirical", "none")
 
+PRIVILEGED_OBS_DIM = 9
+"""Extra critic inputs with ``env.critic_privileged`` (``envs.observations.PRIVILEGED_NAMES``)."""
+# Scales of the privileged extras: pelvis linear velocity (m/s), pelvis height above the lower sole (m, 0.80 at
+# half-sitting), each foot's ground-reaction force over m*g (0.5 each in double support), friction (0.6-1.2) and
+# the push force / 100 N (at most 0.4).
+PRIVILEGED_MEAN: tuple[float, ...] = (0.0, 0.0, 0.0, 0.8, 0.5, 0.5, 0.9, 0.0, 0.0)
+PRIVILEGED_STD: tuple[float, ...] = (0.5, 0.5, 0.5, 0.05, 0.5, 0.5, 0.2, 0.2, 0.2)
+
 assert len(OBS_NAMES) == len(OBS_MEAN) == len(OBS_STD) == OBS_DIM
+assert len(PRIVILEGED_MEAN) == len(PRIVILEGED_STD) == PRIVILEGED_OBS_DIM
 
 
-def obs_mean() -> torch.Tensor:
-    """Fixed observation mean, shape (39,), float32."""
-    return torch.tensor(OBS_MEAN, dtype=torch.float32)
+def obs_mean(privileged: bool = False) -> torch.Tensor:
+    """Fixed observation mean, shape (39,) or, with the privileged critic extras, (48,); float32."""
+    return torch.tensor(OBS_MEAN + (PRIVILEGED_MEAN if privileged else ()), dtype=torch.float32)
 
 
-def obs_std() -> torch.Tensor:
-    """Fixed observation std, shape (39,), float32."""
-    return torch.tensor(OBS_STD, dtype=torch.float32)
+def obs_std(privileged: bool = False) -> torch.Tensor:
+    """Fixed observation std, shape (39,) or, with the privileged critic extras, (48,); float32."""
+    return torch.tensor(OBS_STD + (PRIVILEGED_STD if privileged else ()), dtype=torch.float32)
 
 
 class FixedNormalization(nn.Module):
@@ -107,14 +116,18 @@ def resolve_obs_normalization(mode: str | bool) -> str:
 def make_obs_normalizer(mode: str | bool, obs_dim: int) -> nn.Module:
     """Build the observation normaliser for ``mode`` ("fixed" | "empirical" | "none") over ``obs_dim`` inputs.
 
-    "fixed" needs the 39-dim HuMam layout; "empirical" is rsl-rl's running mean/std (updated by ``update``, in
+    "fixed" needs the 39-dim HuMam layout, or the 48-dim privileged critic layout; "empirical" is rsl-rl's running mean/std (updated by ``update``, in
     train mode only); "none" is the identity. Every returned module has ``forward`` and ``update(x)``.
     """
     mode = resolve_obs_normalization(mode)
     if mode == "fixed":
-        if obs_dim != OBS_DIM:
-            raise ValueError(f"obs_normalization='fixed' needs the {OBS_DIM}-dim HuMam observation, got {obs_dim}")
-        return FixedNormalization(obs_mean(), obs_std())
+        if obs_dim not in (OBS_DIM, OBS_DIM + PRIVILEGED_OBS_DIM):
+            raise ValueError(
+                f"obs_normalization='fixed' needs the {OBS_DIM}-dim HuMam observation or the "
+                f"{OBS_DIM + PRIVILEGED_OBS_DIM}-dim privileged critic one, got {obs_dim}"
+            )
+        privileged = obs_dim != OBS_DIM
+        return FixedNormalization(obs_mean(privileged), obs_std(privileged))
     if mode == "empirical":
         return EmpiricalNormalization(obs_dim)
     return NoNormalization()

@@ -7,6 +7,10 @@
 # after 3 M samples and ran 9 M without a collapse (learning share 0.47 instead of 0.33). With the adaptive KL
 # schedule (desired_kl 0.01) the fixed 0.223 std kept the lr at a median 7.6e-5 and the return stalled at ~140.
 # Mirror augmentation (algorithm.symmetry=augment) was more sample-efficient but no faster per wall-clock minute.
+# The critic is privileged (48 inputs: + pelvis velocity, height, foot forces, friction, push) and, for Mamba, a
+# 2 x 256 MLP: side by side on one core each it learned as fast per minute as a privileged Mamba critic (180 vs
+# 162 at 14.5 min) at 1.28x the samples/s (learning 0.95 s instead of 1.75 s per iteration); both beat the
+# unprivileged Mamba critic early (0.5 M samples: 99-144 vs 89). Training-only: the exported actor is unchanged.
 runner:
   num_envs: 256
   num_steps_per_env: 24
@@ -26,9 +30,13 @@ algorithm:
   value_loss_coef: 1.0
   max_grad_norm: 1.0
   symmetry: "off"
+env:
+  critic_privileged: true
 model:
   mamba:
     learn_std: true
     shared_encoder: false
+    critic_model: mlp
+    critic_hidden_dims: [256, 256]
   mlp:
     learn_std: true
