@@ -3,7 +3,8 @@
 Both policies are measured in one run, with the same env, preset and machine. Each row reports the median
 over ``--iterations`` timed PPO iterations (after one warm-up iteration). ``--ranks 1 2`` also measures each
 policy as K processes (gloo, as ``torchrun --nproc_per_node=K`` runs it) that split the preset's envs and the
-cores, so every row collects the same samples per iteration; K-rank rows report rank 0's timings.
+cores, so every row collects the same samples per iteration; K-rank rows report rank 0's timings. Every row
+runs in fresh processes, so each policy compiles its own graphs.
 
 Usage:
     python scripts/bench_train.py [--preset fast] [--task jvrc_forward] [--iterations 4] [--ranks 1 2] [--json]
@@ -35,18 +36,21 @@ def _timings(task: str, policy: str, preset: str, iterations: int, overrides: di
 
 
 def _rank_main(rank: int, ranks: int, port: int, args: tuple, queue) -> None:
-    os.environ.update(
-        RANK=str(rank),
-        LOCAL_RANK=str(rank),
-        WORLD_SIZE=str(ranks),
-        LOCAL_WORLD_SIZE=str(ranks),
-        MASTER_ADDR="127.0.0.1",
-        MASTER_PORT=str(port),
-    )
+    if ranks > 1:
+        os.environ.update(
+            RANK=str(rank),
+            LOCAL_RANK=str(rank),
+            WORLD_SIZE=str(ranks),
+            LOCAL_WORLD_SIZE=str(ranks),
+            MASTER_ADDR="127.0.0.1",
+            MASTER_PORT=str(port),
+        )
     queue.put((rank, _timings(*args, rank=rank)))
 
 
-def _multi_rank_timings(ranks: int, args: tuple) -> list:
+def _spawned_timings(ranks: int, args: tuple) -> list:
+    """Rank 0's timings from ``ranks`` fresh processes; a fresh process also compiles its graphs from scratch
+    (in one process, the second policy ran into torch.compile's recompile limit)."""
     with socket.socket() as s:  # a free port for the gloo rendezvous
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
@@ -70,9 +74,7 @@ def measure(task: str, policy: str, preset: str, iterations: int, overrides: dic
         if per_rank * ranks != cfg.runner.num_envs:
             raise SystemExit(f"--ranks {ranks} does not divide num_envs={cfg.runner.num_envs}")
         overrides = {**overrides, "runner.num_envs": per_rank}
-        timings = _multi_rank_timings(ranks, (task, policy, preset, iterations, overrides))
-    else:
-        timings = _timings(task, policy, preset, iterations, overrides)
+    timings = _spawned_timings(ranks, (task, policy, preset, iterations, overrides))
     collect = statistics.median(t[0] for t in timings)
     learn = statistics.median(t[1] for t in timings)
     samples = cfg.runner.num_envs * cfg.runner.num_steps_per_env

@@ -1,6 +1,7 @@
 """Training on the real env with a real rsl-rl runner: checkpoints, resume, Ctrl-C, CLI errors, symmetry."""
 
 import csv
+import json
 import os
 import signal
 import subprocess
@@ -131,6 +132,20 @@ def test_cli_rejects_bad_values_with_exit_code_2(args, message):
     assert result.returncode == 2, result.stderr
     assert message in result.stderr
     assert len(result.stderr.strip().splitlines()) <= 2  # usage line + one error line, no traceback
+
+
+def test_bench_train_prints_the_json_rows_the_issue_asks_for():
+    sets = [f"--set={k}={v}" for k, v in TINY.items()]
+    cmd = [sys.executable, str(ROOT / "scripts" / "bench_train.py"), "--iterations", "1", "--json", *sets]
+    result = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, "OMP_NUM_THREADS": "1"})
+    assert result.returncode == 0, result.stderr
+    rows = json.loads(result.stdout.strip().splitlines()[-1])
+    assert [r["policy"] for r in rows] == ["mamba", "mlp"]
+    for row in rows:
+        assert row["preset"] == "fast" and row["samples_per_iteration"] == 8 * 8
+        assert row["collect_s"] > 0 and row["learn_s"] > 0
+        assert row["learn_share"] == pytest.approx(row["learn_s"] / (row["collect_s"] + row["learn_s"]), abs=2e-3)
+        assert row["samples_per_s"] == pytest.approx(64 / (row["collect_s"] + row["learn_s"]), rel=2e-3)
 
 
 def interrupt_and_load(
