@@ -116,8 +116,9 @@ def resolve_obs_normalization(mode: str | bool) -> str:
 def make_obs_normalizer(mode: str | bool, obs_dim: int) -> nn.Module:
     """Build the observation normaliser for ``mode`` ("fixed" | "empirical" | "none") over ``obs_dim`` inputs.
 
-    "fixed" needs the 39-dim HuMam layout, or the 48-dim privileged critic layout; "empirical" is rsl-rl's running mean/std (updated by ``update``, in
-    train mode only); "none" is the identity. Every returned module has ``forward`` and ``update(x)``.
+    "fixed" needs the 39-dim HuMam layout or the 48-dim privileged critic layout; "empirical" is rsl-rl's
+    running mean/std (updated by ``update``, in train mode only); "none" is the identity. Every returned module
+    has ``forward`` and ``update(x)``.
     """
     mode = resolve_obs_normalization(mode)
     if mode == "fixed":
