@@ -88,10 +88,10 @@ def model_cfgs(policy: str, **opts) -> tuple[dict, dict]:
 
     dist = gaussian_distribution_cfg(o["init_std"], o["learn_std"])
     common = dict(activation=o["activation"], obs_normalization=o["obs_normalization"], head_init=o["head_init"])
+    mlp_critic = dict(class_name="humam_legged.models:MLPCritic", hidden_dims=list(o["critic_hidden_dims"]), **common)
     if policy == "mlp":
         actor = dict(class_name="humam_legged.models:MLPActor", hidden_dims=list(o["actor_hidden_dims"]))
-        critic = dict(class_name="humam_legged.models:MLPCritic", hidden_dims=list(o["critic_hidden_dims"]))
-        return {**actor, **common, "distribution_cfg": dist}, {**critic, **common}
+        return {**actor, **common, "distribution_cfg": dist}, mlp_critic
 
     if o["critic_model"] == "mlp" and o["shared_encoder"]:
         raise ValueError("critic_model='mlp' has no encoder to share: set shared_encoder=False")
@@ -101,11 +101,6 @@ def model_cfgs(policy: str, **opts) -> tuple[dict, dict]:
     # a logged cfg self-describing without allowing the two to disagree.
     shared = dict(shared_encoder=bool(o["shared_encoder"]))
     actor = dict(class_name="humam_legged.models:MambaActor", hidden_dims=list(o["actor_hidden_dims"]))
-    critic = dict(class_name="humam_legged.models:MambaCritic", hidden_dims=list(o["critic_hidden_dims"]))
-    if o["critic_model"] == "mlp":
-        critic = dict(class_name="humam_legged.models:MLPCritic", hidden_dims=list(o["critic_hidden_dims"]))
-        return {**actor, **common, **encoder, **shared, "distribution_cfg": dist}, {**critic, **common}
-    return (
-        {**actor, **common, **encoder, **shared, "distribution_cfg": dist},
-        {**critic, **common, **encoder, **shared},
-    )
+    mamba_critic = dict(class_name="humam_legged.models:MambaCritic", hidden_dims=list(o["critic_hidden_dims"]))
+    critic = mlp_critic if o["critic_model"] == "mlp" else {**mamba_critic, **common, **encoder, **shared}
+    return {**actor, **common, **encoder, **shared, "distribution_cfg": dist}, critic

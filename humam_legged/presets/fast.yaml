@@ -9,8 +9,8 @@
 # Mirror augmentation (algorithm.symmetry=augment) was more sample-efficient but no faster per wall-clock minute.
 # The critic is privileged (48 inputs: + pelvis velocity, height, foot forces, friction, push) and, for Mamba, a
 # 2 x 256 MLP: side by side on one core each it learned as fast per minute as a privileged Mamba critic (180 vs
-# 162 at 14.5 min) at 1.28x the samples/s (learning 0.95 s instead of 1.75 s per iteration); both beat the
-# unprivileged Mamba critic early (0.5 M samples: 99-144 vs 89). Training-only: the exported actor is unchanged.
+# 162 at 14.5 min) at 1.28x the samples/s (learning 0.97 s instead of 1.75 s per iteration); both beat the
+# unprivileged Mamba critic early (0.5 M samples: 100-145 vs 90). Training-only: the exported actor is unchanged.
 runner:
   num_envs: 256
   num_steps_per_env: 24
