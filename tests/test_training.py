@@ -144,8 +144,8 @@ def test_bench_train_prints_the_json_rows_the_issue_asks_for():
     for row in rows:
         assert row["preset"] == "fast" and row["samples_per_iteration"] == 8 * 8
         assert row["collect_s"] > 0 and row["learn_s"] > 0
-        assert row["learn_share"] == pytest.approx(row["learn_s"] / (row["collect_s"] + row["learn_s"]), abs=2e-3)
-        # collect_s and learn_s are rounded to 1 ms, samples_per_s is computed before rounding
+        # collect_s and learn_s are rounded to 1 ms; the share and samples_per_s are computed before rounding
+        assert row["learn_share"] == pytest.approx(row["learn_s"] / (row["collect_s"] + row["learn_s"]), abs=1e-2)
         assert row["samples_per_s"] == pytest.approx(64 / (row["collect_s"] + row["learn_s"]), rel=2e-2)
 
 
