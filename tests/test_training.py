@@ -144,9 +144,10 @@ def test_bench_train_prints_the_json_rows_the_issue_asks_for():
     for row in rows:
         assert row["preset"] == "fast" and row["samples_per_iteration"] == 8 * 8
         assert row["collect_s"] > 0 and row["learn_s"] > 0
-        # collect_s and learn_s are rounded to 1 ms; the share and samples_per_s are computed before rounding
-        assert row["learn_share"] == pytest.approx(row["learn_s"] / (row["collect_s"] + row["learn_s"]), abs=1e-2)
-        assert row["samples_per_s"] == pytest.approx(64 / (row["collect_s"] + row["learn_s"]), rel=2e-2)
+        # collect_s and learn_s are rounded to 1 ms; the share and samples_per_s come from the unrounded times
+        c, l, ms = row["collect_s"], row["learn_s"], 5e-4
+        assert (l - ms) / (c + l) - 1e-3 <= row["learn_share"] <= (l + ms) / (c + l) + 1e-3
+        assert 64 / (c + l + 2 * ms) - 0.1 <= row["samples_per_s"] <= 64 / (c + l - 2 * ms) + 0.1
 
 
 def interrupt_and_load(
