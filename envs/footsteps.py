@@ -81,21 +81,38 @@ def to_world(plans: np.ndarray, origin_xy: np.ndarray, yaw: np.ndarray) -> np.nd
     return world
 
 
+def scored_spots(target: np.ndarray, stance: np.ndarray, standing: np.ndarray) -> np.ndarray:
+    """The spot each sole is scored against by the step reward: (n, 2, 3).
+
+    Walking: target 1 for both soles (the nearer one counts). Standing: each sole's own spot at reset. The
+    standing plan T1 = T2 = 0 is the midpoint of the feet, which no sole reaches without stepping under the
+    pelvis; scored against it, the stance earned more the narrower it got, up to a leg-leg collision.
+
+    Args:
+        target: (n, 4) world target 1.
+        stance: (n, 2, 3) world sole centres at the episode's reset.
+        standing: (n,) standing episodes.
+    """
+    spots = np.repeat(target[:, None, :3], 2, axis=1)
+    spots[standing] = stance[standing]
+    return spots
+
+
 def update_window(
-    sole: np.ndarray, target: np.ndarray, hold: np.ndarray, radius: float, hold_steps: int
+    sole: np.ndarray, spots: np.ndarray, hold: np.ndarray, radius: float, hold_steps: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """One control step of the footstep window.
 
     Args:
         sole: (n, 2, 3) world positions of both sole centres.
-        target: (n, 4) world target 1.
-        hold: (n,) consecutive steps a sole has been within ``radius`` of target 1 so far.
+        spots: (n, 2, 3) the spot each sole is scored against (``scored_spots``).
+        hold: (n,) consecutive steps a sole has been within ``radius`` of its spot so far.
 
     Returns:
-        distance (n,) of the nearer sole, on_target (n,), the new hold counts (n,; 0 where the window advances),
-        and advance (n,): the window moves on after ``hold_steps`` consecutive steps on the target.
+        distance (n,) of the nearer sole to its spot, on_target (n,), the new hold counts (n,; 0 where the window
+        advances), and advance (n,): the window moves on after ``hold_steps`` consecutive steps on the target.
     """
-    distance = np.linalg.norm(sole - target[:, None, :3], axis=2).min(axis=1)
+    distance = np.linalg.norm(sole - spots, axis=2).min(axis=1)
     on_target = distance < radius
     hold = np.where(on_target, hold + 1, 0)
     advance = hold >= hold_steps

@@ -18,7 +18,7 @@ from tensordict import TensorDict
 
 from envs import rewards
 from envs.config import WALKING_MODES, EnvConfig
-from envs.footsteps import MODE_IDS, build_plans, to_world, update_window
+from envs.footsteps import MODE_IDS, build_plans, scored_spots, to_world, update_window
 from envs.gait import cycle_length, force_clocks
 from envs.observations import NOISE_STD, NUM_OBS, policy_observation, quat_to_mat
 from envs.plans import load_plans
@@ -114,6 +114,7 @@ class JvrcStepEnv(VecEnv):
         self.plan_len = np.ones(n, dtype=np.int64)
         self.target_idx = np.zeros(n, dtype=np.int64)
         self.hold = np.zeros(n, dtype=np.int64)
+        self.stance_soles = np.zeros((n, 2, 3))  # world sole centres at reset: a standing episode's scored spots
         self.targets_reached = np.zeros(n, dtype=np.int64)
         self.prev_action = np.zeros((n, 12))
         self._ep_len = np.zeros(n, dtype=np.int64)  # drives time-outs; the runner may randomize it
@@ -235,12 +236,14 @@ class JvrcStepEnv(VecEnv):
         st = self._read_state()
         cfg_fs = self.cfg.footsteps
         t1, t2 = self._current_targets()
+        standing = self.mode == MODE_IDS["standing"]
+        spots = scored_spots(t1, self.stance_soles, standing)
         dist, on_target, self.hold, advance = update_window(
-            st["sole"], t1, self.hold, cfg_fs.target_radius, cfg_fs.hold_steps
+            st["sole"], spots, self.hold, cfg_fs.target_radius, cfg_fs.hold_steps
         )
 
         force_clock = self._clock[self.phase]
-        force_clock[self.mode == MODE_IDS["standing"]] = 1.0
+        force_clock[standing] = 1.0
         terms = reward_terms(st, t1, t2, dist, on_target & ~advance, force_clock, self.mass, self.cfg.rewards)
 
         self.last_reached = advance & (self.target_idx < self.plan_len - 1)
@@ -371,7 +374,9 @@ class JvrcStepEnv(VecEnv):
             plans[..., 3] += self.rng.uniform(-dr.target_jitter_yaw, dr.target_jitter_yaw, size=plans.shape[:2])
             plans[self.mode[ids] == MODE_IDS["standing"]] = 0.0
         sd, s = self._sensordata, self._sensor
-        origin = 0.5 * (sd[ids][:, s["R_sole_pos"]][:, :2] + sd[ids][:, s["L_sole_pos"]][:, :2])
+        soles = np.stack([sd[ids][:, s["R_sole_pos"]], sd[ids][:, s["L_sole_pos"]]], axis=1)  # (n, 2, 3)
+        self.stance_soles[ids] = soles
+        origin = soles[:, :, :2].mean(axis=1)
         self.plans[ids] = to_world(plans, origin, np.zeros(n))
         self.plan_len[ids] = lengths
         self.target_idx[ids] = 0

@@ -26,7 +26,7 @@ import numpy as np
 import onnxruntime as ort
 
 from envs.config import FootstepConfig, GaitConfig, RewardConfig, SimConfig
-from envs.footsteps import to_world, update_window
+from envs.footsteps import scored_spots, to_world, update_window
 from envs.gait import cycle_length, force_clocks
 from envs.observations import policy_observation
 from envs.robot import HALF_SITTING, ROBOT_MASS, load_model
@@ -124,9 +124,9 @@ def rollout(
     clock = force_clocks(gait, sim.control_dt)
     weights = reward_weights(reward_cfg)
     plan = np.asarray(plan, dtype=np.float64)
+    stance = read_state(data.qpos[None], data.sensordata[None], slices)["sole"]  # (1, 2, 3)
     if not plan_in_world:
-        st = read_state(data.qpos[None], data.sensordata[None], slices)
-        plan = to_world(plan[None], st["sole"][:, :, :2].mean(axis=1), np.zeros(1))[0]
+        plan = to_world(plan[None], stance[:, :, :2].mean(axis=1), np.zeros(1))[0]
     index, hold, reached = 0, np.zeros(1, dtype=np.int64), 0
     previous = np.zeros(12)
     log: dict[str, list] = {k: [] for k in ("time", "qpos", "qvel", "torque", "action", "sole", "grf", "targets")}
@@ -146,8 +146,9 @@ def rollout(
         mujoco.mj_step1(model, data)  # position and velocity sensors at the new state, as the batched env
         phase = (phase + 1) % cycle
         st = read_state(data.qpos[None], data.sensordata[None], slices)
+        spots = scored_spots(t1[None], stance, np.array([standing]))
         distance, on_target, hold, advance = update_window(
-            st["sole"], t1[None], hold, footsteps.target_radius, footsteps.hold_steps
+            st["sole"], spots, hold, footsteps.target_radius, footsteps.hold_steps
         )
         force_clock = np.ones((1, 2)) if standing else clock[phase][None]
         terms = reward_terms(

@@ -9,6 +9,7 @@ from tensordict import TensorDict
 import envs
 from envs import rewards
 from envs.config import EnvConfig
+from envs.footsteps import scored_spots, update_window
 from envs.observations import OBS_NAMES, PRIVILEGED_NAMES
 from envs.robot import HALF_SITTING
 
@@ -233,6 +234,25 @@ def test_task_plans_have_the_expected_shape():
     assert {np.sign(t) for t in travel} == {-1.0, 1.0}  # both directions
     stand = make("jvrc_standing", 2)
     assert np.all(stand.plan_len == 1)
+
+
+def test_standing_scores_each_sole_on_its_own_spot_so_narrowing_the_stance_earns_nothing():
+    env = make("jvrc_standing", 2)
+    for _ in range(10):
+        env.step(zero(env))
+    step = env.last_terms[:, rewards.TERMS.index("step")] / env.cfg.rewards.step
+    assert np.all(step > 0.9)  # standing still on its own spots: hit ~ exp(-mm / 0.25 m)
+    sole = env.stance_soles[:1].copy()
+    target = np.zeros((1, 4))
+    target[0, :3] = sole[0].mean(axis=0)  # the standing plan's T1: the midpoint of the feet
+    standing = np.array([True])
+    in_place = update_window(sole, scored_spots(target, env.stance_soles[:1], standing), np.zeros(1), 0.2, 30)[0]
+    narrowed = sole.copy()
+    narrowed[0, 0, :2] = target[0, :2]  # the right sole stepped under the pelvis
+    inward = update_window(narrowed, scored_spots(target, env.stance_soles[:1], standing), np.zeros(1), 0.2, 30)[0]
+    assert in_place[0] < 1e-9 and inward[0] == pytest.approx(in_place[0])  # the left sole still scores 0 m
+    walking = update_window(narrowed, scored_spots(target, env.stance_soles[:1], ~standing), np.zeros(1), 0.2, 30)
+    assert walking[0][0] < 1e-9  # a walking target is scored for both soles: the nearer one counts
 
 
 def test_bad_task_and_override_keys_raise_clear_errors():
