@@ -2,6 +2,7 @@
 
 Usage:
     python scripts/plot_progress.py RUN_DIR [RUN_DIR ...] --output curves.png [--x wall|samples|iteration]
+        [--target 240|none] [--length-target 390]
 """
 
 from __future__ import annotations
@@ -25,12 +26,21 @@ def read(path: Path) -> dict[str, list[float]]:
     return {k: [float(r[k]) if r[k] not in ("", "nan") else float("nan") for r in rows] for k in rows[0]}
 
 
+def _optional_float(text: str) -> float | None:
+    return None if text.lower() == "none" else float(text)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("runs", nargs="+", type=Path)
     parser.add_argument("--output", required=True, type=Path)
     parser.add_argument("--x", choices=tuple(X_AXES), default="wall")
-    parser.add_argument("--target", type=float, default=240.0, help="horizontal line on the return plot")
+    parser.add_argument(
+        "--target", type=_optional_float, default=240.0, help="line on the return plot ('none': no line)"
+    )
+    parser.add_argument(
+        "--length-target", type=_optional_float, default=None, help="line on the episode-length plot (e.g. 390)"
+    )
     args = parser.parse_args()
     key, scale, label = X_AXES[args.x]
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
@@ -41,7 +51,9 @@ def main() -> None:
         axes[1].plot(x, data["mean_episode_length"], label=run.name)
         for term in TERMS:
             axes[2].plot(x, data[f"Reward/{term}"], label=f"{term}" if len(args.runs) == 1 else None)
-    axes[0].axhline(args.target, color="k", ls=":", lw=1)
+    for ax, target in ((axes[0], args.target), (axes[1], args.length_target)):
+        if target is not None:
+            ax.axhline(target, color="k", ls=":", lw=1)
     axes[0].set_ylabel("mean return (last 100 episodes)")
     axes[1].set_ylabel("mean episode length (steps)")
     axes[2].set_ylabel("weighted reward per step")
