@@ -20,7 +20,6 @@ def build_plans(
     modes: np.ndarray,
     swing_first: np.ndarray,
     cfg: FootstepConfig,
-    rng: np.random.Generator,
     size: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Plans for ``n`` envs in their start frames.
@@ -29,7 +28,6 @@ def build_plans(
         modes: (n,) mode ids from ``MODE_IDS`` (curved plans come from a plan set, not from here).
         swing_first: (n,) side of the foot that swings first (-1 right, +1 left).
         cfg: Plan parameters.
-        rng: Random generator (unused by these deterministic plans; kept for plan sources that sample).
         size: Rows of the returned buffer (>= ``cfg.num_steps``); curved plans from a plan set may be longer.
 
     Returns:

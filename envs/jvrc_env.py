@@ -17,11 +17,11 @@ from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
 from envs import rewards
-from envs.config import WALKING_MODES, EnvConfig
-from envs.footsteps import MODE_IDS, build_plans, scored_spots, to_world, update_window
+from envs.config import EnvConfig
+from envs.episodes import EpisodeSampler
+from envs.footsteps import MODE_IDS, scored_spots, to_world, update_window
 from envs.gait import cycle_length, force_clocks
 from envs.observations import NOISE_STD, NUM_OBS, policy_observation, quat_to_mat
-from envs.plans import load_plans
 from envs.robot import HALF_SITTING, ROBOT_MASS, load_model
 from envs.task import fallen, read_state, reward_terms, reward_weights
 
@@ -57,13 +57,8 @@ class JvrcStepEnv(VecEnv):
     ):
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
-        unknown = sorted(set(cfg.modes) - set(WALKING_MODES))
-        if unknown or not cfg.modes or sum(cfg.modes.values()) <= 0 or min(cfg.modes.values()) < 0:
-            raise ValueError(f"invalid modes {cfg.modes!r}; valid modes: {', '.join(WALKING_MODES)}")
-        if cfg.plans_file and cfg.modes.get("curved", 0.0) <= 0:
-            # an external plan file replaces the built-in plans of every walking mode
-            walking = sum(v for m, v in cfg.modes.items() if m != "standing")
-            cfg = replace(cfg, modes={"curved": walking, "standing": cfg.modes.get("standing", 0.0)})
+        self.episodes = EpisodeSampler(cfg)
+        cfg = replace(cfg, modes=self.episodes.modes)
         self.cfg = cfg
         self.num_envs = num_envs
         self.num_actions = 12
@@ -96,17 +91,10 @@ class JvrcStepEnv(VecEnv):
         self.mass = ROBOT_MASS
         self._weights = reward_weights(cfg.rewards)  # (6,), fixed for the env's life
 
-        mode_names = [m for m in WALKING_MODES if cfg.modes.get(m, 0.0) > 0]
-        probs = np.array([cfg.modes[m] for m in mode_names])
-        self._mode_ids = np.array([MODE_IDS[m] for m in mode_names])
-        self._mode_probs = probs / probs.sum()
-
+        self.mode_names = self.episodes.mode_names
         self._clock = force_clocks(cfg.gait, cfg.sim.control_dt)  # (L, 2)
         self.cycle = cycle_length(cfg.gait, cfg.sim.control_dt)
-        self._curved_plans: list[np.ndarray] = []
-        if cfg.modes.get("curved", 0.0) > 0:
-            self._curved_plans = load_plans(cfg.plans_file or None)
-        k = max([cfg.footsteps.num_steps] + [len(p) for p in self._curved_plans])
+        k = self.episodes.size
         n = num_envs
         self.phase = np.zeros(n, dtype=np.int64)
         self.mode = np.zeros(n, dtype=np.int64)
@@ -264,6 +252,14 @@ class JvrcStepEnv(VecEnv):
         log["Termination/time_out"] = time_out[ids].astype(np.float64)
         out = {k: torch.from_numpy(v).float().mean() for k, v in log.items()}
         out["Episode/nan_resets"] = torch.tensor(float(self.nan_resets))  # running total of this env
+        # Per mode, one value per finished episode (not a mean), so a runner can keep per-mode episode buffers.
+        episode_return = self._term_sums[ids].sum(axis=1)
+        for name in self.mode_names:
+            sel = self.mode[ids] == MODE_IDS[name]
+            if sel.any():
+                out[f"Mode/{name}/return"] = torch.from_numpy(episode_return[sel]).float()
+                out[f"Mode/{name}/episode_length"] = torch.from_numpy(length[sel]).float()
+                out[f"Mode/{name}/targets_reached"] = torch.from_numpy(self.targets_reached[ids][sel]).float()
         return out
 
     # ------------------------------------------------------------------ observations
@@ -354,21 +350,9 @@ class JvrcStepEnv(VecEnv):
         self.batch.forward(ids)
         self._warn_seen[ids] = self.batch.warning[ids][:, _BAD_STATE_WARNINGS, _WARNING_COUNT].sum(axis=1)
 
-        half = self.cycle // 2
-        self.phase[ids] = self.rng.choice([0, half], size=n)
-        self.mode[ids] = self.rng.choice(self._mode_ids, size=n, p=self._mode_probs)
-        curved = np.flatnonzero(self.mode[ids] == MODE_IDS["curved"])
-        if len(curved):
-            # a planned path fixes its own first stance foot; the other foot swings first
-            chosen = self.rng.integers(len(self._curved_plans), size=len(curved))
-            stance_right = np.array([self._curved_plans[c][0, 1] < 0 for c in chosen])
-            self.phase[ids[curved]] = np.where(stance_right, half, 0)
-        swing_first = np.where(self.phase[ids] == 0, -1.0, 1.0)  # phase 0 starts with the right swing
-        plans, lengths = build_plans(self.mode[ids], swing_first, self.cfg.footsteps, self.rng, self.plans.shape[1])
-        for row, c in zip(curved, chosen if len(curved) else [], strict=True):
-            plan = self._curved_plans[c]
-            plans[row] = plan[np.minimum(np.arange(plans.shape[1]), len(plan) - 1)]
-            lengths[row] = len(plan)
+        episodes = self.episodes.draw(self.rng, n)
+        self.phase[ids], self.mode[ids] = episodes.phase, episodes.mode
+        plans, lengths = episodes.plans, episodes.lengths
         if dr.enabled:
             plans[..., :2] += self.rng.uniform(-dr.target_jitter_xy, dr.target_jitter_xy, size=plans[..., :2].shape)
             plans[..., 3] += self.rng.uniform(-dr.target_jitter_yaw, dr.target_jitter_yaw, size=plans.shape[:2])

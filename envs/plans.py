@@ -1,7 +1,7 @@
 """Footstep plan sets: our versioned ``.npz`` format, the plain-text format of existing tools, and loading.
 
 Text format: blocks of lines ``x,y,theta`` (metres, radians), blocks separated by lines ``---``; the last block
-may lack a trailing separator. Blank lines are ignored.
+may lack a trailing separator. Blank lines and lines starting with ``#`` are ignored.
 
 Our format (``save_plan_set``): ``steps`` (S, 4) float64 (x, y, z, yaw) of all plans concatenated, ``offsets``
 (P + 1,), ``goals`` (P, 3), obstacle boxes ``obstacles`` (M, 5) as (cx, cy, length, width, yaw) with
@@ -66,11 +66,22 @@ def save_plan_set(plan_set: PlanSet, path: str | Path) -> None:
 
 
 def load_plan_set(path: str | Path) -> PlanSet:
-    with np.load(path) as data:
-        meta = json.loads(str(data["meta"]))
-        if meta.get("version") != PLAN_SET_VERSION:
-            raise ValueError(f"{path}: plan-set version {meta.get('version')!r}, expected {PLAN_SET_VERSION}")
-        return PlanSet(data["steps"], data["offsets"], data["goals"], data["obstacles"], data["obstacle_offsets"], meta)
+    """Read our ``.npz`` plan set; raises ``ValueError`` naming the file when it is not one."""
+    if not zipfile.is_zipfile(path):  # numpy would read other bytes as a pickle and suggest allow_pickle
+        raise ValueError(f"{path}: not a plan-set .npz of this project (not a zip archive)")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            meta = json.loads(str(data["meta"]))
+            if meta.get("version") != PLAN_SET_VERSION:
+                raise ValueError(f"{path}: plan-set version {meta.get('version')!r}, expected {PLAN_SET_VERSION}")
+            fields = ("steps", "offsets", "goals", "obstacles", "obstacle_offsets")
+            return PlanSet(*(data[k] for k in fields), meta)
+    except (OSError, KeyError, zipfile.BadZipFile, json.JSONDecodeError, EOFError) as err:
+        raise ValueError(f"{path}: not a plan-set .npz of this project ({type(err).__name__}: {err})") from None
+    except ValueError as err:
+        if str(err).startswith(str(path)):
+            raise
+        raise ValueError(f"{path}: not a plan-set .npz of this project ({err})") from None
 
 
 def load_text_plans(path: str | Path) -> list[np.ndarray]:
@@ -80,7 +91,7 @@ def load_text_plans(path: str | Path) -> list[np.ndarray]:
     text = Path(path).read_text()
     for number, raw in enumerate(text.splitlines(), start=1):
         line = raw.strip()
-        if not line:
+        if not line or line.startswith("#"):
             continue
         if line == "---":
             if block:
@@ -101,6 +112,58 @@ def load_text_plans(path: str | Path) -> list[np.ndarray]:
         plans.append(np.array(block))  # the last block may lack a trailing separator
     if not plans:
         raise ValueError(f"{path}: no plans found")
+    return plans
+
+
+def save_text_plans(plans: list[np.ndarray], path: str | Path, header: str = "") -> None:
+    """Write (K, >= 3) plans (x, y, [z,] theta: the last column is the heading) in the text format."""
+    lines = [f"# {line}" for line in header.splitlines()] if header else []
+    for i, plan in enumerate(plans):
+        if i:
+            lines.append("---")
+        lines += [f"{x:.4f},{y:.4f},{theta:.4f}" for x, y, theta in np.asarray(plan)[:, [0, 1, -1]]]
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+def arc_plans(
+    curvatures: list[tuple[float, float]],
+    num_steps: int = 12,
+    step_length: float = 0.25,
+    spread: float = 0.12,
+    stance_half_width: float = 0.096,
+) -> list[np.ndarray]:
+    """Footsteps along constant-curvature arcs, built analytically (no planner): a plan source of another kind.
+
+    Args:
+        curvatures: per plan, (curvature of the first half, of the second half) in 1/m (positive turns left);
+            equal values give an arc, opposite signs an S-curve.
+        num_steps: entries per plan, the stance foot included.
+        step_length: arc length between consecutive footsteps along the walking line (m).
+        spread: lateral offset of each footstep from the walking line (m).
+        stance_half_width: |y| of the stance foot at the start (m).
+
+    Returns:
+        (num_steps, 4) plans (x, y, 0, yaw) in the start frame, entry 0 the right stance foot for even plans and
+        the left one for odd plans.
+    """
+    plans = []
+    for index, (first, second) in enumerate(curvatures):
+        stance_side = -1.0 if index % 2 == 0 else 1.0
+        x = y = heading = 0.0
+        rows = [[0.0, stance_side * stance_half_width, 0.0, 0.0]]
+        for k in range(1, num_steps):
+            curvature = first if k <= num_steps // 2 else second
+            # exact integration of the walking line over one step of constant curvature
+            turn = curvature * step_length
+            if abs(turn) < 1e-9:
+                x, y = x + step_length * np.cos(heading), y + step_length * np.sin(heading)
+            else:
+                x += (np.sin(heading + turn) - np.sin(heading)) / curvature
+                y -= (np.cos(heading + turn) - np.cos(heading)) / curvature
+            heading += turn
+            side = stance_side * (-1.0 if k % 2 == 1 else 1.0)  # the first step is the other foot's
+            rows.append([x - side * spread * np.sin(heading), y + side * spread * np.cos(heading), 0.0, heading])
+        plans.append(np.array(rows))
     return plans
 
 

@@ -11,9 +11,10 @@ The whole robot interface is in this file:
 * footsteps: targets in the world frame; target 1 advances after 30 consecutive control steps with a sole
   within 0.2 m of it (``envs.footsteps.update_window``).
 
-Usage:
+Usage (episodes drawn as the training env draws them, ``envs.episodes.EpisodeSampler``):
     policy = OnnxPolicy("policy.onnx")
-    trace = rollout(policy, plan=plan_in_start_frame, phase=0, steps=400)
+    episode = EpisodeSampler(cfg).draw(np.random.default_rng(0), 1)
+    trace = rollout(policy, episode.plans[0, : episode.lengths[0]], phase=int(episode.phase[0]), steps=400)
 """
 
 from __future__ import annotations
@@ -31,6 +32,8 @@ from envs.gait import cycle_length, force_clocks
 from envs.observations import policy_observation
 from envs.robot import HALF_SITTING, ROBOT_MASS, load_model
 from envs.task import fallen, read_state, reward_terms, reward_weights, sensor_slices
+
+POLICY_ENV_FIELDS = ("sim", "gait", "rewards", "action_smoothing", "episode_length")
 
 
 class OnnxPolicy:
@@ -56,6 +59,23 @@ class OnnxPolicy:
         """Physics and control periods the policy was trained with (from the metadata)."""
         rates = json.loads(self.metadata.get("rates", "{}"))
         return SimConfig(physics_dt=rates.get("physics_dt", 0.001), control_dt=rates.get("control_dt", 0.025))
+
+    def env_overrides(self) -> dict:
+        """Env settings the policy depends on, from its metadata: rates, gait clock, rewards, action smoothing and
+        episode length (``POLICY_ENV_FIELDS``). The task itself (modes, plans, randomization) is the caller's."""
+        if "env_config" in self.metadata:
+            trained = json.loads(self.metadata["env_config"])
+            return {key: trained[key] for key in POLICY_ENV_FIELDS}
+        return {  # files exported before the full env config was stored
+            "sim": json.loads(self.metadata.get("rates", "{}")),
+            "action_smoothing": json.loads(self.metadata.get("action_smoothing", "true")),
+        }
+
+    def trained_modes(self) -> dict[str, float] | None:
+        """The walking modes the policy was trained on (None for files that do not record them)."""
+        if "env_config" not in self.metadata:
+            return None
+        return json.loads(self.metadata["env_config"]).get("modes")
 
 
 @dataclass

@@ -7,7 +7,6 @@ first, so every number comes from the artifact that would be deployed. Rollouts 
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -15,10 +14,10 @@ import numpy as np
 
 import envs
 from envs.config import EnvConfig, apply_overrides
+from envs.gait import swing_steps
 from humam_legged import metrics
 from humam_legged.config import check_choice
 
-POLICY_ENV_FIELDS = ("sim", "gait", "rewards", "action_smoothing", "episode_length")
 EVAL_TASKS: tuple[str, ...] = ("jvrc_forward", "jvrc_backward", "jvrc_lateral", "jvrc_curved", "jvrc_standing")
 
 
@@ -31,7 +30,8 @@ class EvalTrace:
         by a fall (or self-collision, NaN), a target was reached. torque, joint_vel: (T·S, N, 12) N·m and
         rad/s per physics step. start_xy, end_xy: (T, N, 2) pelvis before and after each control step
         (m, world). sole: (T, N, 2, 3) right/left sole centres after each step. target: (T, N, 4) target 1
-        (x, y, z, yaw) seen at each step. physics_dt: s. mass: kg.
+        (x, y, z, yaw) seen at each step. plan_len: (T, N) targets in the plan of the episode running at each
+        step. pace: the footstep pace of the gait clock (``metrics.StepPace``). physics_dt: s. mass: kg.
     """
 
     task: str
@@ -45,6 +45,8 @@ class EvalTrace:
     end_xy: np.ndarray
     sole: np.ndarray
     target: np.ndarray
+    plan_len: np.ndarray
+    pace: metrics.StepPace
     physics_dt: float
     mass: float
 
@@ -65,17 +67,8 @@ class OnnxActor:
         return self.policy(obs)
 
     def env_overrides(self) -> dict:
-        """What the policy was trained with and depends on: rates, gait clock, rewards, smoothing, episode length.
-
-        The task itself (modes, footstep plans, randomization) comes from the evaluated task.
-        """
-        if "env_config" in self.metadata:
-            trained = json.loads(self.metadata["env_config"])
-            return {key: trained[key] for key in POLICY_ENV_FIELDS}
-        return {  # files exported before the full env config was stored
-            "sim": json.loads(self.metadata.get("rates", "{}")),
-            "action_smoothing": json.loads(self.metadata.get("action_smoothing", "true")),
-        }
+        """What the policy was trained with and depends on (``OnnxPolicy.env_overrides``)."""
+        return self.policy.env_overrides()
 
 
 def resolve_policy(source: str | Path, work_dir: str | Path, label: str, checkpoint: str | None = None) -> Path:
@@ -108,13 +101,20 @@ def check_tasks(tasks) -> None:
         raise ValueError(f"a task is listed twice: {' '.join(tasks)}")
 
 
-def task_config(task: str, actor: OnnxActor, domain_rand: bool = False, plans_file: str = "") -> EnvConfig:
-    """The evaluation env of ``task`` for ``actor``: its rates, randomization on or off, optional plans."""
+def task_config(
+    task: str, actor: OnnxActor, domain_rand: bool = False, plans_file: str = "", episode_length: int | None = None
+) -> EnvConfig:
+    """The evaluation env of ``task`` for ``actor``: its rates, randomization on or off, optional plans and
+    episode length (e.g. 1,200 steps, past the end of a 20-step plan, to see the robot stand at its end)."""
     overrides = actor.env_overrides()
     cfg = envs.make_config(task, **overrides)
     changes: dict = {"domain_rand.enabled": domain_rand}
     if plans_file and task == "jvrc_curved":
         changes["plans_file"] = plans_file
+    if episode_length is not None:
+        if episode_length < 1:
+            raise ValueError(f"episode_length must be >= 1, got {episode_length}")
+        changes["episode_length"] = episode_length
     return apply_overrides(cfg, changes)
 
 
@@ -140,11 +140,13 @@ def rollout_batch(actor, cfg: EnvConfig, num_envs: int, steps: int, seed: int = 
         "end_xy": np.zeros((steps, n, 2)),
         "sole": np.zeros((steps, n, 2, 3)),
         "target": np.zeros((steps, n, 4)),
+        "plan_len": np.zeros((steps, n), dtype=np.int64),
     }
     obs = env.get_observations()["policy"].numpy()
     for t in range(steps):
         out["start_xy"][t] = env._qpos[:, :2]
         out["target"][t] = env.plans[env._arange, env.target_idx]
+        out["plan_len"][t] = env.plan_len
         action = np.asarray(actor(obs.astype(np.float32)), dtype=np.float32)
         observations, _, done, extras = env.step(torch.from_numpy(action))
         out["terms"][t] = env.last_terms
@@ -156,7 +158,10 @@ def rollout_batch(actor, cfg: EnvConfig, num_envs: int, steps: int, seed: int = 
         out["end_xy"][t] = env.last_pelvis_xy
         out["sole"][t] = env.last_sole
         obs = observations["policy"].numpy()
-    return EvalTrace(task=cfg.task, physics_dt=cfg.sim.physics_dt, mass=env.mass, **out)
+    pace = metrics.StepPace(
+        swing=swing_steps(cfg.gait, cfg.sim.control_dt), half=env.cycle // 2, hold=cfg.footsteps.hold_steps
+    )
+    return EvalTrace(task=cfg.task, pace=pace, physics_dt=cfg.sim.physics_dt, mass=env.mass, **out)
 
 
 def trace_metrics(trace: EvalTrace) -> dict[str, dict]:
@@ -167,7 +172,7 @@ def trace_metrics(trace: EvalTrace) -> dict[str, dict]:
         "reward": metrics.reward_decomposition(trace.terms),
         "torque": metrics.torque_statistics(trace.torque),
         "energy": metrics.energy_statistics(trace.torque, trace.joint_vel, trace.physics_dt, trace.mass, distance),
-        "success": metrics.episode_statistics(trace.done, trace.terminated, trace.reached),
+        "success": metrics.episode_statistics(trace.done, trace.terminated, trace.reached, trace.plan_len, trace.pace),
     }
 
 
@@ -179,6 +184,7 @@ def evaluate_policy(
     seed: int = 0,
     domain_rand: bool = False,
     plans_file: str = "",
+    episode_length: int | None = None,
 ) -> tuple[dict[str, dict], dict[str, EvalTrace]]:
     """Evaluate one ONNX policy on each task over ``total_steps`` control steps (split across ``num_envs``).
 
@@ -195,7 +201,7 @@ def evaluate_policy(
     steps = -(-total_steps // num_envs)
     results, traces = {}, {}
     for task in tasks:
-        cfg = task_config(task, actor, domain_rand, plans_file)
+        cfg = task_config(task, actor, domain_rand, plans_file, episode_length)
         trace = rollout_batch(actor, cfg, num_envs, steps, seed=seed)
         results[task] = trace_metrics(trace)
         traces[task] = trace

@@ -42,32 +42,88 @@ class VideoRecorder:
         import imageio.v2 as imageio
         import mujoco
 
-        self._mujoco = mujoco
         self.renderer = mujoco.Renderer(model, height, width)
         self.writer = imageio.get_writer(str(path), fps=fps, codec="libx264", quality=7, macro_block_size=8)
         self.frames = 0
 
     def __call__(self, model, data, targets: np.ndarray) -> None:
-        mj = self._mujoco
-        self.renderer.update_scene(data, camera="track")
-        scene = self.renderer.scene
-        for i, (x, y, z, yaw) in enumerate(targets[:2]):
-            if scene.ngeom >= scene.maxgeom:
-                break
-            rgba = np.array([0.95, 0.55, 0.1, 0.8] if i == 0 else [0.2, 0.75, 0.3, 0.6], dtype=np.float32)
-            c, s = np.cos(yaw), np.sin(yaw)
-            mat = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]], dtype=np.float64).reshape(-1)
-            mj.mjv_initGeom(
-                scene.geoms[scene.ngeom], mj.mjtGeom.mjGEOM_BOX, np.array([0.1, 0.05, 0.004]),
-                np.array([x, y, z + 0.004]), mat, rgba,
-            )  # fmt: skip
-            scene.ngeom += 1
-        self.writer.append_data(self.renderer.render())
+        self.writer.append_data(render_with_targets(self.renderer, data, targets))
         self.frames += 1
 
     def close(self) -> None:
         self.writer.close()
         self.renderer.close()
+
+
+def render_with_targets(renderer, data, targets: np.ndarray) -> np.ndarray:
+    """(H, W, 3) uint8 frame from the tracking camera, targets 1 (orange) and 2 (green) drawn as flat boxes."""
+    import mujoco as mj
+
+    renderer.update_scene(data, camera="track")
+    scene = renderer.scene
+    for i, (x, y, z, yaw) in enumerate(targets[:2]):
+        if scene.ngeom >= scene.maxgeom:
+            break
+        rgba = np.array([0.95, 0.55, 0.1, 0.8] if i == 0 else [0.2, 0.75, 0.3, 0.6], dtype=np.float32)
+        c, s = np.cos(yaw), np.sin(yaw)
+        mat = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]], dtype=np.float64).reshape(-1)
+        mj.mjv_initGeom(
+            scene.geoms[scene.ngeom], mj.mjtGeom.mjGEOM_BOX, np.array([0.1, 0.05, 0.004]),
+            np.array([x, y, z + 0.004]), mat, rgba,
+        )  # fmt: skip
+        scene.ngeom += 1
+    return renderer.render()
+
+
+class FrameSampler:
+    """Keeps one rendered frame every ``every`` control steps (with its time), for a contact sheet."""
+
+    def __init__(self, model, every: int, width: int = 240, height: int = 300) -> None:
+        import mujoco
+
+        self.renderer = mujoco.Renderer(model, height, width)
+        self.every = every
+        self.frames: list[np.ndarray] = []
+        self.times: list[float] = []
+        self._step = 0
+
+    def __call__(self, model, data, targets: np.ndarray) -> None:
+        self._step += 1
+        if self._step % self.every == 0:
+            self.frames.append(render_with_targets(self.renderer, data, targets))
+            self.times.append(float(data.time))
+
+    def close(self) -> None:
+        self.renderer.close()
+
+
+def save_contact_sheet(frames: list[np.ndarray], times: list[float], path: str | Path, title: str = "") -> Path:
+    """A PNG grid of frames, each labelled with its time (s)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if not frames:
+        raise ValueError("no frames to put on a contact sheet (the episode ended before the first frame)")
+    columns = min(5, len(frames))
+    rows = -(-len(frames) // columns)
+    height, width = frames[0].shape[:2]
+    scale = 1.6 / width
+    fig, axes = plt.subplots(rows, columns, figsize=(columns * width * scale, rows * height * scale + 0.4))
+    for ax in np.atleast_1d(axes).reshape(-1):
+        ax.axis("off")
+    for ax, frame, t in zip(np.atleast_1d(axes).reshape(-1), frames, times, strict=False):
+        ax.imshow(frame)
+        ax.set_title(f"{t:.1f} s", fontsize=8, pad=2)
+    if title:
+        fig.suptitle(title, fontsize=9)
+    fig.tight_layout(pad=0.3, rect=(0, 0, 1, 0.94 if title else 1))
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
 
 
 def save_trace(trace, path: str | Path) -> None:

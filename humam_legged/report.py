@@ -17,6 +17,7 @@ import numpy as np
 
 from envs.rewards import TERMS
 from envs.robot import LEG_JOINTS
+from humam_legged import paper
 from humam_legged.metrics import percent_change
 
 TASK_LABELS = {
@@ -40,7 +41,7 @@ LEARNING_ROWS = (  # key, label, lower is better, scale, format
 def _member_values(members: list[dict], task: str, section: str, key: str, field: str | None = None) -> np.ndarray:
     values = []
     for m in members:
-        entry = m[task][section][key]
+        entry = m[task][section].get(key, float("nan"))  # NaN for a metric that results of older versions lack
         values.append(entry[field] if field else entry)
     return np.asarray(values, dtype=np.float64)
 
@@ -112,14 +113,56 @@ def energy_table(groups: dict[str, list[dict]], tasks: list[str]) -> str:
     return "\n".join(lines)
 
 
+SUCCESS_COLUMNS = (
+    ("targets_per_episode", "targets/episode", "{:.1f}"),
+    ("reachable_per_episode", "reachable/episode", "{:.1f}"),
+    ("reached_fraction", "reached/reachable", "{:.2f}"),
+    ("episode_length", "episode length", "{:.1f}"),
+    ("fall_rate", "fall rate", "{:.2f}"),
+)
+
+
 def success_table(groups: dict[str, list[dict]], tasks: list[str]) -> str:
     names = list(groups)
-    header = ["Task", *(f"targets/episode ({g})" for g in names), *(f"fall rate ({g})" for g in names)]
+    header = ["Task", *(f"{label} ({g})" for _, label, _ in SUCCESS_COLUMNS for g in names)]
     lines = ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
     for task in tasks:
         row = [TASK_LABELS.get(task, task)]
-        row += [_fmt(_member_values(groups[g], task, "success", "targets_per_episode"), "{:.1f}") for g in names]
-        row += [_fmt(_member_values(groups[g], task, "success", "fall_rate"), "{:.2f}") for g in names]
+        for key, _, fmt in SUCCESS_COLUMNS:
+            row += [_fmt(_member_values(groups[g], task, "success", key), fmt) for g in names]
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
+def paper_table(groups: dict[str, list[dict]], tasks: list[str]) -> str:
+    """Reward per step (Table 4) and energy (Table 6) of each group beside the paper's HuMam and MLP figures; with
+    all five tasks, a last row of means as the paper averages them (J/m over the four walking tasks)."""
+    names = list(groups)
+    columns = (("reward/step", "reward", "total", "{:.3f}"), ("J/m", "energy", "j_per_m", "{:.0f}"))
+    columns += (("W", "energy", "power_w", "{:.1f}"),)
+
+    def ours(g: str, task: str, section: str, key: str) -> float:
+        if task != "mean":
+            return float(_member_values(groups[g], task, section, key).mean())
+        values = [_member_values(groups[g], t, section, key).mean() for t in paper.REWARD_TERMS]
+        return float(np.nanmean(values))
+
+    def theirs(task: str, section: str, key: str) -> tuple[float, float] | None:
+        if section == "reward":
+            return paper.REWARD_MEAN if task == "mean" else paper.REWARD_TERMS.get(task, {}).get(key)
+        return paper.ENERGY_MEAN.get(key) if task == "mean" else paper.ENERGY.get(task, {}).get(key)
+
+    header = ["Task"]
+    for label, *_ in columns:
+        header += [*(f"{label} ({g})" for g in names), f"{label} (paper HuMam)", f"{label} (paper MLP)"]
+    lines = ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
+    rows = [*tasks, "mean"] if set(paper.REWARD_TERMS) <= set(tasks) else list(tasks)
+    for task in rows:
+        row = [TASK_LABELS.get(task, "Mean of the five tasks")]
+        for _, section, key, fmt in columns:
+            row += [fmt.format(v) if np.isfinite(v) else "–" for v in (ours(g, task, section, key) for g in names)]
+            published = theirs(task, section, key)
+            row += [fmt.format(v) for v in published] if published else ["–", "–"]
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
 
@@ -165,7 +208,8 @@ def write_csvs(out_dir: Path, groups: dict[str, list[dict]], labels: dict[str, l
     sections = {
         "reward": [*TERMS, "total"],
         "energy": ["power_w", "power_w_per_kg", "energy_j", "distance_m", "j_per_m"],
-        "success": ["episodes", "unfinished", "falls", "fall_rate", "targets_per_episode"],
+        "success": ["episodes", "unfinished", "falls", "fall_rate", "targets_per_episode", "episode_length"]
+        + ["reachable_per_episode", "reached_fraction"],
     }
     for section, keys in sections.items():
         with (out_dir / f"{section}.csv").open("w", newline="") as f:
@@ -340,9 +384,19 @@ def write_report(
         "P = Σ_j |τ_j q̇_j| per physics step; J/m is energy over the pelvis path length (– for standing).",
         energy_table(groups, tasks),
     )
+    if set(tasks) & set(paper.REWARD_TERMS):
+        parts += _section(
+            "Beside the paper (Tables 4 and 6)",
+            "Our deterministic evaluation next to the paper's published HuMam and MLP figures "
+            "(`humam_legged/paper.py`). The paper's reward has no energy term and it does not state its walking "
+            "speed, so J/m differences also reflect pace and stance.",
+            paper_table(groups, tasks),
+        )
     parts += _section(
         "Task success",
-        "Fall rate per started episode; targets per episode over the episodes that finished inside the window.",
+        "Fall rate per started episode; targets per episode over the episodes that finished inside the window; "
+        "reachable: the targets the gait clock's pace allows in each episode's length (one step per half cycle, "
+        "30-step holds), so reached/reachable above 1 means stepping faster than the clock.",
         success_table(groups, tasks),
     )
     parts += ["## Foot trajectories", ""]
@@ -365,14 +419,16 @@ def policy_summary(name: str, results: dict[str, dict], total_steps: int, num_en
         f"{total_steps} control steps per task over {num_envs} envs, seed 0, domain randomization off "
         "(`humam_legged.evaluation.evaluate_policy`).",
         "",
-        "| task | reward/step | targets/episode | fall rate | power (W) | W/kg | J/m |",
-        "|---|---|---|---|---|---|---|",
+        "| task | reward/step | targets/episode | reachable/episode | episode length | fall rate | power (W) "
+        "| W/kg | J/m |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for task, r in results.items():
         e, s = r["energy"], r["success"]
         j_per_m = f"{e['j_per_m']:.0f}" if np.isfinite(e["j_per_m"]) else "–"
         lines.append(
-            f"| {task} | {r['reward']['total']:.3f} | {s['targets_per_episode']:.1f} | {s['fall_rate']:.2f} | "
-            f"{e['power_w']:.1f} | {e['power_w_per_kg']:.2f} | {j_per_m} |"
+            f"| {task} | {r['reward']['total']:.3f} | {s['targets_per_episode']:.1f} | "
+            f"{s.get('reachable_per_episode', float('nan')):.1f} | {s.get('episode_length', float('nan')):.1f} | "
+            f"{s['fall_rate']:.2f} | {e['power_w']:.1f} | {e['power_w_per_kg']:.2f} | {j_per_m} |"
         )
     return "\n".join(lines) + "\n"

@@ -9,20 +9,25 @@ import os
 import signal
 import statistics
 import time
+from collections import deque
 from pathlib import Path
 
 import torch
 from rsl_rl.runners import OnPolicyRunner
 from rsl_rl.utils import check_nan
 
+from envs.config import WALKING_MODES
 from envs.rewards import TERMS
 
 SECOND_SIGINT_S = 1.0  # a Ctrl-C this long after the first aborts at once
+MODE_STATS = ("return", "episode_length", "targets_reached")
+MODE_WINDOW = 100  # episodes per mode in the per-mode means (rsl-rl's return buffer holds 100 as well)
 PROGRESS_FIELDS = (
     ["iteration", "env_samples", "wall_s", "mean_return", "mean_episode_length"]
     + [f"Reward/{t}" for t in TERMS]
     + ["targets_reached", "fps", "collect_s", "learn_s", "learning_rate", "action_std"]
     + ["Loss/value", "Loss/surrogate", "Loss/entropy", "nan_resets"]
+    + [f"Mode/{m}/{stat}" for m in WALKING_MODES for stat in MODE_STATS]
 )
 
 
@@ -43,6 +48,8 @@ class HumamRunner(OnPolicyRunner):
         self._samples = 0
         self._wall = 0.0
         self.timings: list[tuple[float, float]] = []  # (collect_s, learn_s) per iteration of this process
+        # the last MODE_WINDOW finished episodes of each mode, so a mode that lags is visible in the mixture
+        self.mode_buffers = {f"Mode/{m}/{s}": deque(maxlen=MODE_WINDOW) for m in WALKING_MODES for s in MODE_STATS}
         self.progress_path = Path(log_dir) / "progress.csv" if log_dir and self.gpu_global_rank == 0 else None
         if self.progress_path is not None and self.progress_path.exists():
             rows = list(csv.DictReader(self.progress_path.open()))
@@ -166,8 +173,12 @@ class HumamRunner(OnPolicyRunner):
         extras: dict[str, float] = {}
         for key in dict.fromkeys(k for info in lg.ep_extras for k in info):
             values = [torch.as_tensor(info[key], dtype=torch.float).reshape(-1) for info in lg.ep_extras if key in info]
-            extras[key if "/" in key else f"Episode/{key}"] = float(torch.cat(values).mean())
+            if key in self.mode_buffers:
+                self.mode_buffers[key].extend(torch.cat(values).tolist())
+            else:
+                extras[key if "/" in key else f"Episode/{key}"] = float(torch.cat(values).mean())
         lg.ep_extras.clear()
+        mode_means = {k: statistics.mean(b) for k, b in self.mode_buffers.items() if b}
         mean_return = statistics.mean(lg.rewbuffer) if lg.rewbuffer else float("nan")
         mean_length = statistics.mean(lg.lenbuffer) if lg.lenbuffer else float("nan")
         fps = samples / max(collect + learn, 1e-9)
@@ -176,6 +187,7 @@ class HumamRunner(OnPolicyRunner):
             return
         scalars = {
             **extras,
+            **mode_means,
             **{f"Loss/{k}": v for k, v in loss.items()},
             "Loss/learning_rate": self.alg.learning_rate,
             "Policy/mean_std": std,
@@ -206,22 +218,44 @@ class HumamRunner(OnPolicyRunner):
                 "Loss/surrogate": loss.get("surrogate", float("nan")),
                 "Loss/entropy": loss.get("entropy", float("nan")),
                 "nan_resets": extras.get("Episode/nan_resets", 0.0),
+                **{k: mode_means.get(k, float("nan")) for k in self.mode_buffers},
             }
-            new = not self.progress_path.exists()
-            with self.progress_path.open("a", newline="") as f:
-                w = csv.DictWriter(f, fieldnames=PROGRESS_FIELDS)
-                if new:
-                    w.writeheader()
-                w.writerow(row)
+            self._append_progress(row)
         done = it + 1 - start_it
         eta = session_wall / done * (total_it - it - 1)
+        modes = getattr(self.env.unwrapped, "mode_names", ())
+        per_mode = " ".join(
+            f"{m} {mode_means[f'Mode/{m}/return']:.0f}" for m in modes if f"Mode/{m}/return" in mode_means
+        )
         print(
             f"it {it:5d}/{total_it - 1} | return {mean_return:7.2f} | ep len {mean_length:6.1f} | "
             f"targets {extras.get('Episode/targets_reached', float('nan')):5.2f} | "
             f"fps {fps:6.0f} | collect {collect:5.2f}s learn {learn:5.2f}s | "
-            f"samples {self._samples / 1e6:6.2f}M | ETA {datetime.timedelta(seconds=int(eta))}",
+            f"samples {self._samples / 1e6:6.2f}M | ETA {datetime.timedelta(seconds=int(eta))}"
+            + (f" | per mode: {per_mode}" if len(modes) > 1 and per_mode else ""),
             flush=True,
         )
+
+    def _append_progress(self, row: dict) -> None:
+        """Append one row to ``progress.csv``; a file written with older columns is rewritten with the current
+        header first (its missing columns empty), so a resumed run of an earlier version stays one table."""
+        path = self.progress_path
+        if path.exists():
+            with path.open() as f:
+                header = next(csv.reader(f), [])
+            if header != PROGRESS_FIELDS:
+                with path.open() as f:
+                    rows = list(csv.DictReader(f))
+                with path.open("w", newline="") as f:
+                    writer = csv.DictWriter(f, fieldnames=PROGRESS_FIELDS, extrasaction="ignore")
+                    writer.writeheader()
+                    writer.writerows(rows)
+        new = not path.exists()
+        with path.open("a", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=PROGRESS_FIELDS)
+            if new:
+                writer.writeheader()
+            writer.writerow(row)
 
     # ------------------------------------------------------------------ distributed
     def _configure_multi_gpu(self) -> None:

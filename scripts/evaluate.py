@@ -36,6 +36,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--domain-rand", action="store_true", help="evaluate with domain randomization on")
     p.add_argument("--plans-file", default="", help="plan file for jvrc_curved (our .npz or the text format)")
+    p.add_argument(
+        "--episode-length", type=int, help="control steps per episode (default: the policy's, 400); e.g. 1200 "
+        "walks past the end of the 20-step plans and shows whether the robot then stands"
+    )  # fmt: skip
     p.add_argument("--output", default="eval", help="report directory (default: eval)")
     args = p.parse_args(argv)
     command = "python scripts/evaluate.py " + " ".join(sys.argv[1:] if argv is None else argv)
@@ -55,7 +59,7 @@ def run(args: argparse.Namespace, command: str) -> int:
         raise ValueError("--plans-file applies to jvrc_curved, which is not in --tasks")
     if args.plans_file and not Path(args.plans_file).is_file():
         raise FileNotFoundError(f"plans file not found: {args.plans_file}")
-    labels = args.labels or [Path(s).stem if s.endswith(".onnx") else Path(s).resolve().name for s in args.policies]
+    labels = args.labels or [default_label(s) for s in args.policies]
     if len(set(labels)) != len(labels):
         raise ValueError(f"policy labels must be unique, got {labels}; pass --labels")
     out = Path(args.output)
@@ -64,13 +68,15 @@ def run(args: argparse.Namespace, command: str) -> int:
         onnx_path = resolve_policy(source, out / "policies", label, args.checkpoint)
         print(f"evaluating {label} ({onnx_path}) on {', '.join(args.tasks)}", flush=True)
         results, task_traces = evaluate_policy(
-            onnx_path, tuple(args.tasks), args.steps, args.num_envs, args.seed, args.domain_rand, args.plans_file
-        )
+            onnx_path, tuple(args.tasks), args.steps, args.num_envs, args.seed, args.domain_rand, args.plans_file,
+            args.episode_length,
+        )  # fmt: skip
         for task, r in results.items():
             print(
                 f"  {task:14s} reward/step {r['reward']['total']:.3f}  power {r['energy']['power_w']:6.1f} W  "
-                f"J/m {r['energy']['j_per_m']:7.1f}  targets/episode {r['success']['targets_per_episode']:4.1f}  "
-                f"fall rate {r['success']['fall_rate']:.2f}"
+                f"J/m {r['energy']['j_per_m']:7.1f}  targets/episode {r['success']['targets_per_episode']:4.1f} "
+                f"of {r['success']['reachable_per_episode']:4.1f} reachable  "
+                f"ep len {r['success']['episode_length']:5.1f}  fall rate {r['success']['fall_rate']:.2f}"
             )
         groups[label], traces[label] = [results], task_traces
     per_env = -(-args.steps // args.num_envs)
@@ -78,11 +84,20 @@ def run(args: argparse.Namespace, command: str) -> int:
         f"{per_env * args.num_envs} control steps per task and policy ({per_env} in each of {args.num_envs} envs), "
         f"seed {args.seed}, domain randomization {'on' if args.domain_rand else 'off'}"
         + (f", curved plans from `{args.plans_file}`" if args.plans_file else "")
+        + (f", {args.episode_length}-step episodes" if args.episode_length else "")
         + f". Command: `{command}`"
     )
     path = write_report(out, groups, {g: [g] for g in groups}, traces, list(args.tasks), "Policy evaluation", preamble)
     print(f"report: {path}")
     return 0
+
+
+def default_label(source: str) -> str:
+    """A policy's name: the file's stem, or its folder's name for a generic ``policy.onnx`` (as shipped)."""
+    path = Path(source).resolve()
+    if path.suffix != ".onnx":
+        return path.name
+    return path.parent.name if path.stem == "policy" else path.stem
 
 
 if __name__ == "__main__":

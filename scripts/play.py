@@ -10,13 +10,12 @@ Examples:
 
 Writes ``trace_<episode>.npz`` (time, pelvis pose, soles, targets, contact forces, joint positions, velocities,
 torques, weighted reward terms) and ``foot_trajectory.png`` / ``joint_torques.png`` into ``--out-dir``
-(default: ``<run>/play``, or ``play/`` next to an ONNX file).
+(default: ``<run>/play/<task>``, ``play/pretrained_<policy>/<task>``, or ``play/<task>`` next to an ONNX file).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import time
@@ -26,9 +25,17 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
-from humam_legged.replay import VideoRecorder, choose_gl_backend, plot_trace, save_trace  # noqa: E402
+from humam_legged.replay import (  # noqa: E402
+    FrameSampler,
+    VideoRecorder,
+    choose_gl_backend,
+    plot_trace,
+    save_contact_sheet,
+    save_trace,
+)
 
-if any(a == "--video" or a.startswith("--video=") for a in sys.argv[1:]) and __name__ == "__main__":
+RENDERING_FLAGS = ("--video", "--contact-sheet")
+if any(a.split("=")[0] in RENDERING_FLAGS for a in sys.argv[1:]) and __name__ == "__main__":
     # MuJoCo binds its OpenGL platform when it is first imported, so choose it before any import of mujoco.
     try:
         choose_gl_backend()
@@ -36,9 +43,7 @@ if any(a == "--video" or a.startswith("--video=") for a in sys.argv[1:]) and __n
         sys.exit(f"play.py: error: {err}")
 
 import envs  # noqa: E402
-from envs.config import WALKING_MODES  # noqa: E402
-from envs.footsteps import MODE_IDS, build_plans  # noqa: E402
-from envs.gait import cycle_length  # noqa: E402
+from envs.episodes import EpisodeSampler  # noqa: E402
 from humam_legged.training import TrainingError, find_run  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -79,6 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--domain-rand", action="store_true", help="randomize friction, masses, gains, damping")
     p.add_argument("--video", help="write an mp4 of the first episode (offscreen rendering)")
+    p.add_argument("--contact-sheet", help="write a PNG of the first episode, one frame per second")
     p.add_argument("--viewer", action="store_true", help="open MuJoCo's interactive viewer")
     p.add_argument("--out-dir", help="where traces and plots go")
     args = p.parse_args(argv)
@@ -89,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def replay(args: argparse.Namespace) -> int:
-    from humam_legged.deploy import OnnxPolicy, rollout
+    from humam_legged.deploy import POLICY_ENV_FIELDS, OnnxPolicy, rollout
 
     if args.task is not None and args.task not in envs.TASKS:
         raise ValueError(f"unknown task {args.task!r}; valid choices: {', '.join(envs.TASKS)}")
@@ -100,51 +106,55 @@ def replay(args: argparse.Namespace) -> int:
         if args.load_run or args.onnx:
             raise ValueError("--pretrained replaces --load-run and --onnx; pass only one of them")
         args.load_run = str(PRETRAINED / args.pretrained)
-        args.out_dir = args.out_dir or str(Path("play") / f"pretrained_{args.pretrained}")
     if args.onnx:
         if not Path(args.onnx).is_file():
             raise FileNotFoundError(f"ONNX file not found: {args.onnx}")
         policy = OnnxPolicy(args.onnx)
         task = args.task or policy.metadata.get("task", "jvrc_forward")
-        env_cfg = envs.make_config(
-            task,
-            sim=json.loads(policy.metadata.get("rates", "{}")),
-            action_smoothing=json.loads(policy.metadata.get("action_smoothing", "true")),
-        )
-        out_dir = Path(args.out_dir or Path(args.onnx).parent / "play")
+        env_cfg = envs.make_config(task, **policy.env_overrides())
+        trained_modes = policy.trained_modes()
+        out_root = Path(args.onnx).parent / "play"
         print(f"policy: {args.onnx} ({policy.metadata.get('policy', '?')}, onnxruntime)")
     else:
         if args.task is None and args.load_run is None:
             args.task = "jvrc_forward"
         run_dir = find_run(Path(args.log_dir) / (args.task or ""), args.load_run)
         env_cfg, policy = torch_policy(run_dir, args.checkpoint)
+        trained_modes = env_cfg.modes
         if args.task is not None and args.task != env_cfg.task:
-            env_cfg = envs.make_config(args.task, sim=env_cfg.sim.__dict__, action_smoothing=env_cfg.action_smoothing)
-        out_dir = Path(args.out_dir or run_dir / "play")
+            env_cfg = envs.make_config(args.task, **{k: getattr(env_cfg, k) for k in POLICY_ENV_FIELDS})
+        out_root = Path("play") / f"pretrained_{args.pretrained}" if args.pretrained else run_dir / "play"
+    untrained = sorted(set(env_cfg.modes) - set(trained_modes)) if trained_modes is not None else []
+    if untrained:
+        print(
+            f"warning: the policy was not trained on {', '.join(untrained)} walking (trained on: "
+            f"{', '.join(sorted(trained_modes))}); expect it to fail there",
+            file=sys.stderr,
+        )
     steps = args.steps or env_cfg.episode_length
+    out_dir = Path(args.out_dir) if args.out_dir else out_root / env_cfg.task
     out_dir.mkdir(parents=True, exist_ok=True)
-    if args.video and "MUJOCO_GL" not in os.environ:
+    if (args.video or args.contact_sheet) and "MUJOCO_GL" not in os.environ:
         raise RuntimeError("set MUJOCO_GL (egl or osmesa) before mujoco is imported, or run play.py as a script")
 
-    cycle = cycle_length(env_cfg.gait, env_cfg.sim.control_dt)
-    modes = [m for m in WALKING_MODES if env_cfg.modes.get(m, 0) > 0]
-    weights = np.array([env_cfg.modes[m] for m in modes])
+    sampler = EpisodeSampler(env_cfg)
     viewer = open_viewer() if args.viewer else None
     for episode in range(args.episodes):
-        rng = np.random.default_rng(args.seed + episode)
-        mode = modes[rng.choice(len(modes), p=weights / weights.sum())]
-        phase = int(rng.choice([0, cycle // 2]))
-        plan, length = build_plans(np.array([MODE_IDS[mode]]), np.array([-1.0 if phase == 0 else 1.0]),
-                                   env_cfg.footsteps, rng)  # fmt: skip
+        drawn = sampler.draw(np.random.default_rng(args.seed + episode), 1)
+        mode, phase = drawn.mode_name(0), int(drawn.phase[0])
+        plan = drawn.plans[0, : drawn.lengths[0]]
         model = randomized_model(env_cfg, args.seed + episode) if args.domain_rand else None
-        recorder = None
-        if args.video and episode == 0:
+        recorder = sheet = None
+        if (args.video or args.contact_sheet) and episode == 0:
             from envs.robot import load_model
 
-            recorder = VideoRecorder(model if model is not None else load_model(env_cfg.sim), args.video)
-        hooks = [h for h in (recorder, viewer and viewer_hook(viewer, env_cfg.sim.control_dt)) if h]
+            model = model if model is not None else load_model(env_cfg.sim)
+            recorder = VideoRecorder(model, args.video) if args.video else None
+            every = int(round(1.0 / env_cfg.sim.control_dt))
+            sheet = FrameSampler(model, every) if args.contact_sheet else None
+        hooks = [h for h in (recorder, sheet, viewer and viewer_hook(viewer, env_cfg.sim.control_dt)) if h]
         trace = rollout(
-            policy, plan[0, : length[0]], phase=phase, steps=steps, standing=mode == "standing", sim=env_cfg.sim,
+            policy, plan, phase=phase, steps=steps, standing=mode == "standing", sim=env_cfg.sim,
             gait=env_cfg.gait, footsteps=env_cfg.footsteps, reward_cfg=env_cfg.rewards,
             action_smoothing=env_cfg.action_smoothing, model=model,
             on_step=(lambda m, d, t, hooks=hooks: [h(m, d, t) for h in hooks]) if hooks else None,
@@ -152,6 +162,10 @@ def replay(args: argparse.Namespace) -> int:
         if recorder is not None:
             recorder.close()
             print(f"video: {args.video} ({recorder.frames} frames)")
+        if sheet is not None:
+            sheet.close()
+            title = f"{env_cfg.task} ({mode}): one frame per second"
+            print(f"contact sheet: {save_contact_sheet(sheet.frames, sheet.times, args.contact_sheet, title)}")
         save_trace(trace, out_dir / f"trace_{episode}.npz")
         pngs = plot_trace(trace, out_dir, title=f"({mode}, episode {episode})") if episode == 0 else []
         print(

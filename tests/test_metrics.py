@@ -59,8 +59,27 @@ def test_episode_statistics_over_finished_and_unfinished_episodes():
     done[3, 1] = terminated[3, 1] = True  # env 1: falls at step 3 after 1 target, then an unfinished episode
     reached[[1, 6], 1] = True  # the second target is in the unfinished episode
     out = metrics.episode_statistics(done, terminated, reached)
-    # 3 started episodes (1 unfinished), 1 fall; targets over the 2 finished episodes: (3 + 1) / 2
-    assert out == {"episodes": 2.0, "unfinished": 1.0, "falls": 1.0, "fall_rate": 1 / 3, "targets_per_episode": 2.0}
+    # 3 started episodes (1 unfinished), 1 fall; targets over the 2 finished episodes: (3 + 1) / 2; lengths 10, 4
+    assert out == {
+        "episodes": 2.0,
+        "unfinished": 1.0,
+        "falls": 1.0,
+        "fall_rate": 1 / 3,
+        "targets_per_episode": 2.0,
+        "episode_length": 7.0,
+    }
+    # at a pace of one target after 2 steps, then one per 3 steps: 10 steps allow 1 + 3, 4 steps allow 1 + 1
+    plan_len = np.full_like(done, 20, dtype=np.int64)
+    paced = metrics.episode_statistics(done, terminated, reached, plan_len, metrics.StepPace(swing=0, half=3, hold=2))
+    assert paced["reachable_per_episode"] == 3.0
+    assert paced["reached_fraction"] == pytest.approx(4 / 6)
+
+
+def test_step_pace_of_the_gait_clock():
+    # 88-step cycle: target 0 after the 30-step hold, target k >= 1 lands at 30 + 44 (k - 1) and is held 30 steps
+    pace = metrics.StepPace(swing=30, half=44, hold=30)
+    assert pace.reachable(np.array([29, 30, 59, 60, 103, 104, 400]), np.full(7, 20)).tolist() == [0, 1, 1, 2, 2, 3, 9]
+    assert pace.reachable(np.array([400, 400, 1200]), np.array([5, 1, 20])).tolist() == [4, 0, 19]
 
 
 def test_samples_to_threshold_on_a_synthetic_curve():

@@ -16,10 +16,11 @@ from humam_legged.metrics.learning import (
     seed_statistics,
 )
 from humam_legged.metrics.reward import reward_decomposition
-from humam_legged.metrics.success import episode_statistics
+from humam_legged.metrics.success import StepPace, episode_statistics
 from humam_legged.metrics.torque import percent_change, torque_statistics
 
 __all__ = [
+    "StepPace",
     "bootstrap_ci",
     "energy_statistics",
     "episode_statistics",
