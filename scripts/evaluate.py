@@ -40,6 +40,10 @@ def main(argv: list[str] | None = None) -> int:
         "--episode-length", type=int, help="control steps per episode (default: the policy's, 400); e.g. 1200 "
         "walks past the end of the 20-step plans and shows whether the robot then stands"
     )  # fmt: skip
+    p.add_argument(
+        "--acceptance", action="store_true", help="also run the acceptance checks (randomization, unseen plans, "
+        "plan end; humam_legged/acceptance.py) and write acceptance_<label>.md"
+    )  # fmt: skip
     p.add_argument("--output", default="eval", help="report directory (default: eval)")
     args = p.parse_args(argv)
     command = "python scripts/evaluate.py " + " ".join(sys.argv[1:] if argv is None else argv)
@@ -89,6 +93,19 @@ def run(args: argparse.Namespace, command: str) -> int:
     )
     path = write_report(out, groups, {g: [g] for g in groups}, traces, list(args.tasks), "Policy evaluation", preamble)
     print(f"report: {path}")
+    if args.acceptance:
+        from humam_legged.acceptance import acceptance_report, run_checks
+
+        for label, source in zip(labels, args.policies, strict=True):
+            onnx_path = resolve_policy(source, out / "policies", label, args.checkpoint)
+            print(f"acceptance checks of {label}", flush=True)
+            checks, results = run_checks(onnx_path, args.steps, args.num_envs, args.seed)
+            report = out / f"acceptance_{label}.md"
+            report.write_text(acceptance_report(label, checks, results, command) + "\n")
+            print(f"  {sum(c.passed for c in checks)} of {len(checks)} criteria met: {report}")
+            for c in checks:
+                if not c.passed:
+                    print(f"  not met: {c.group} {c.task} {c.criterion} = {c.value:.3f} (bound {c.bound})")
     return 0
 
 
