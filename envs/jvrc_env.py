@@ -107,6 +107,7 @@ class JvrcStepEnv(VecEnv):
         self.prev_action = np.zeros((n, 12))
         self._ep_len = np.zeros(n, dtype=np.int64)  # drives time-outs; the runner may randomize it
         self._steps = np.zeros(n, dtype=np.int64)  # true steps since reset, for episode statistics
+        self._staggered = np.zeros(n, dtype=bool)  # the current episode was shortened by a staggered start
         self._term_sums = np.zeros((n, len(rewards.TERMS)))
         self._push_left = np.zeros(n, dtype=np.int64)
         self._push_force = np.zeros((n, 2))
@@ -128,6 +129,8 @@ class JvrcStepEnv(VecEnv):
     @episode_length_buf.setter
     def episode_length_buf(self, value: torch.Tensor) -> None:
         self._ep_len[:] = np.asarray(value.detach().cpu().numpy() if torch.is_tensor(value) else value)
+        # an episode moved ahead will time out early: its return is not an episode's, so it is not reported
+        self._staggered |= self._ep_len > self._steps
 
     @property
     def unwrapped(self) -> JvrcStepEnv:
@@ -252,10 +255,15 @@ class JvrcStepEnv(VecEnv):
         log["Termination/time_out"] = time_out[ids].astype(np.float64)
         out = {k: torch.from_numpy(v).float().mean() for k, v in log.items()}
         out["Episode/nan_resets"] = torch.tensor(float(self.nan_resets))  # running total of this env
-        # Per mode, one value per finished episode (not a mean), so a runner can keep per-mode episode buffers.
+        # One value per finished episode (not a mean), so a runner can keep episode buffers, overall and per mode.
+        # Episodes cut short by a staggered start are left out: their returns would read as a drop in performance.
+        complete = ~self._staggered[ids]
         episode_return = self._term_sums[ids].sum(axis=1)
+        if complete.any():
+            out["Episodes/return"] = torch.from_numpy(episode_return[complete]).float()
+            out["Episodes/length"] = torch.from_numpy(length[complete]).float()
         for name in self.mode_names:
-            sel = self.mode[ids] == MODE_IDS[name]
+            sel = (self.mode[ids] == MODE_IDS[name]) & complete
             if sel.any():
                 out[f"Mode/{name}/return"] = torch.from_numpy(episode_return[sel]).float()
                 out[f"Mode/{name}/episode_length"] = torch.from_numpy(length[sel]).float()
@@ -368,6 +376,7 @@ class JvrcStepEnv(VecEnv):
         self.targets_reached[ids] = 0
         self.prev_action[ids] = 0.0
         self._ep_len[ids] = 0
+        self._staggered[ids] = False
         self._steps[ids] = 0
         self._term_sums[ids] = 0.0
         self._push_left[ids] = 0

@@ -21,9 +21,9 @@ from envs.rewards import TERMS
 
 SECOND_SIGINT_S = 1.0  # a Ctrl-C this long after the first aborts at once
 MODE_STATS = ("return", "episode_length", "targets_reached")
-MODE_WINDOW = 100  # episodes per mode in the per-mode means (rsl-rl's return buffer holds 100 as well)
+EPISODE_WINDOW = 100  # finished episodes behind each mean (as rsl-rl's return buffer), overall and per mode
 PROGRESS_FIELDS = (
-    ["iteration", "env_samples", "wall_s", "mean_return", "mean_episode_length"]
+    ["iteration", "env_samples", "wall_s", "resumed", "mean_return", "mean_episode_length"]
     + [f"Reward/{t}" for t in TERMS]
     + ["targets_reached", "fps", "collect_s", "learn_s", "learning_rate", "action_std"]
     + ["Loss/value", "Loss/surrogate", "Loss/entropy", "nan_resets"]
@@ -48,8 +48,12 @@ class HumamRunner(OnPolicyRunner):
         self._samples = 0
         self._wall = 0.0
         self.timings: list[tuple[float, float]] = []  # (collect_s, learn_s) per iteration of this process
-        # the last MODE_WINDOW finished episodes of each mode, so a mode that lags is visible in the mixture
-        self.mode_buffers = {f"Mode/{m}/{s}": deque(maxlen=MODE_WINDOW) for m in WALKING_MODES for s in MODE_STATS}
+        # The last EPISODE_WINDOW complete episodes (the env leaves out those cut short by a staggered start), overall
+        # and per mode, so a mode that lags is visible in the mixture. Checkpoints carry them, so a resumed run's
+        # curve continues where it stopped instead of restarting from the first short episodes.
+        keys = ["Episodes/return", "Episodes/length"] + [f"Mode/{m}/{s}" for m in WALKING_MODES for s in MODE_STATS]
+        self.episode_buffers = {k: deque(maxlen=EPISODE_WINDOW) for k in keys}
+        self._resumed = False
         self.progress_path = Path(log_dir) / "progress.csv" if log_dir and self.gpu_global_rank == 0 else None
         if self.progress_path is not None and self.progress_path.exists():
             rows = list(csv.DictReader(self.progress_path.open()))
@@ -59,7 +63,8 @@ class HumamRunner(OnPolicyRunner):
     # ------------------------------------------------------------------ checkpoints
     def save(self, path: str, infos: dict | None = None) -> None:
         self.current_learning_iteration = self.next_iteration - 1
-        super().save(path, infos)
+        buffers = {k: list(b) for k, b in self.episode_buffers.items()}
+        super().save(path, {**(infos or {}), "episode_buffers": buffers})
 
     def load(self, path: str, load_cfg: dict | None = None, strict: bool = True, map_location: str | None = None):
         if not os.path.isfile(path):
@@ -70,6 +75,10 @@ class HumamRunner(OnPolicyRunner):
             first = str(err).strip().splitlines()[0]
             raise ValueError(f"checkpoint {path} does not match this policy/config: {first}") from None
         self.next_iteration = self.current_learning_iteration + 1
+        for key, values in ((infos or {}).get("episode_buffers") or {}).items():
+            if key in self.episode_buffers:
+                self.episode_buffers[key].extend(values)
+        self._resumed = True
         self._truncate_progress()
         return infos
 
@@ -173,14 +182,16 @@ class HumamRunner(OnPolicyRunner):
         extras: dict[str, float] = {}
         for key in dict.fromkeys(k for info in lg.ep_extras for k in info):
             values = [torch.as_tensor(info[key], dtype=torch.float).reshape(-1) for info in lg.ep_extras if key in info]
-            if key in self.mode_buffers:
-                self.mode_buffers[key].extend(torch.cat(values).tolist())
+            if key in self.episode_buffers:
+                self.episode_buffers[key].extend(torch.cat(values).tolist())
             else:
                 extras[key if "/" in key else f"Episode/{key}"] = float(torch.cat(values).mean())
         lg.ep_extras.clear()
-        mode_means = {k: statistics.mean(b) for k, b in self.mode_buffers.items() if b}
-        mean_return = statistics.mean(lg.rewbuffer) if lg.rewbuffer else float("nan")
-        mean_length = statistics.mean(lg.lenbuffer) if lg.lenbuffer else float("nan")
+        means = {k: statistics.mean(b) for k, b in self.episode_buffers.items() if b}
+        mode_means = {k: v for k, v in means.items() if k.startswith("Mode/")}
+        mean_return = means.get("Episodes/return", float("nan"))
+        mean_length = means.get("Episodes/length", float("nan"))
+        resumed, self._resumed = self._resumed, False
         fps = samples / max(collect + learn, 1e-9)
         std = float(self.alg.get_policy().output_std.detach().mean())
         if lg.writer is None:
@@ -195,7 +206,7 @@ class HumamRunner(OnPolicyRunner):
             "Perf/collection_time": collect,
             "Perf/learning_time": learn,
         }
-        if lg.rewbuffer:
+        if "Episodes/return" in means:
             scalars["Train/mean_reward"] = mean_return
             scalars["Train/mean_episode_length"] = mean_length
         for key, value in scalars.items():
@@ -205,6 +216,7 @@ class HumamRunner(OnPolicyRunner):
                 "iteration": it,
                 "env_samples": self._samples,
                 "wall_s": round(self._wall, 3),
+                "resumed": int(resumed),
                 "mean_return": mean_return,
                 "mean_episode_length": mean_length,
                 **{f"Reward/{t}": extras.get(f"Reward/{t}", float("nan")) for t in TERMS},
@@ -218,7 +230,7 @@ class HumamRunner(OnPolicyRunner):
                 "Loss/surrogate": loss.get("surrogate", float("nan")),
                 "Loss/entropy": loss.get("entropy", float("nan")),
                 "nan_resets": extras.get("Episode/nan_resets", 0.0),
-                **{k: mode_means.get(k, float("nan")) for k in self.mode_buffers},
+                **{k: mode_means.get(k, float("nan")) for k in PROGRESS_FIELDS if k.startswith("Mode/")},
             }
             self._append_progress(row)
         done = it + 1 - start_it
@@ -232,7 +244,8 @@ class HumamRunner(OnPolicyRunner):
             f"targets {extras.get('Episode/targets_reached', float('nan')):5.2f} | "
             f"fps {fps:6.0f} | collect {collect:5.2f}s learn {learn:5.2f}s | "
             f"samples {self._samples / 1e6:6.2f}M | ETA {datetime.timedelta(seconds=int(eta))}"
-            + (f" | per mode: {per_mode}" if len(modes) > 1 and per_mode else ""),
+            + (f" | per mode: {per_mode}" if len(modes) > 1 and per_mode else "")
+            + (" | resumed: episode statistics from the checkpoint" if resumed else ""),
             flush=True,
         )
 

@@ -131,10 +131,16 @@ def train(
             runner.alg.learning_rate = cfg.algorithm.learning_rate
             for group in runner.alg.optimizer.param_groups:
                 group["lr"] = cfg.algorithm.learning_rate
-        print(f"Resuming {resume_from} at iteration {runner.next_iteration}")
+        restored = len(runner.episode_buffers["Episodes/return"])
+        print(
+            f"Resuming {resume_from} at iteration {runner.next_iteration}: {restored} episodes' statistics restored "
+            "from the checkpoint, episode starts staggered"
+        )
     remaining = cfg.runner.max_iterations - runner.next_iteration
     if remaining <= 0:
         print(f"Nothing to do: the run already has {runner.next_iteration} of {cfg.runner.max_iterations} iterations")
         return runner
-    runner.learn(remaining, init_at_random_ep_len=cfg.runner.init_at_random_ep_len and resume_from is None)
+    # Resumed runs stagger their episode starts too (all envs restart at step 0), which keeps time-outs spread over
+    # iterations as in the run before the stop; the checkpoint's episode statistics bridge the restart.
+    runner.learn(remaining, init_at_random_ep_len=cfg.runner.init_at_random_ep_len)
     return runner

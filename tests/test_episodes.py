@@ -102,3 +102,20 @@ def test_training_on_the_mixture_logs_every_mode_in_progress_csv(tmp_path):
         assert 1.0 <= length <= 8.0
         assert 0.0 < float(last[f"Mode/{mode}/return"]) <= 0.9 * length
     assert float(last["Mode/forward/return"]) != float(last["Mode/backward/return"])
+
+
+def test_held_out_plans_are_not_training_plans_and_bad_plan_files_name_themselves(tmp_path):
+    from humam_legged.acceptance import ARC_PLANS, HELDOUT_PLANS
+
+    training = load_plans()
+    for path in (HELDOUT_PLANS, ARC_PLANS):
+        for plan in load_plans(path):
+            assert not any(len(p) == len(plan) and np.allclose(p, plan, atol=1e-3) for p in training), path
+    junk = tmp_path / "junk.npz"
+    junk.write_bytes(np.random.default_rng(0).bytes(2000))
+    try:
+        load_plans(junk)
+    except ValueError as err:
+        assert str(junk) in str(err) and "not a zip archive" in str(err) and "pickle" not in str(err)
+    else:
+        raise AssertionError("random bytes loaded as a plan set")

@@ -236,3 +236,23 @@ def test_torchrun_ctrl_c_leaves_a_loadable_checkpoint(tmp_path):
     cmd += [str(ROOT / "scripts" / "train.py"), "--policy", "mlp"]
     log, _ = interrupt_and_load(cmd, tmp_path, after_iteration=3, process_group=True)
     assert "KeyboardInterrupt" not in log and "Connection closed" not in log, log[-3000:]
+
+
+def test_resume_restores_the_episode_statistics_instead_of_dipping(tmp_path):
+    short = {**TINY, "runner.max_iterations": 3, "env.episode_length": 6}
+    train("jvrc_forward", "mlp", "fast", overrides=short, run_dir=tmp_path)
+    saved = torch.load(tmp_path / "model_2.pt", weights_only=False)["infos"]["episode_buffers"]
+    assert len(saved["Episodes/return"]) > 0 and len(saved["Mode/forward/return"]) == len(saved["Episodes/return"])
+    # one env step per iteration: no episode can finish in the resumed iteration, so its mean is the stored one
+    runner = train(
+        "jvrc_forward",
+        "mlp",
+        "fast",
+        overrides={"runner.max_iterations": 4, "runner.num_steps_per_env": 1},
+        resume_from=tmp_path / "model_2.pt",
+    )
+    assert list(runner.episode_buffers["Episodes/return"])[: len(saved["Episodes/return"])] == saved["Episodes/return"]
+    rows = list(csv.DictReader((tmp_path / "progress.csv").open()))
+    assert [r["resumed"] for r in rows] == ["0", "0", "0", "1"]
+    assert float(rows[3]["mean_return"]) == pytest.approx(float(rows[2]["mean_return"]))
+    assert float(rows[3]["mean_return"]) == pytest.approx(sum(saved["Episodes/return"]) / len(saved["Episodes/return"]))

@@ -1,0 +1,29 @@
+"""Acceptance checks on the shipped Mamba policy (real ONNX session, real env), at a small scale."""
+
+from pathlib import Path
+
+import numpy as np
+
+from humam_legged.acceptance import PLAN_END_STEPS, PLAN_END_TASKS, acceptance_report, run_checks
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_checks_follow_the_measured_results_and_their_bounds():
+    checks, results = run_checks(ROOT / "resources" / "policies" / "mamba" / "policy.onnx", steps=400, num_envs=1)
+    assert {c.group for c in checks} == {"nominal", "randomized", "unseen plans", f"plan end ({PLAN_END_STEPS} steps)"}
+    by_key = {(c.group, c.task, c.criterion): c for c in checks}
+    for task, r in results["nominal"].items():
+        falls = by_key[("nominal", task, "falls")]
+        assert falls.value == r["success"]["falls"] and falls.passed == (r["success"]["falls"] == 0)
+    standing = by_key[("nominal", "jvrc_standing", "episode length")]
+    assert standing.passed == (standing.value >= 398)
+    for task in PLAN_END_TASKS:
+        s = results["plan_end"][task]["success"]
+        # one env, 1,200 steps: one full-length episode, or a fall and an unfinished one after it
+        assert s["episodes"] >= 1 and (s["falls"] > 0 or s["episode_length"] == PLAN_END_STEPS)
+    for c in checks:
+        assert isinstance(c.passed, bool) and (np.isfinite(c.value) or not c.passed)
+    report = acceptance_report("mamba", checks, results, "pytest")
+    assert f"{sum(c.passed for c in checks)} of {len(checks)} criteria met" in report
+    assert report.count("\n| ") >= len(checks) + 5 * 4
