@@ -3,8 +3,10 @@ one console line per iteration, and multi-process training on CPU (gloo) as well
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import datetime
+import io
 import os
 import signal
 import statistics
@@ -20,6 +22,9 @@ from envs.config import WALKING_MODES
 from envs.rewards import TERMS
 
 SECOND_SIGINT_S = 1.0  # a Ctrl-C this long after the first aborts at once
+ETA_WINDOW = 20  # iterations behind the ETA (a moving mean)
+WARMUP_ITERATIONS = 2  # the first iterations of a session compile and allocate: kept out of the ETA
+PROJECT_ROOT = Path(__file__).resolve().parent.parent
 MODE_STATS = ("return", "episode_length", "targets_reached")
 EPISODE_WINDOW = 100  # finished episodes behind each mean (as rsl-rl's return buffer), overall and per mode
 PROGRESS_FIELDS = (
@@ -54,6 +59,9 @@ class HumamRunner(OnPolicyRunner):
         keys = ["Episodes/return", "Episodes/length"] + [f"Mode/{m}/{s}" for m in WALKING_MODES for s in MODE_STATS]
         self.episode_buffers = {k: deque(maxlen=EPISODE_WINDOW) for k in keys}
         self._resumed = False
+        self._iteration_s: deque[float] = deque(maxlen=ETA_WINDOW)
+        # rsl-rl stores the git diff of its own install; ours is what reproduces a run (none outside a checkout)
+        self.logger.git_status_repos = [str(PROJECT_ROOT)] if (PROJECT_ROOT / ".git").exists() else []
         self.progress_path = Path(log_dir) / "progress.csv" if log_dir and self.gpu_global_rank == 0 else None
         if self.progress_path is not None and self.progress_path.exists():
             rows = list(csv.DictReader(self.progress_path.open()))
@@ -112,13 +120,20 @@ class HumamRunner(OnPolicyRunner):
         self.alg.train_mode()
         if self.is_distributed:
             self.alg.broadcast_parameters()
-        self.logger.init_logging_writer()
+        with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl's note of where it stored the git diff
+            self.logger.init_logging_writer()
         writer = self.logger.writer
         self._stop_requested = self.interrupted = False
         start_it = self.next_iteration
         total_it = start_it + num_learning_iterations
         previous = signal.signal(signal.SIGINT, self._on_sigint)
-        session_start = time.time()
+        self._iteration_s.clear()
+        if writer is not None and self.cfg.get("torch_compile_mode"):
+            print(
+                f"warm-up: compiling the policy (torch.compile, mode {self.cfg['torch_compile_mode']}); the first "
+                "iterations take longer and are left out of the ETA",
+                flush=True,
+            )
         try:
             for it in range(start_it, total_it):
                 t0 = time.time()
@@ -143,7 +158,9 @@ class HumamRunner(OnPolicyRunner):
                 loss = self.alg.update()
                 learn = time.time() - t1
                 self.next_iteration = it + 1
-                self._log(it, start_it, total_it, collect, learn, loss, time.time() - session_start)
+                if it - start_it >= WARMUP_ITERATIONS:
+                    self._iteration_s.append(time.time() - t0)
+                self._log(it, start_it, total_it, collect, learn, loss)
                 if writer is not None and it % self.cfg["save_interval"] == 0:
                     self.save(self.checkpoint_path(it))
         finally:
@@ -173,7 +190,7 @@ class HumamRunner(OnPolicyRunner):
         print("\nCtrl-C: finishing this env step, then saving a checkpoint (Ctrl-C again to abort)", flush=True)
 
     # ------------------------------------------------------------------ logging
-    def _log(self, it, start_it, total_it, collect, learn, loss: dict, session_wall: float) -> None:
+    def _log(self, it, start_it, total_it, collect, learn, loss: dict) -> None:
         lg = self.logger
         samples = self.cfg["num_steps_per_env"] * self.env.num_envs * self.gpu_world_size
         self.timings.append((collect, learn))
@@ -233,8 +250,10 @@ class HumamRunner(OnPolicyRunner):
                 **{k: mode_means.get(k, float("nan")) for k in PROGRESS_FIELDS if k.startswith("Mode/")},
             }
             self._append_progress(row)
-        done = it + 1 - start_it
-        eta = session_wall / done * (total_it - it - 1)
+        if self._iteration_s:
+            eta = str(datetime.timedelta(seconds=int(statistics.mean(self._iteration_s) * (total_it - it - 1))))
+        else:
+            eta = "after warm-up"
         modes = getattr(self.env.unwrapped, "mode_names", ())
         per_mode = " ".join(
             f"{m} {mode_means[f'Mode/{m}/return']:.0f}" for m in modes if f"Mode/{m}/return" in mode_means
@@ -243,7 +262,7 @@ class HumamRunner(OnPolicyRunner):
             f"it {it:5d}/{total_it - 1} | return {mean_return:7.2f} | ep len {mean_length:6.1f} | "
             f"targets {extras.get('Episode/targets_reached', float('nan')):5.2f} | "
             f"fps {fps:6.0f} | collect {collect:5.2f}s learn {learn:5.2f}s | "
-            f"samples {self._samples / 1e6:6.2f}M | ETA {datetime.timedelta(seconds=int(eta))}"
+            f"samples {self._samples / 1e6:6.2f}M | ETA {eta}"
             + (f" | per mode: {per_mode}" if len(modes) > 1 and per_mode else "")
             + (" | resumed: episode statistics from the checkpoint" if resumed else ""),
             flush=True,

@@ -8,6 +8,7 @@ import io
 import os
 import random
 import re
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -100,10 +101,13 @@ def train(
     overrides: dict[str, Any] | None = None,
     run_dir: str | Path | None = None,
     resume_from: str | Path | None = None,
+    verbose: bool = False,
 ) -> HumamRunner:
     """Train until ``runner.max_iterations`` total iterations (a resumed run continues its numbering).
 
-    Writes ``config.yaml``, ``progress.csv``, tensorboard events and ``model_<it>.pt`` into ``run_dir``.
+    Writes ``config.yaml``, ``progress.csv``, tensorboard events and ``model_<it>.pt`` into ``run_dir``; a new run
+    directory is removed again when the launch fails before its first checkpoint. ``verbose`` prints rsl-rl's
+    model summary.
     """
     rank = int(os.getenv("RANK", "0"))
     overrides = dict(overrides or {})
@@ -120,10 +124,50 @@ def train(
     else:
         cfg = resolve(task, policy, preset, {"seed": seed, "device": device, **overrides})
     log_dir = Path(run_dir) if (run_dir is not None and rank == 0) else None
+    created = None  # the outermost directory this launch creates, removed again if the launch fails
+    if log_dir is not None and not log_dir.exists():
+        created = log_dir
+        while not created.parent.exists():
+            created = created.parent
     if log_dir is not None:
         log_dir.mkdir(parents=True, exist_ok=True)
         save_yaml(cfg, log_dir / "config.yaml")
-    runner = make_runner(cfg, log_dir, rank)
+    try:
+        return _train(cfg, log_dir, rank, resume_from, overrides, verbose)
+    except BaseException:
+        if created is not None and not list(log_dir.glob("model_*.pt")):  # a failed launch leaves nothing behind
+            shutil.rmtree(created, ignore_errors=True)
+        raise
+
+
+def start_lines(cfg: TrainConfig, log_dir: Path | None, world: int, resume_from: str | Path | None) -> str:
+    """What the run is, in a few lines: printed before anything else."""
+    per_iteration = cfg.runner.num_envs * world * cfg.runner.num_steps_per_env
+    ranks = f"{world} ranks x {cfg.runner.num_envs} envs" if world > 1 else f"1 process, {cfg.runner.num_envs} envs"
+    lines = [
+        f"humam-legged: {cfg.policy} policy on {cfg.task}, preset {cfg.preset}, seed {cfg.seed}, device {cfg.device}",
+        f"  {ranks}, {cfg.runner.num_steps_per_env} steps per iteration ({per_iteration:,} samples), "
+        f"{cfg.runner.max_iterations} iterations in all",
+    ]
+    if log_dir is not None:
+        lines.append(f"  run directory: {log_dir} (config.yaml, progress.csv, model_<it>.pt, tensorboard events)")
+    if resume_from is not None:
+        lines.append(f"  resuming from {resume_from}")
+    return "\n".join(lines)
+
+
+def _train(
+    cfg: TrainConfig,
+    log_dir: Path | None,
+    rank: int,
+    resume_from: str | Path | None,
+    overrides: dict[str, Any],
+    verbose: bool,
+) -> HumamRunner:
+    world = int(os.getenv("WORLD_SIZE", "1"))
+    if rank == 0:
+        print(start_lines(cfg, log_dir, world, resume_from), flush=True)
+    runner = make_runner(cfg, log_dir, rank, quiet=not verbose)
     if resume_from is not None:
         runner.load(str(resume_from))
         if "algorithm.learning_rate" in overrides:

@@ -38,6 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--load-run", help="run directory name or path to resume (default: newest of the task)")
     p.add_argument("--checkpoint", help="checkpoint file name or iteration (default: newest)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override any config field")
+    p.add_argument("--verbose", action="store_true", help="print rsl-rl's summary of the actor and critic models")
     return p
 
 
@@ -64,17 +65,18 @@ def main(argv: list[str] | None = None) -> int:
             stamp = datetime.datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
             name = f"{stamp}_{args.run_name}" if args.run_name else stamp
             run_dir = Path(args.log_dir) / args.task / name
-        train(
+        runner = train(
             task=args.task,
             policy=args.policy,
             preset=args.preset,
             overrides=overrides,
             run_dir=run_dir,
             resume_from=resume_from,
+            verbose=args.verbose,
         )
     except (TrainingError, ValueError, FileNotFoundError) as err:
         parser.exit(2, f"{parser.prog}: error: {err}\n")
-    return 0
+    return 130 if runner.interrupted else 0  # 128 + SIGINT, as a shell reports a Ctrl-C
 
 
 if __name__ == "__main__":

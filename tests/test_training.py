@@ -190,7 +190,22 @@ def interrupt_and_load(
 def test_sigint_leaves_a_loadable_checkpoint(tmp_path):
     cmd = [sys.executable, str(ROOT / "scripts" / "train.py"), "--task", "jvrc_forward", "--policy", "mlp"]
     log, returncode = interrupt_and_load(cmd, tmp_path, after_iteration=2)
-    assert returncode == 0, log[-3000:]
+    assert returncode == 130, log[-3000:]  # 128 + SIGINT, after the checkpoint
+    # the console says what runs and where before anything else, without rsl-rl's model printout or git notes
+    run_dir = next((tmp_path / "jvrc_forward").iterdir())
+    head = log.splitlines()[:3]
+    assert head[0] == "humam-legged: mlp policy on jvrc_forward, preset fast, seed 0, device cpu", log[:2000]
+    assert "1 process, 8 envs, 8 steps per iteration (64 samples), 1000 iterations in all" in head[1]
+    assert f"run directory: {run_dir}" in head[2]
+    assert "MLP(" not in log and "git" not in log.lower()
+    iterations = [line for line in log.splitlines() if line.startswith("it ")]
+    assert iterations[0].endswith("ETA after warm-up") and "ETA 0:" in iterations[2]
+
+
+def test_a_launch_that_fails_leaves_no_run_directory(tmp_path):
+    result = run_cli("--policy", "mlp", "--num-envs", "0", "--log-dir", str(tmp_path))
+    assert result.returncode == 2 and "num_envs must be >= 1, got 0" in result.stderr, result.stderr
+    assert not list(tmp_path.rglob("*"))
 
 
 def test_mirror_is_an_involution_and_maps_a_left_step_to_a_right_step():
