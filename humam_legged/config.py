@@ -47,7 +47,8 @@ class AlgorithmConfig:
 class RunnerConfig:
     """Rollout size, iteration budget, checkpoints and logging."""
 
-    num_envs: int = 96
+    num_envs: int = 96  # per process
+    num_ranks: int = 1  # processes the run's envs are split over (torchrun ranks); train() records it
     num_steps_per_env: int = 50
     max_iterations: int = 3000
     save_interval: int = 50
@@ -143,6 +144,9 @@ def resolve(
             "env.critic_privileged=true gives the critic 48 inputs and the actor 39, so they cannot share one "
             "encoder: set model.shared_encoder=false"
         )
+    for key in ("num_envs", "num_steps_per_env", "max_iterations", "save_interval"):
+        if getattr(cfg.runner, key) < 1:
+            raise ValueError(f"runner.{key} must be >= 1, got {getattr(cfg.runner, key)}")
     check_choice("algorithm.schedule", cfg.algorithm.schedule, ("fixed", "adaptive"))
     check_choice("algorithm.symmetry", cfg.algorithm.symmetry, ("off", "augment", "mirror_loss"))
     return cfg

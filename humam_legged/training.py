@@ -123,6 +123,7 @@ def train(
         cfg = apply_overrides(saved, overrides)
     else:
         cfg = resolve(task, policy, preset, {"seed": seed, "device": device, **overrides})
+    cfg.runner.num_ranks = int(os.getenv("WORLD_SIZE", "1"))
     log_dir = Path(run_dir) if (run_dir is not None and rank == 0) else None
     created = None  # the outermost directory this launch creates, removed again if the launch fails
     if log_dir is not None and not log_dir.exists():
@@ -176,13 +177,15 @@ def _train(
             for group in runner.alg.optimizer.param_groups:
                 group["lr"] = cfg.algorithm.learning_rate
         restored = len(runner.episode_buffers["Episodes/return"])
-        print(
-            f"Resuming {resume_from} at iteration {runner.next_iteration}: {restored} episodes' statistics restored "
-            "from the checkpoint, episode starts staggered"
-        )
+        if rank == 0:
+            print(
+                f"Resuming {resume_from} at iteration {runner.next_iteration}: {restored} episodes' statistics "
+                "restored from the checkpoint, episode starts staggered"
+            )
     remaining = cfg.runner.max_iterations - runner.next_iteration
-    if remaining <= 0:
+    if remaining <= 0 and rank == 0:
         print(f"Nothing to do: the run already has {runner.next_iteration} of {cfg.runner.max_iterations} iterations")
+    if remaining <= 0:
         return runner
     # Resumed runs stagger their episode starts too (all envs restart at step 0), which keeps time-outs spread over
     # iterations as in the run before the stop; the checkpoint's episode statistics bridge the restart.

@@ -13,14 +13,18 @@ from __future__ import annotations
 import argparse
 import datetime
 import os
+import signal
+import subprocess
 import sys
 from pathlib import Path
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 import envs  # noqa: E402
-from humam_legged.config import POLICIES, presets  # noqa: E402
+from humam_legged.config import POLICIES, from_yaml, presets, resolve  # noqa: E402
 from humam_legged.training import TrainingError, find_checkpoint, find_run, parse_set, train  # noqa: E402
+
+MAX_AUTO_RANKS = 8  # beyond this, each rank's share of the envs gets small; pass --ranks to go further
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -39,7 +43,45 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--checkpoint", help="checkpoint file name or iteration (default: newest)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override any config field")
     p.add_argument("--verbose", action="store_true", help="print rsl-rl's summary of the actor and critic models")
+    p.add_argument(
+        "--ranks", type=int, help=f"training processes on CPU, the envs split between them (default: one per core, "
+        f"at most {MAX_AUTO_RANKS}; a resumed run keeps its own; 1: train in this process). Under torchrun, ignored"
+    )  # fmt: skip
     return p
+
+
+def launch_ranks(args: argparse.Namespace, overrides: dict, run_dir: Path | None) -> tuple[int, int | None]:
+    """How many processes to train with and the envs each gets (None: as configured) for a plain command."""
+    if args.resume:
+        saved = from_yaml(run_dir / "config.yaml")
+        return (args.ranks or saved.runner.num_ranks), None  # num_envs in the saved config is per process already
+    cfg = resolve(args.task, args.policy, args.preset, overrides)  # also validates the command before any spawn
+    if not cfg.device.startswith("cpu"):
+        return 1, None
+    ranks = args.ranks or max(1, min(os.cpu_count() or 1, MAX_AUTO_RANKS))
+    if args.num_envs is not None or ranks == 1:
+        return ranks, None
+    if cfg.runner.num_envs % ranks:
+        raise TrainingError(f"{cfg.runner.num_envs} envs do not split over {ranks} ranks; pass --ranks or --num-envs")
+    return ranks, cfg.runner.num_envs // ranks
+
+
+def spawn_ranks(argv: list[str], ranks: int, envs_per_rank: int | None) -> int:
+    """Run this command as ``ranks`` torchrun processes on this machine; returns its exit code (130 on Ctrl-C).
+
+    A terminal's Ctrl-C reaches every process: the ranks finish their rollout, save and exit, and this process
+    waits for them instead of dying first.
+    """
+    cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone", f"--nproc_per_node={ranks}", __file__]
+    cmd += [*argv, *(["--num-envs", str(envs_per_rank)] if envs_per_rank else [])]
+    threads = str(max(1, (os.cpu_count() or 1) // ranks))  # set, so that torchrun does not warn that it sets it
+    interrupted = []
+    previous = signal.signal(signal.SIGINT, lambda *_: interrupted.append(True))
+    try:
+        code = subprocess.call(cmd, env={**os.environ, "OMP_NUM_THREADS": os.getenv("OMP_NUM_THREADS", threads)})
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    return 130 if interrupted and code in (0, 130) else code
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -61,7 +103,13 @@ def main(argv: list[str] | None = None) -> int:
                 raise TrainingError("--load-run/--checkpoint need --resume (to replay a policy use scripts/play.py)")
             run_dir = find_run(Path(args.log_dir) / args.task, args.load_run)
             resume_from = find_checkpoint(run_dir, args.checkpoint)
-        else:
+        if args.ranks is not None and args.ranks < 1:
+            raise TrainingError(f"--ranks must be >= 1, got {args.ranks}")
+        if "WORLD_SIZE" not in os.environ:
+            ranks, envs_per_rank = launch_ranks(args, overrides, run_dir)
+            if ranks > 1:
+                return spawn_ranks(sys.argv[1:] if argv is None else argv, ranks, envs_per_rank)
+        if resume_from is None:
             stamp = datetime.datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
             name = f"{stamp}_{args.run_name}" if args.run_name else stamp
             run_dir = Path(args.log_dir) / args.task / name
@@ -76,7 +124,9 @@ def main(argv: list[str] | None = None) -> int:
         )
     except (TrainingError, ValueError, FileNotFoundError) as err:
         parser.exit(2, f"{parser.prog}: error: {err}\n")
-    return 130 if runner.interrupted else 0  # 128 + SIGINT, as a shell reports a Ctrl-C
+    if runner.interrupted and "WORLD_SIZE" not in os.environ:
+        return 130  # 128 + SIGINT, as a shell reports a Ctrl-C (ranks exit 0 and leave it to their launcher)
+    return 0
 
 
 if __name__ == "__main__":

@@ -189,7 +189,7 @@ def interrupt_and_load(
 
 def test_sigint_leaves_a_loadable_checkpoint(tmp_path):
     cmd = [sys.executable, str(ROOT / "scripts" / "train.py"), "--task", "jvrc_forward", "--policy", "mlp"]
-    log, returncode = interrupt_and_load(cmd, tmp_path, after_iteration=2)
+    log, returncode = interrupt_and_load(cmd + ["--ranks", "1"], tmp_path, after_iteration=2)
     assert returncode == 130, log[-3000:]  # 128 + SIGINT, after the checkpoint
     # the console says what runs and where before anything else, without rsl-rl's model printout or git notes
     run_dir = next((tmp_path / "jvrc_forward").iterdir())
@@ -200,6 +200,19 @@ def test_sigint_leaves_a_loadable_checkpoint(tmp_path):
     assert "MLP(" not in log and "git" not in log.lower()
     iterations = [line for line in log.splitlines() if line.startswith("it ")]
     assert iterations[0].endswith("ETA after warm-up") and "ETA 0:" in iterations[2]
+
+
+def test_the_plain_command_runs_one_rank_per_core_with_the_envs_split(tmp_path):
+    sets = [f"--set={k}={v}" for k, v in TINY.items()]
+    result = run_cli("--policy", "mlp", "--ranks", "2", "--max-iterations", "2", "--log-dir", str(tmp_path), *sets)
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-2000:]
+    assert "2 ranks x 4 envs, 8 steps per iteration (64 samples)" in result.stdout
+    assert "OMP_NUM_THREADS" not in result.stderr  # torchrun's warning
+    run_dir = next((tmp_path / "jvrc_forward").iterdir())
+    cfg = from_yaml(run_dir / "config.yaml")
+    assert (cfg.runner.num_ranks, cfg.runner.num_envs) == (2, 4)
+    rows = list(csv.DictReader((run_dir / "progress.csv").open()))
+    assert [int(r["env_samples"]) for r in rows] == [64, 128]  # the same samples per iteration as one process
 
 
 def test_a_launch_that_fails_leaves_no_run_directory(tmp_path):
@@ -251,6 +264,14 @@ def test_torchrun_ctrl_c_leaves_a_loadable_checkpoint(tmp_path):
     cmd += [str(ROOT / "scripts" / "train.py"), "--policy", "mlp"]
     log, _ = interrupt_and_load(cmd, tmp_path, after_iteration=3, process_group=True)
     assert "KeyboardInterrupt" not in log and "Connection closed" not in log, log[-3000:]
+
+
+@pytest.mark.slow
+def test_plain_command_ctrl_c_stops_its_ranks_and_exits_130(tmp_path):
+    cmd = [sys.executable, str(ROOT / "scripts" / "train.py"), "--policy", "mlp", "--ranks", "2"]
+    log, returncode = interrupt_and_load(cmd, tmp_path, after_iteration=3, process_group=True)
+    assert returncode == 130, log[-3000:]
+    assert "ChildFailedError" not in log and "KeyboardInterrupt" not in log, log[-3000:]
 
 
 def test_resume_restores_the_episode_statistics_instead_of_dipping(tmp_path):
