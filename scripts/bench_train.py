@@ -6,9 +6,15 @@ policy as K processes (gloo, as ``torchrun --nproc_per_node=K`` runs it) that sp
 cores, so every row collects the same samples per iteration; K-rank rows report rank 0's timings. Every row
 runs in fresh processes, so each policy compiles its own graphs.
 
+``--launchers`` instead times the two command lines end to end: the README's plain ``python scripts/train.py``
+(which starts one rank per core itself) against ``torchrun --standalone --nproc_per_node=K scripts/train.py
+--num-envs <envs / K>``; samples/s is the median over the iterations after warm-up, read from each run's
+``progress.csv``.
+
 Usage:
     python scripts/bench_train.py [--preset fast] [--task jvrc_forward] [--iterations 4] [--ranks 1 2] [--json]
         [--set KEY=VALUE ...]
+    python scripts/bench_train.py --launchers --iterations 20 [--policies mamba]
 """
 
 from __future__ import annotations
@@ -95,6 +101,35 @@ def measure(task: str, policy: str, preset: str, iterations: int, overrides: dic
     }
 
 
+def measure_launchers(task: str, policy: str, preset: str, iterations: int, overrides: dict) -> list[dict]:
+    """Time the plain train command and the equivalent torchrun command (one after the other, same machine)."""
+    import csv
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    cfg = resolve(task, policy, preset, overrides)
+    ranks = max(1, min(os.cpu_count() or 1, 8))
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "train.py")
+    sets = [f"--set={k}={v}" for k, v in overrides.items()]
+    common = ["--task", task, "--policy", policy, "--preset", preset, "--max-iterations", str(2 + iterations), *sets]
+    torchrun = [sys.executable, "-m", "torch.distributed.run", "--standalone", f"--nproc_per_node={ranks}"]
+    launchers = {
+        "plain": [sys.executable, script, *common],
+        "torchrun": [*torchrun, script, *common, "--num-envs", str(cfg.runner.num_envs // ranks)],
+    }
+    rows = []
+    for name, cmd in launchers.items():
+        with tempfile.TemporaryDirectory() as log_dir:
+            env = {**os.environ, "OMP_NUM_THREADS": str(max(1, (os.cpu_count() or 1) // ranks))}
+            subprocess.run([*cmd, "--log-dir", log_dir], check=True, capture_output=True, env=env)
+            progress = next(Path(log_dir).rglob("progress.csv"))
+            timed = list(csv.DictReader(progress.open()))[2:]  # after the warm-up (compilation) iterations
+        rates = [float(r["fps"]) for r in timed]
+        rows.append({"launcher": name, "policy": policy, "ranks": ranks, "samples_per_s": statistics.median(rates)})
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--task", default="jvrc_forward", choices=envs.TASKS)
@@ -104,8 +139,24 @@ def main() -> None:
     parser.add_argument("--ranks", nargs="+", type=int, default=[1], help="process counts to measure (e.g. 1 2)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--json", action="store_true", help="print one line holding a JSON list of rows")
+    parser.add_argument("--launchers", action="store_true", help="time the plain command against torchrun")
     args = parser.parse_args()
     overrides = parse_set(args.set)
+    if args.launchers:
+        rows = []
+        for policy in args.policies:
+            rows += measure_launchers(args.task, policy, args.preset, args.iterations, overrides)
+        if args.json:
+            print(json.dumps(rows))
+            return
+        print(f"{'policy':>7} {'launcher':>9} {'ranks':>5} {'samples/s':>9} {'vs torchrun':>11}")
+        for r in rows:
+            ref = next(o["samples_per_s"] for o in rows if o["policy"] == r["policy"] and o["launcher"] == "torchrun")
+            print(
+                f"{r['policy']:>7} {r['launcher']:>9} {r['ranks']:>5} {r['samples_per_s']:>9.0f} "
+                f"{r['samples_per_s'] / ref:>11.3f}"
+            )
+        return
     if any(k < 1 for k in args.ranks):
         parser.error(f"--ranks must be positive, got {args.ranks}")
     rows = [

@@ -1,8 +1,11 @@
 """Learning curves of one or more runs from their ``progress.csv`` (return, episode length, reward terms).
 
+With ``--modes``, a second row shows the first run's return, episode length and targets reached per walking mode
+(the ``Mode/<mode>/...`` columns: means over each mode's last 100 episodes), so a mode that lags in a mixture shows.
+
 Usage:
     python scripts/plot_progress.py RUN_DIR [RUN_DIR ...] --output curves.png [--x wall|samples|iteration]
-        [--target 240|none] [--length-target 390]
+        [--target 240|none] [--length-target 390] [--modes]
 """
 
 from __future__ import annotations
@@ -17,6 +20,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 TERMS = ("foot_force", "foot_velocity", "step", "orientation", "height", "upper_body")
+MODES = ("forward", "backward", "lateral", "curved", "standing")
+MODE_PANELS = (("return", "return per mode"), ("episode_length", "episode length per mode"))
+MODE_PANELS += (("targets_reached", "targets reached per mode"),)
 X_AXES = {"wall": ("wall_s", 1 / 60, "wall-clock (min)"), "samples": ("env_samples", 1e-6, "env samples (M)")}
 X_AXES["iteration"] = ("iteration", 1, "iteration")
 
@@ -41,9 +47,11 @@ def main() -> None:
     parser.add_argument(
         "--length-target", type=_optional_float, default=None, help="line on the episode-length plot (e.g. 390)"
     )
+    parser.add_argument("--modes", action="store_true", help="add per-mode curves of the first run")
     args = parser.parse_args()
     key, scale, label = X_AXES[args.x]
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    fig, grid = plt.subplots(2 if args.modes else 1, 3, figsize=(15, 8.4 if args.modes else 4.2), squeeze=False)
+    axes = grid[0]
     for run in args.runs:
         data = read(run)
         x = [v * scale for v in data[key]]
@@ -60,6 +68,19 @@ def main() -> None:
     for ax in axes:
         ax.set_xlabel(label)
         ax.grid(alpha=0.3)
+    if args.modes:
+        data = read(args.runs[0])
+        x = [v * scale for v in data[key]]
+        for ax, (stat, title) in zip(grid[1], MODE_PANELS, strict=True):
+            for mode in MODES:
+                if f"Mode/{mode}/{stat}" in data:
+                    ax.plot(x, data[f"Mode/{mode}/{stat}"], label=mode, lw=1)
+            ax.set_ylabel(title)
+            ax.set_xlabel(label)
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7)
+        if args.target is not None:
+            grid[1][0].axhline(args.target, color="k", ls=":", lw=1)
     axes[0].legend(fontsize=7)
     axes[2].legend(fontsize=7)
     fig.tight_layout()
