@@ -129,8 +129,8 @@ class JvrcStepEnv(VecEnv):
     @episode_length_buf.setter
     def episode_length_buf(self, value: torch.Tensor) -> None:
         self._ep_len[:] = np.asarray(value.detach().cpu().numpy() if torch.is_tensor(value) else value)
-        # an episode moved ahead will time out early: its return is not an episode's, so it is not reported
-        self._staggered |= self._ep_len > self._steps
+        # an episode moved ahead (or back) does not time out at its length: its return is not an episode's
+        self._staggered |= self._ep_len != self._steps
 
     @property
     def unwrapped(self) -> JvrcStepEnv:

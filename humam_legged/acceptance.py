@@ -3,7 +3,7 @@
 Every check is a deterministic evaluation (``evaluation.evaluate_policy``) of the exported ONNX policy:
 
 * nominal (randomization off): no falls and >= 90 % of the targets the clock's pace allows on every walking task,
-  standing episodes of >= 398 of 400 steps;
+  standing episodes of at least the episode length - 2 steps (398 of 400);
 * randomized (pushes, friction, masses, gains, noise): falls in <= 5 % of episodes and >= 90 % of the nominal
   targets per episode;
 * unseen footsteps: curved plans that training never drew (a planner set of another seed, and analytic arcs in
@@ -29,7 +29,7 @@ WALKING_TASKS = tuple(t for t in EVAL_TASKS if t != "jvrc_standing")
 PLAN_END_TASKS = ("jvrc_forward", "jvrc_backward", "jvrc_lateral")  # the 20-step built-in plans
 
 MIN_REACHED_FRACTION = 0.90
-MIN_STANDING_STEPS = 398.0
+STANDING_SLACK = 2  # standing episodes must last at least episode_length - 2 steps (398 of 400)
 MAX_RANDOMIZED_FALL_RATE = 0.05
 MIN_RANDOMIZED_TARGETS = 0.90  # of the nominal targets per episode
 MAX_UNSEEN_DROP = 0.10  # relative, on reached over reachable
@@ -48,11 +48,29 @@ class Check:
     passed: bool
 
 
+def ratio(numerator: float, denominator: float) -> float:
+    """``numerator / denominator``, NaN where the denominator is 0 or not a number (a check that then fails)."""
+    return numerator / denominator if np.isfinite(denominator) and denominator != 0 else float("nan")
+
+
 def run_checks(
     onnx_path: str | Path, steps: int = 10_000, num_envs: int = 25, seed: int = 0
 ) -> tuple[list[Check], dict[str, dict]]:
     """Evaluate ``onnx_path`` under every condition above; returns the checks and the raw results per condition
-    (``nominal``, ``randomized``: {task: metrics}; ``unseen``: {plan set: metrics}; ``plan_end``: {task: metrics})."""
+    (``nominal``, ``randomized``: {task: metrics}; ``unseen``: {plan set: metrics}; ``plan_end``: {task: metrics}).
+
+    Raises:
+        ValueError: ``steps`` do not give every env one whole episode of the policy's length.
+    """
+    from humam_legged.deploy import OnnxPolicy
+
+    episode_length = int(OnnxPolicy(str(onnx_path)).env_overrides().get("episode_length", 400))
+    if steps < num_envs * episode_length:
+        raise ValueError(
+            f"the acceptance checks need whole episodes: --steps {steps} over {num_envs} envs is less than one "
+            f"{episode_length}-step episode per env (use at least {num_envs * episode_length})"
+        )
+    min_standing = episode_length - STANDING_SLACK
     nominal, _ = evaluate_policy(onnx_path, EVAL_TASKS, steps, num_envs, seed)
     randomized, _ = evaluate_policy(onnx_path, EVAL_TASKS, steps, num_envs, seed, domain_rand=True)
     unseen = {"training plans": nominal["jvrc_curved"]}
@@ -72,25 +90,25 @@ def run_checks(
     s = nominal["jvrc_standing"]["success"]
     checks.append(Check("nominal", "jvrc_standing", "falls", s["falls"], "= 0", s["falls"] == 0))
     length = s["episode_length"]
-    bound = f">= {MIN_STANDING_STEPS:.0f}"
-    checks.append(Check("nominal", "jvrc_standing", "episode length", length, bound, length >= MIN_STANDING_STEPS))
+    bound = f">= {min_standing}"
+    checks.append(Check("nominal", "jvrc_standing", "episode length", length, bound, length >= min_standing))
     for task in EVAL_TASKS:
         s = randomized[task]["success"]
         rate = s["fall_rate"]
         bound = f"<= {MAX_RANDOMIZED_FALL_RATE}"
         checks.append(Check("randomized", task, "fall rate", rate, bound, rate <= MAX_RANDOMIZED_FALL_RATE))
         if task in WALKING_TASKS:
-            ratio = s["targets_per_episode"] / nominal[task]["success"]["targets_per_episode"]
+            kept = ratio(s["targets_per_episode"], nominal[task]["success"]["targets_per_episode"])
             bound = f">= {MIN_RANDOMIZED_TARGETS} of nominal"
-            checks.append(Check("randomized", task, "targets / nominal", ratio, bound, ratio >= MIN_RANDOMIZED_TARGETS))
+            checks.append(Check("randomized", task, "targets / nominal", kept, bound, kept >= MIN_RANDOMIZED_TARGETS))
     base = unseen["training plans"]["success"]["reached_fraction"]
     for name, result in unseen.items():
         if name == "training plans":
             continue
-        ratio = result["success"]["reached_fraction"] / base
+        kept = ratio(result["success"]["reached_fraction"], base)
         bound = f">= {1 - MAX_UNSEEN_DROP:.2f} of the training plans'"
-        passed = ratio >= 1 - MAX_UNSEEN_DROP
-        checks.append(Check("unseen plans", name, "reached/reachable, relative", ratio, bound, passed))
+        passed = kept >= 1 - MAX_UNSEEN_DROP
+        checks.append(Check("unseen plans", name, "reached/reachable, relative", kept, bound, passed))
         falls = result["success"]["falls"]
         checks.append(Check("unseen plans", name, "falls", falls, "= 0", falls == 0))
     for task in PLAN_END_TASKS:

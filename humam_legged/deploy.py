@@ -26,7 +26,8 @@ import mujoco
 import numpy as np
 import onnxruntime as ort
 
-from envs.config import FootstepConfig, GaitConfig, RewardConfig, SimConfig
+from envs.config import EnvConfig, FootstepConfig, GaitConfig, RewardConfig, SimConfig
+from envs.episodes import sampled_modes
 from envs.footsteps import scored_spots, to_world, update_window
 from envs.gait import cycle_length, force_clocks
 from envs.observations import policy_observation
@@ -72,10 +73,11 @@ class OnnxPolicy:
         }
 
     def trained_modes(self) -> dict[str, float] | None:
-        """The walking modes the policy was trained on (None for files that do not record them)."""
+        """The walking modes the policy was trained on, as its episodes were drawn (None for files that do not
+        record them)."""
         if "env_config" not in self.metadata:
             return None
-        return json.loads(self.metadata["env_config"]).get("modes")
+        return sampled_modes(EnvConfig.from_dict(json.loads(self.metadata["env_config"])))
 
 
 @dataclass

@@ -44,6 +44,7 @@ LEARNING = {  # Table 3: metric -> (HuMam, baseline); samples in env steps
     "samples_to_240": (15.8e6, 18.2e6),
     "samples_to_260": (20.2e6, 35.0e6),
     "curve_deviation": (7.81, 12.08),
-    "late_variance": (39.9, 102.1),
-    "peak_return": (285.5, 269.9),
+    "late_variance": (39.87, 102.10),
+    "peak": (285.50, 269.85),
+    "final": (277.50, 263.03),  # mean over the last 10 % of training
 }

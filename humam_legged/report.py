@@ -41,8 +41,8 @@ LEARNING_ROWS = (  # key, label, lower is better, scale, format
 def _member_values(members: list[dict], task: str, section: str, key: str, field: str | None = None) -> np.ndarray:
     values = []
     for m in members:
-        entry = m[task][section].get(key, float("nan"))  # NaN for a metric that results of older versions lack
-        values.append(entry[field] if field else entry)
+        entry = m[task][section].get(key)  # None for a metric that results of older versions lack
+        values.append(float("nan") if entry is None else entry[field] if field else entry)
     return np.asarray(values, dtype=np.float64)
 
 
@@ -158,7 +158,7 @@ def paper_table(groups: dict[str, list[dict]], tasks: list[str]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
     rows = [*tasks, "mean"] if set(paper.REWARD_TERMS) <= set(tasks) else list(tasks)
     for task in rows:
-        row = [TASK_LABELS.get(task, "Mean of the five tasks")]
+        row = ["Mean of the five tasks" if task == "mean" else TASK_LABELS.get(task, task)]
         for _, section, key, fmt in columns:
             row += [fmt.format(v) if np.isfinite(v) else "–" for v in (ours(g, task, section, key) for g in names)]
             published = theirs(task, section, key)
@@ -218,7 +218,7 @@ def write_csvs(out_dir: Path, groups: dict[str, list[dict]], labels: dict[str, l
             for g, members in groups.items():
                 for label, m in zip(labels[g], members, strict=True):
                     for task in tasks:
-                        w.writerow([g, label, task, *(f"{m[task][section][k]:.6g}" for k in keys)])
+                        w.writerow([g, label, task, *(f"{m[task][section].get(k, float('nan')):.6g}" for k in keys)])
     with (out_dir / "torque.csv").open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["group", "policy", "task", "joint", "mean_abs_nm", "std_abs_nm", "peak_abs_nm"])

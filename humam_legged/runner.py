@@ -72,7 +72,13 @@ class HumamRunner(OnPolicyRunner):
     def save(self, path: str, infos: dict | None = None) -> None:
         self.current_learning_iteration = self.next_iteration - 1
         buffers = {k: list(b) for k, b in self.episode_buffers.items()}
-        super().save(path, {**(infos or {}), "episode_buffers": buffers})
+        saved = self.alg.save()  # rsl-rl's save, with the file written whole and then renamed into place, so that
+        saved["iter"] = self.current_learning_iteration  # a save cut short never leaves a torn checkpoint
+        saved["infos"] = {**(infos or {}), "episode_buffers": buffers}
+        partial = f"{path}.partial"
+        torch.save(saved, partial)
+        os.replace(partial, path)
+        self.logger.save_model(path, self.current_learning_iteration)
 
     def load(self, path: str, load_cfg: dict | None = None, strict: bool = True, map_location: str | None = None):
         if not os.path.isfile(path):
@@ -98,9 +104,10 @@ class HumamRunner(OnPolicyRunner):
         with self.progress_path.open() as f:
             rows = list(csv.DictReader(f))
         kept = [r for r in rows if int(r["iteration"]) < self.next_iteration]
+        kept = [{k: v for k, v in r.items() if k is not None} for r in kept]  # a ragged row's extras are dropped
         if len(kept) != len(rows):
             with self.progress_path.open("w", newline="") as f:
-                writer = csv.DictWriter(f, fieldnames=PROGRESS_FIELDS)
+                writer = csv.DictWriter(f, fieldnames=PROGRESS_FIELDS, extrasaction="ignore")
                 writer.writeheader()
                 writer.writerows(kept)
         self._samples = int(kept[-1]["env_samples"]) if kept else 0
@@ -277,7 +284,7 @@ class HumamRunner(OnPolicyRunner):
                 header = next(csv.reader(f), [])
             if header != PROGRESS_FIELDS:
                 with path.open() as f:
-                    rows = list(csv.DictReader(f))
+                    rows = [{k: v for k, v in r.items() if k is not None} for r in csv.DictReader(f)]
                 with path.open("w", newline="") as f:
                     writer = csv.DictWriter(f, fieldnames=PROGRESS_FIELDS, extrasaction="ignore")
                     writer.writeheader()

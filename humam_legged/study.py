@@ -28,7 +28,7 @@ import numpy as np
 import yaml
 
 import envs
-from humam_legged import metrics
+from humam_legged import metrics, paper
 from humam_legged.config import POLICIES, check_choice, presets, resolve
 from humam_legged.training import TrainingError, checkpoint_iteration
 
@@ -283,20 +283,23 @@ def paper_table(learning: dict[str, dict], groups: dict[str, list[dict]]) -> str
             return float("nan")
         return float(np.mean([m["jvrc_forward"]["torque"]["total"]["mean"] for m in groups[policy]]))
 
+    def pub(key: str, scale: float = 1.0) -> str:
+        return " | ".join(f"{v * scale:.2f}" if scale == 1.0 else f"{v * scale:.1f}" for v in paper.LEARNING[key])
+
     change = metrics.percent_change(torque("mamba"), torque("mlp"))
     lines = [
         "## Against the paper",
         "",
         "| metric | paper HuMam | paper baseline | ours mamba | ours mlp |",
         "|---|---|---|---|---|",
-        f"| peak return | 285.50 | 269.85 | {ours('mamba', 'peak')} | {ours('mlp', 'peak')} |",
-        f"| final return (last 10%) | 277.50 | 263.03 | {ours('mamba', 'final')} | {ours('mlp', 'final')} |",
-        f"| samples to 240 (M) | 15.8 | 18.2 | {ours('mamba', 'samples_to_240', 1e-6)} | "
+        f"| peak return | {pub('peak')} | {ours('mamba', 'peak')} | {ours('mlp', 'peak')} |",
+        f"| final return (last 10%) | {pub('final')} | {ours('mamba', 'final')} | {ours('mlp', 'final')} |",
+        f"| samples to 240 (M) | {pub('samples_to_240', 1e-6)} | {ours('mamba', 'samples_to_240', 1e-6)} | "
         f"{ours('mlp', 'samples_to_240', 1e-6)} |",
         f"| forward mean torque change | −9.6% | | {number(change, '{:+.1f}%')} (mamba vs mlp) | |",
-        f"| forward J/m | 421 | 673 | {number(forward('mamba', 'j_per_m'), '{:.0f}')} | "
-        f"{number(forward('mlp', 'j_per_m'), '{:.0f}')} |",
-        f"| forward power (W) | 107.6 | 183.3 | {number(forward('mamba', 'power_w'), '{:.1f}')} | "
-        f"{number(forward('mlp', 'power_w'), '{:.1f}')} |",
+        f"| forward J/m | {' | '.join(f'{v:.0f}' for v in paper.ENERGY['jvrc_forward']['j_per_m'])} | "
+        f"{number(forward('mamba', 'j_per_m'), '{:.0f}')} | {number(forward('mlp', 'j_per_m'), '{:.0f}')} |",
+        f"| forward power (W) | {' | '.join(f'{v:.1f}' for v in paper.ENERGY['jvrc_forward']['power_w'])} | "
+        f"{number(forward('mamba', 'power_w'), '{:.1f}')} | {number(forward('mlp', 'power_w'), '{:.1f}')} |",
     ]
     return "\n".join(lines)

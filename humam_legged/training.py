@@ -137,7 +137,14 @@ def train(
         return _train(cfg, log_dir, rank, resume_from, overrides, verbose)
     except BaseException:
         if created is not None and not list(log_dir.glob("model_*.pt")):  # a failed launch leaves nothing behind
-            shutil.rmtree(created, ignore_errors=True)
+            shutil.rmtree(log_dir, ignore_errors=True)
+            parent = log_dir.parent
+            while created in (parent, *parent.parents):  # the parents it made, while empty (another run's stay)
+                try:
+                    parent.rmdir()
+                except OSError:
+                    break
+                parent = parent.parent
         raise
 
 

@@ -10,7 +10,7 @@ evaluation uses it to test walking on plans from outside the training distributi
 
 Usage:
     python scripts/make_plans.py --num 1000 --seed 0 [--output resources/plans/curved_v1.npz]
-    python scripts/make_plans.py --num 200 --seed 1 --output resources/plans/curved_heldout_seed1.npz
+    python scripts/make_plans.py --num 100 --seed 1 --output resources/plans/curved_heldout_seed1.npz
     python scripts/make_plans.py --arcs --output resources/plans/arcs_v1.txt
 """
 

@@ -43,7 +43,7 @@ if any(a.split("=")[0] in RENDERING_FLAGS for a in sys.argv[1:]) and __name__ ==
         sys.exit(f"play.py: error: {err}")
 
 import envs  # noqa: E402
-from envs.episodes import EpisodeSampler  # noqa: E402
+from envs.episodes import EpisodeSampler, sampled_modes  # noqa: E402
 from humam_legged.training import TrainingError, find_run  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -120,15 +120,18 @@ def replay(args: argparse.Namespace) -> int:
             args.task = "jvrc_forward"
         run_dir = find_run(Path(args.log_dir) / (args.task or ""), args.load_run)
         env_cfg, policy = torch_policy(run_dir, args.checkpoint)
-        trained_modes = env_cfg.modes
+        trained_modes = sampled_modes(env_cfg)
         if args.task is not None and args.task != env_cfg.task:
             env_cfg = envs.make_config(args.task, **{k: getattr(env_cfg, k) for k in POLICY_ENV_FIELDS})
         out_root = Path("play") / f"pretrained_{args.pretrained}" if args.pretrained else run_dir / "play"
-    untrained = sorted(set(env_cfg.modes) - set(trained_modes)) if trained_modes is not None else []
+    sampler = EpisodeSampler(env_cfg)
+    playing = {m for m, w in sampler.modes.items() if w > 0}
+    trained = {m for m, w in trained_modes.items() if w > 0} if trained_modes is not None else playing
+    untrained = sorted(playing - trained)
     if untrained:
         print(
             f"warning: the policy was not trained on {', '.join(untrained)} walking (trained on: "
-            f"{', '.join(sorted(trained_modes))}); expect it to fail there",
+            f"{', '.join(sorted(trained))}); expect it to fail there",
             file=sys.stderr,
         )
     steps = args.steps or env_cfg.episode_length
@@ -137,7 +140,6 @@ def replay(args: argparse.Namespace) -> int:
     if (args.video or args.contact_sheet) and "MUJOCO_GL" not in os.environ:
         raise RuntimeError("set MUJOCO_GL (egl or osmesa) before mujoco is imported, or run play.py as a script")
 
-    sampler = EpisodeSampler(env_cfg)
     viewer = open_viewer() if args.viewer else None
     for episode in range(args.episodes):
         drawn = sampler.draw(np.random.default_rng(args.seed + episode), 1)

@@ -14,8 +14,10 @@ import argparse
 import datetime
 import os
 import signal
+import socket
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
@@ -50,15 +52,26 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def usable_cores() -> int:
+    """Cores this process may run on (a container's CPU set, not the host's count)."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
 def launch_ranks(args: argparse.Namespace, overrides: dict, run_dir: Path | None) -> tuple[int, int | None]:
     """How many processes to train with and the envs each gets (None: as configured) for a plain command."""
     if args.resume:
         saved = from_yaml(run_dir / "config.yaml")
+        if args.ranks and args.ranks != saved.runner.num_ranks and args.num_envs is None:
+            print(
+                f"warning: {run_dir} was trained as {saved.runner.num_ranks} rank(s) x {saved.runner.num_envs} envs; "
+                f"--ranks {args.ranks} changes the samples per iteration (pass --num-envs to keep them)",
+                file=sys.stderr,
+            )
         return (args.ranks or saved.runner.num_ranks), None  # num_envs in the saved config is per process already
     cfg = resolve(args.task, args.policy, args.preset, overrides)  # also validates the command before any spawn
     if not cfg.device.startswith("cpu"):
         return 1, None
-    ranks = args.ranks or max(1, min(os.cpu_count() or 1, MAX_AUTO_RANKS))
+    ranks = args.ranks or max(1, min(usable_cores(), MAX_AUTO_RANKS))
     if args.num_envs is not None or ranks == 1:
         return ranks, None
     if cfg.runner.num_envs % ranks:
@@ -67,21 +80,46 @@ def launch_ranks(args: argparse.Namespace, overrides: dict, run_dir: Path | None
 
 
 def spawn_ranks(argv: list[str], ranks: int, envs_per_rank: int | None) -> int:
-    """Run this command as ``ranks`` torchrun processes on this machine; returns its exit code (130 on Ctrl-C).
+    """Run this command as ``ranks`` processes of one gloo group on this machine (what ``torchrun --standalone``
+    does, without its agent); returns the exit code, 130 after a Ctrl-C.
 
-    A terminal's Ctrl-C reaches every process: the ranks finish their rollout, save and exit, and this process
-    waits for them instead of dying first.
+    A terminal's Ctrl-C reaches every process: the ranks finish their rollout, agree to stop, save and exit, while
+    this process waits for them (a SIGINT sent to this process alone is passed on). When a rank fails, the others
+    are stopped instead of waiting in a collective for it.
     """
-    cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone", f"--nproc_per_node={ranks}", __file__]
-    cmd += [*argv, *(["--num-envs", str(envs_per_rank)] if envs_per_rank else [])]
-    threads = str(max(1, (os.cpu_count() or 1) // ranks))  # set, so that torchrun does not warn that it sets it
+    with socket.socket() as sock:  # a free port for the rendezvous
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    cmd = [sys.executable, __file__, *argv, *(["--num-envs", str(envs_per_rank)] if envs_per_rank else [])]
+    base = {
+        **os.environ,
+        "WORLD_SIZE": str(ranks),
+        "LOCAL_WORLD_SIZE": str(ranks),
+        "MASTER_ADDR": "127.0.0.1",
+        "MASTER_PORT": str(port),
+        "OMP_NUM_THREADS": os.getenv("OMP_NUM_THREADS", str(max(1, usable_cores() // ranks))),
+    }
+    procs = [subprocess.Popen(cmd, env={**base, "RANK": str(r), "LOCAL_RANK": str(r)}) for r in range(ranks)]
     interrupted = []
-    previous = signal.signal(signal.SIGINT, lambda *_: interrupted.append(True))
+
+    def forward(signum, frame) -> None:
+        interrupted.append(True)
+        for proc in procs:
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+
+    previous = signal.signal(signal.SIGINT, forward)
     try:
-        code = subprocess.call(cmd, env={**os.environ, "OMP_NUM_THREADS": os.getenv("OMP_NUM_THREADS", threads)})
+        while any(proc.poll() is None for proc in procs):
+            if any(proc.returncode not in (None, 0) for proc in procs):
+                for proc in procs:
+                    if proc.poll() is None:
+                        proc.terminate()
+            time.sleep(0.2)
     finally:
         signal.signal(signal.SIGINT, previous)
-    return 130 if interrupted and code in (0, 130) else code
+    failed = [proc.returncode for proc in procs if proc.returncode != 0]
+    return failed[0] if failed else (130 if interrupted else 0)
 
 
 def main(argv: list[str] | None = None) -> int:

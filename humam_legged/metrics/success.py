@@ -76,6 +76,8 @@ def episode_statistics(
         "episode_length": float(lengths.mean()) if episodes else float("nan"),
     }
     if plan_len is not None and pace is not None:
+        if np.shape(plan_len) != done.shape:
+            raise ValueError(f"plan_len must be (T, N) like done {done.shape}, got {np.shape(plan_len)}")
         reachable = int(pace.reachable(lengths, np.asarray(plan_len)[done]).sum())
         out["reachable_per_episode"] = reachable / episodes if episodes else float("nan")
         out["reached_fraction"] = targets / reachable if reachable else float("nan")
