@@ -27,3 +27,21 @@ def test_checks_follow_the_measured_results_and_their_bounds():
     report = acceptance_report("mamba", checks, results, "pytest")
     assert f"{sum(c.passed for c in checks)} of {len(checks)} criteria met" in report
     assert report.count("\n| ") >= len(checks) + 5 * 4
+
+
+def test_the_shipped_policy_stands_at_the_end_of_a_20_step_plan():
+    import envs
+    from envs.episodes import EpisodeSampler
+    from humam_legged.deploy import OnnxPolicy, rollout
+
+    policy = OnnxPolicy(str(ROOT / "resources" / "policies" / "mamba" / "policy.onnx"))
+    drawn = EpisodeSampler(envs.make_config("jvrc_forward")).draw(np.random.default_rng(0), 1)
+    plan = drawn.plans[0, : drawn.lengths[0]]
+    assert len(plan) == 20
+    trace = rollout(policy, plan, phase=int(drawn.phase[0]), steps=PLAN_END_STEPS)
+    assert not trace.fell and len(trace.reward) == PLAN_END_STEPS
+    assert trace.targets_reached == 19  # every target but the last, which never advances
+    # after the last target, the pelvis stays put: no drift, no stepping on
+    last = np.flatnonzero(np.all(np.isclose(trace.targets[:, 0], trace.targets[-1, 0]), axis=1))[0]
+    settled = trace.qpos[last + 200 :, :2]
+    assert len(settled) > 100 and np.ptp(settled, axis=0).max() < 0.15
