@@ -48,3 +48,11 @@ LEARNING = {  # Table 3: metric -> (HuMam, baseline); samples in env steps
     "peak": (285.50, 269.85),
     "final": (277.50, 263.03),  # mean over the last 10 % of training
 }
+
+
+def implied_speed(task: str) -> tuple[float, float] | None:
+    """Walking speed (m/s) the paper's Table 6 implies, average power over energy per metre (None for standing)."""
+    energy = ENERGY[task]
+    if "j_per_m" not in energy:
+        return None
+    return tuple(w / j for w, j in zip(energy["power_w"], energy["j_per_m"], strict=True))

@@ -139,7 +139,7 @@ def paper_table(groups: dict[str, list[dict]], tasks: list[str]) -> str:
     all five tasks, a last row of means as the paper averages them (J/m over the four walking tasks)."""
     names = list(groups)
     columns = (("reward/step", "reward", "total", "{:.3f}"), ("J/m", "energy", "j_per_m", "{:.0f}"))
-    columns += (("W", "energy", "power_w", "{:.1f}"),)
+    columns += (("W", "energy", "power_w", "{:.1f}"), ("m/s", "energy", "speed_m_per_s", "{:.3f}"))
 
     def ours(g: str, task: str, section: str, key: str) -> float:
         if task != "mean":
@@ -150,6 +150,8 @@ def paper_table(groups: dict[str, list[dict]], tasks: list[str]) -> str:
     def theirs(task: str, section: str, key: str) -> tuple[float, float] | None:
         if section == "reward":
             return paper.REWARD_MEAN if task == "mean" else paper.REWARD_TERMS.get(task, {}).get(key)
+        if key == "speed_m_per_s":  # not published; implied by its power and cost per metre
+            return paper.implied_speed(task) if task in paper.ENERGY else None
         return paper.ENERGY_MEAN.get(key) if task == "mean" else paper.ENERGY.get(task, {}).get(key)
 
     header = ["Task"]
@@ -207,7 +209,7 @@ def write_csvs(out_dir: Path, groups: dict[str, list[dict]], labels: dict[str, l
     """``reward.csv``, ``torque.csv``, ``energy.csv``, ``success.csv``: one row per member (and task/joint)."""
     sections = {
         "reward": [*TERMS, "total"],
-        "energy": ["power_w", "power_w_per_kg", "energy_j", "distance_m", "j_per_m"],
+        "energy": ["power_w", "power_w_per_kg", "energy_j", "distance_m", "j_per_m", "speed_m_per_s"],
         "success": ["episodes", "unfinished", "falls", "fall_rate", "targets_per_episode", "episode_length"]
         + ["reachable_per_episode", "reached_fraction"],
     }
@@ -389,7 +391,8 @@ def write_report(
             "Beside the paper (Tables 4 and 6)",
             "Our deterministic evaluation next to the paper's published HuMam and MLP figures "
             "(`humam_legged/paper.py`). The paper's reward has no energy term and it does not state its walking "
-            "speed, so J/m differences also reflect pace and stance.",
+            "speed; its m/s here is implied by its figures (W ÷ J/m). J/m = W / speed, so J/m differences are "
+            "as much about pace as about effort.",
             paper_table(groups, tasks),
         )
     parts += _section(

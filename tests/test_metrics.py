@@ -19,6 +19,8 @@ def test_constant_torque_and_velocity_give_the_exact_power_and_energy():
     assert stats["power_w_per_kg"] == pytest.approx(72.0 / 62.4)
     assert stats["energy_j"] == pytest.approx(72.0 * steps * envs * dt)
     assert stats["j_per_m"] == pytest.approx(72.0 * steps * envs * dt / 2.0)
+    assert stats["speed_m_per_s"] == pytest.approx(2.0 / (steps * envs * dt))
+    assert stats["j_per_m"] == pytest.approx(stats["power_w"] / stats["speed_m_per_s"])
     assert np.isnan(metrics.energy_statistics(torque, joint_vel, dt, 62.4, distance=None)["j_per_m"])
     with pytest.raises(ValueError, match="same shape"):
         metrics.mechanical_power(torque, joint_vel[:10])

@@ -41,7 +41,8 @@ def energy_statistics(
 
     Returns:
         ``power_w`` (mean P, W), ``power_w_per_kg``, ``energy_j`` (Σ P · dt over all samples, J),
-        ``distance_m`` and ``j_per_m`` (energy / distance, J/m).
+        ``distance_m``, ``j_per_m`` (energy / distance, J/m) and ``speed_m_per_s`` (distance over the time of all
+        samples; J/m = W / speed, so a faster gait at the same power costs less per metre).
     """
     power = mechanical_power(torque, joint_vel)
     if power.size == 0:
@@ -54,4 +55,5 @@ def energy_statistics(
         "energy_j": energy,
         "distance_m": dist,
         "j_per_m": energy / dist if distance is not None and dist > 0 else float("nan"),
+        "speed_m_per_s": dist / (power.size * physics_dt),
     }
