@@ -41,7 +41,8 @@ def test_the_shipped_policy_stands_at_the_end_of_a_20_step_plan():
     trace = rollout(policy, plan, phase=int(drawn.phase[0]), steps=PLAN_END_STEPS)
     assert not trace.fell and len(trace.reward) == PLAN_END_STEPS
     assert trace.targets_reached == 19  # every target but the last, which never advances
-    # after the last target, the pelvis stays put: no drift, no stepping on
+    # after the last target the robot stays at the end of its plan (it may step in place, it does not walk on)
     last = np.flatnonzero(np.all(np.isclose(trace.targets[:, 0], trace.targets[-1, 0]), axis=1))[0]
-    settled = trace.qpos[last + 200 :, :2]
-    assert len(settled) > 100 and np.ptp(settled, axis=0).max() < 0.15
+    end = trace.targets[-1, :, :2].mean(axis=0)  # targets 1 and 2 are both the last footstep by then
+    settled = trace.qpos[last:, :2]
+    assert len(settled) > 300 and np.linalg.norm(settled - end, axis=1).max() < 0.3

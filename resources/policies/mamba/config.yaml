@@ -1,4 +1,4 @@
-task: jvrc_forward
+task: jvrc_mixed
 policy: mamba
 preset: fast
 seed: 0
@@ -13,6 +13,7 @@ model:
   - 256
   critic_hidden_dims:
   - 256
+  - 256
   d_model: 128
   d_state: 16
   d_conv: 4
@@ -22,12 +23,13 @@ model:
   token_order: robot_first
   robot_obs_dim: 29
   shared_encoder: false
+  critic_model: mlp
 algorithm:
   learning_rate: 0.0003
   schedule: fixed
   desired_kl: 0.01
-  num_learning_epochs: 3
-  num_mini_batches: 8
+  num_learning_epochs: 2
+  num_mini_batches: 12
   clip_param: 0.2
   gamma: 0.99
   lam: 0.95
@@ -41,7 +43,7 @@ algorithm:
 runner:
   num_envs: 128
   num_steps_per_env: 24
-  max_iterations: 3000
+  max_iterations: 4000
   save_interval: 50
   init_at_random_ep_len: true
   logger: tensorboard
@@ -49,12 +51,16 @@ runner:
   torch_compile_mode: default
   torch_threads: 0
 env:
-  task: jvrc_forward
+  task: jvrc_mixed
   modes:
-    forward: 1.0
+    forward: 0.3
+    lateral: 0.3
+    backward: 0.2
+    curved: 0.15
+    standing: 0.05
   episode_length: 400
   action_smoothing: true
-  critic_privileged: false
+  critic_privileged: true
   plans_file: ''
   sim:
     physics_dt: 0.001
