@@ -160,3 +160,25 @@ def test_ship_policy_writes_checkpoint_onnx_and_summary(trained, tmp_path):
     assert {"config.yaml", "model_0.pt", "policy.onnx", "summary.md"} <= {p.name for p in out.iterdir()}
     summary = (out / "summary.md").read_text()
     assert "| jvrc_curved |" in summary and "ONNX check: max error" in summary
+
+
+def test_play_warns_on_an_untrained_task_and_writes_one_folder_per_task(trained):
+    _, run_dir, _, _ = trained  # trained on jvrc_forward only
+    result = play("--load-run", str(run_dir), "--task", "jvrc_curved", "--steps", "3")
+    assert result.returncode == 0, result.stderr
+    assert "warning: the policy was not trained on curved walking (trained on: forward)" in result.stderr
+    assert (run_dir / "play" / "jvrc_curved" / "trace_0.npz").is_file()
+    quiet = play("--load-run", str(run_dir), "--steps", "3")
+    assert quiet.returncode == 0 and "warning" not in quiet.stderr
+    assert (run_dir / "play" / "jvrc_forward" / "trace_0.npz").is_file()
+
+
+def test_evaluation_labels_a_shipped_policy_by_its_folder(tmp_path):
+    onnx_path = ROOT / "resources" / "policies" / "mamba" / "policy.onnx"
+    script = [sys.executable, str(ROOT / "scripts" / "evaluate.py"), str(onnx_path), "--tasks", "jvrc_standing"]
+    result = subprocess.run(
+        [*script, "--steps", "20", "--num-envs", "1", "--output", str(tmp_path)], capture_output=True, text=True
+    )
+    assert result.returncode == 0, result.stderr
+    assert "evaluating mamba (" in result.stdout
+    assert "mamba,mamba,jvrc_standing," in (tmp_path / "success.csv").read_text()
