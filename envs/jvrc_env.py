@@ -20,7 +20,7 @@ from envs import rewards
 from envs.config import EnvConfig
 from envs.episodes import EpisodeSampler
 from envs.footsteps import MODE_IDS, scored_spots, to_world, update_window
-from envs.gait import cycle_length, force_clocks
+from envs.gait import force_clocks
 from envs.observations import NOISE_STD, NUM_OBS, policy_observation, quat_to_mat
 from envs.robot import HALF_SITTING, ROBOT_MASS, load_model
 from envs.task import fallen, read_state, reward_terms, reward_weights
@@ -93,7 +93,7 @@ class JvrcStepEnv(VecEnv):
 
         self.mode_names = self.episodes.mode_names
         self._clock = force_clocks(cfg.gait, cfg.sim.control_dt)  # (L, 2)
-        self.cycle = cycle_length(cfg.gait, cfg.sim.control_dt)
+        self.cycle = self.episodes.cycle
         k = self.episodes.size
         n = num_envs
         self.phase = np.zeros(n, dtype=np.int64)

@@ -26,13 +26,14 @@ ETA_WINDOW = 20  # iterations behind the ETA (a moving mean)
 WARMUP_ITERATIONS = 2  # the first iterations of a session compile and allocate: kept out of the ETA
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 MODE_STATS = ("return", "episode_length", "targets_reached")
+MODE_KEYS = [f"Mode/{m}/{stat}" for m in WALKING_MODES for stat in MODE_STATS]
 EPISODE_WINDOW = 100  # finished episodes behind each mean (as rsl-rl's return buffer), overall and per mode
 PROGRESS_FIELDS = (
     ["iteration", "env_samples", "wall_s", "resumed", "mean_return", "mean_episode_length"]
     + [f"Reward/{t}" for t in TERMS]
     + ["targets_reached", "fps", "collect_s", "learn_s", "learning_rate", "action_std"]
     + ["Loss/value", "Loss/surrogate", "Loss/entropy", "nan_resets"]
-    + [f"Mode/{m}/{stat}" for m in WALKING_MODES for stat in MODE_STATS]
+    + MODE_KEYS
 )
 
 
@@ -56,7 +57,7 @@ class HumamRunner(OnPolicyRunner):
         # The last EPISODE_WINDOW complete episodes (the env leaves out those cut short by a staggered start), overall
         # and per mode, so a mode that lags is visible in the mixture. Checkpoints carry them, so a resumed run's
         # curve continues where it stopped instead of restarting from the first short episodes.
-        keys = ["Episodes/return", "Episodes/length"] + [f"Mode/{m}/{s}" for m in WALKING_MODES for s in MODE_STATS]
+        keys = ["Episodes/return", "Episodes/length", *MODE_KEYS]
         self.episode_buffers = {k: deque(maxlen=EPISODE_WINDOW) for k in keys}
         self._resumed = False
         self._iteration_s: deque[float] = deque(maxlen=ETA_WINDOW)
@@ -104,12 +105,8 @@ class HumamRunner(OnPolicyRunner):
         with self.progress_path.open() as f:
             rows = list(csv.DictReader(f))
         kept = [r for r in rows if int(r["iteration"]) < self.next_iteration]
-        kept = [{k: v for k, v in r.items() if k is not None} for r in kept]  # a ragged row's extras are dropped
         if len(kept) != len(rows):
-            with self.progress_path.open("w", newline="") as f:
-                writer = csv.DictWriter(f, fieldnames=PROGRESS_FIELDS, extrasaction="ignore")
-                writer.writeheader()
-                writer.writerows(kept)
+            self._write_progress(kept)
         self._samples = int(kept[-1]["env_samples"]) if kept else 0
         self._wall = float(kept[-1]["wall_s"]) if kept else 0.0
 
@@ -254,7 +251,7 @@ class HumamRunner(OnPolicyRunner):
                 "Loss/surrogate": loss.get("surrogate", float("nan")),
                 "Loss/entropy": loss.get("entropy", float("nan")),
                 "nan_resets": extras.get("Episode/nan_resets", 0.0),
-                **{k: mode_means.get(k, float("nan")) for k in PROGRESS_FIELDS if k.startswith("Mode/")},
+                **{k: mode_means.get(k, float("nan")) for k in MODE_KEYS},
             }
             self._append_progress(row)
         if self._iteration_s:
@@ -284,17 +281,20 @@ class HumamRunner(OnPolicyRunner):
                 header = next(csv.reader(f), [])
             if header != PROGRESS_FIELDS:
                 with path.open() as f:
-                    rows = [{k: v for k, v in r.items() if k is not None} for r in csv.DictReader(f)]
-                with path.open("w", newline="") as f:
-                    writer = csv.DictWriter(f, fieldnames=PROGRESS_FIELDS, extrasaction="ignore")
-                    writer.writeheader()
-                    writer.writerows(rows)
+                    self._write_progress(list(csv.DictReader(f)))
         new = not path.exists()
         with path.open("a", newline="") as f:
             writer = csv.DictWriter(f, fieldnames=PROGRESS_FIELDS)
             if new:
                 writer.writeheader()
             writer.writerow(row)
+
+    def _write_progress(self, rows: list[dict]) -> None:
+        """Rewrite ``progress.csv`` with the current columns: missing ones empty, unknown and ragged ones dropped."""
+        with self.progress_path.open("w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=PROGRESS_FIELDS, extrasaction="ignore")
+            writer.writeheader()
+            writer.writerows({k: v for k, v in r.items() if k is not None} for r in rows)
 
     # ------------------------------------------------------------------ distributed
     def _configure_multi_gpu(self) -> None:

@@ -9,6 +9,7 @@ import os
 import random
 import re
 import shutil
+import socket
 from pathlib import Path
 from typing import Any
 
@@ -68,6 +69,26 @@ def find_checkpoint(run_dir: Path, checkpoint: str | None) -> Path:
     if not models:
         raise TrainingError(f"no checkpoint (model_*.pt) in {run_dir}")
     return models[-1]
+
+
+MAX_AUTO_RANKS = 8  # beyond this, each rank's share of the envs gets small; pass --ranks to go further
+
+
+def usable_cores() -> int:
+    """Cores this process may run on (a container's CPU set, not the host's count)."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def auto_ranks() -> int:
+    """Training processes of a plain command on this CPU machine: one per usable core, at most MAX_AUTO_RANKS."""
+    return max(1, min(usable_cores(), MAX_AUTO_RANKS))
+
+
+def free_port() -> int:
+    """A free local TCP port for a gloo rendezvous."""
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
 
 
 def seed_everything(seed: int) -> None:
@@ -148,8 +169,9 @@ def train(
         raise
 
 
-def start_lines(cfg: TrainConfig, log_dir: Path | None, world: int, resume_from: str | Path | None) -> str:
+def start_lines(cfg: TrainConfig, log_dir: Path | None, resume_from: str | Path | None) -> str:
     """What the run is, in a few lines: printed before anything else."""
+    world = cfg.runner.num_ranks
     per_iteration = cfg.runner.num_envs * world * cfg.runner.num_steps_per_env
     ranks = f"{world} ranks x {cfg.runner.num_envs} envs" if world > 1 else f"1 process, {cfg.runner.num_envs} envs"
     lines = [
@@ -172,9 +194,8 @@ def _train(
     overrides: dict[str, Any],
     verbose: bool,
 ) -> HumamRunner:
-    world = int(os.getenv("WORLD_SIZE", "1"))
     if rank == 0:
-        print(start_lines(cfg, log_dir, world, resume_from), flush=True)
+        print(start_lines(cfg, log_dir, resume_from), flush=True)
     runner = make_runner(cfg, log_dir, rank, quiet=not verbose)
     if resume_from is not None:
         runner.load(str(resume_from))
@@ -190,9 +211,9 @@ def _train(
                 "restored from the checkpoint, episode starts staggered"
             )
     remaining = cfg.runner.max_iterations - runner.next_iteration
-    if remaining <= 0 and rank == 0:
-        print(f"Nothing to do: the run already has {runner.next_iteration} of {cfg.runner.max_iterations} iterations")
     if remaining <= 0:
+        if rank == 0:
+            print(f"Nothing to do: the run has {runner.next_iteration} of {cfg.runner.max_iterations} iterations")
         return runner
     # Resumed runs stagger their episode starts too (all envs restart at step 0), which keeps time-outs spread over
     # iterations as in the run before the stop; the checkpoint's episode statistics bridge the restart.

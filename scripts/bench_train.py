@@ -23,7 +23,6 @@ import argparse
 import json
 import multiprocessing as mp
 import os
-import socket
 import statistics
 import sys
 
@@ -31,7 +30,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 import envs  # noqa: E402
 from humam_legged.config import POLICIES, presets, resolve  # noqa: E402
-from humam_legged.training import make_runner, parse_set  # noqa: E402
+from humam_legged.training import auto_ranks, free_port, make_runner, parse_set, usable_cores  # noqa: E402
 
 
 def _timings(task: str, policy: str, preset: str, iterations: int, overrides: dict, rank: int = 0) -> list:
@@ -57,9 +56,7 @@ def _rank_main(rank: int, ranks: int, port: int, args: tuple, queue) -> None:
 def _spawned_timings(ranks: int, args: tuple) -> list:
     """Rank 0's timings from ``ranks`` fresh processes; a fresh process also compiles its graphs from scratch
     (in one process, the second policy ran into torch.compile's recompile limit)."""
-    with socket.socket() as s:  # a free port for the gloo rendezvous
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
+    port = free_port()
     ctx = mp.get_context("spawn")
     queue = ctx.Queue()
     procs = [ctx.Process(target=_rank_main, args=(r, ranks, port, args, queue)) for r in range(ranks)]
@@ -109,7 +106,7 @@ def measure_launchers(task: str, policy: str, preset: str, iterations: int, over
     from pathlib import Path
 
     cfg = resolve(task, policy, preset, overrides)
-    ranks = max(1, min(os.cpu_count() or 1, 8))
+    ranks = auto_ranks()  # what the plain command starts
     script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "train.py")
     sets = [f"--set={k}={v}" for k, v in overrides.items()]
     common = ["--task", task, "--policy", policy, "--preset", preset, "--max-iterations", str(2 + iterations), *sets]
@@ -121,7 +118,7 @@ def measure_launchers(task: str, policy: str, preset: str, iterations: int, over
     rows = []
     for name, cmd in launchers.items():
         with tempfile.TemporaryDirectory() as log_dir:
-            env = {**os.environ, "OMP_NUM_THREADS": str(max(1, (os.cpu_count() or 1) // ranks))}
+            env = {**os.environ, "OMP_NUM_THREADS": str(max(1, usable_cores() // ranks))}
             subprocess.run([*cmd, "--log-dir", log_dir], check=True, capture_output=True, env=env)
             progress = next(Path(log_dir).rglob("progress.csv"))
             timed = list(csv.DictReader(progress.open()))[2:]  # after the warm-up (compilation) iterations

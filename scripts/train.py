@@ -14,7 +14,6 @@ import argparse
 import datetime
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -24,9 +23,17 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 import envs  # noqa: E402
 from humam_legged.config import POLICIES, from_yaml, presets, resolve  # noqa: E402
-from humam_legged.training import TrainingError, find_checkpoint, find_run, parse_set, train  # noqa: E402
-
-MAX_AUTO_RANKS = 8  # beyond this, each rank's share of the envs gets small; pass --ranks to go further
+from humam_legged.training import (  # noqa: E402
+    MAX_AUTO_RANKS,
+    TrainingError,
+    auto_ranks,
+    find_checkpoint,
+    find_run,
+    free_port,
+    parse_set,
+    train,
+    usable_cores,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -52,11 +59,6 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def usable_cores() -> int:
-    """Cores this process may run on (a container's CPU set, not the host's count)."""
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-
-
 def launch_ranks(args: argparse.Namespace, overrides: dict, run_dir: Path | None) -> tuple[int, int | None]:
     """How many processes to train with and the envs each gets (None: as configured) for a plain command."""
     if args.resume:
@@ -71,7 +73,7 @@ def launch_ranks(args: argparse.Namespace, overrides: dict, run_dir: Path | None
     cfg = resolve(args.task, args.policy, args.preset, overrides)  # also validates the command before any spawn
     if not cfg.device.startswith("cpu"):
         return 1, None
-    ranks = args.ranks or max(1, min(usable_cores(), MAX_AUTO_RANKS))
+    ranks = args.ranks or auto_ranks()
     if args.num_envs is not None or ranks == 1:
         return ranks, None
     if cfg.runner.num_envs % ranks:
@@ -87,9 +89,7 @@ def spawn_ranks(argv: list[str], ranks: int, envs_per_rank: int | None) -> int:
     this process waits for them (a SIGINT sent to this process alone is passed on). When a rank fails, the others
     are stopped instead of waiting in a collective for it.
     """
-    with socket.socket() as sock:  # a free port for the rendezvous
-        sock.bind(("127.0.0.1", 0))
-        port = sock.getsockname()[1]
+    port = free_port()
     cmd = [sys.executable, __file__, *argv, *(["--num-envs", str(envs_per_rank)] if envs_per_rank else [])]
     base = {
         **os.environ,

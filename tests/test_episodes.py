@@ -68,7 +68,7 @@ def test_text_plans_round_trip_and_arcs_turn_as_asked(tmp_path):
     assert len(loaded) == 2
     np.testing.assert_allclose(loaded[0], plans[0], atol=1e-4)
     # heading = curvature x arc length: 9 steps of 0.25 m at 0.5/m; the S-curve turns right, then back
-    assert loaded[0][-1, 3] == np.float64(loaded[0][-1, 3]) and abs(loaded[0][-1, 3] - 9 * 0.25 * 0.5) < 1e-3
+    assert abs(loaded[0][-1, 3] - 9 * 0.25 * 0.5) < 1e-3
     assert loaded[1][5, 3] < 0 and abs(loaded[1][-1, 3] - (-5 + 4) * 0.25 * 0.5) < 1e-3
     assert loaded[0][0, 1] < 0 < loaded[1][0, 1]  # right, then left stance foot
 
