@@ -11,7 +11,8 @@ import yaml
 
 import envs
 from envs.config import EnvConfig, apply_overrides, to_plain
-from humam_legged.models import model_cfgs, model_options
+from humam_legged.choices import check_choice
+from humam_legged.models import MambaPolicyOptions, MLPPolicyOptions, model_cfgs, model_options
 
 PRESET_DIR = Path(__file__).resolve().parent / "presets"
 POLICIES = ("mamba", "mlp")
@@ -68,7 +69,7 @@ class TrainConfig:
     preset: str = "fast"
     seed: int = 0
     device: str = "cpu"
-    model: dict[str, Any] = field(default_factory=dict)
+    model: MLPPolicyOptions = field(default_factory=MambaPolicyOptions)  # the options of ``policy``
     algorithm: AlgorithmConfig = field(default_factory=AlgorithmConfig)
     runner: RunnerConfig = field(default_factory=RunnerConfig)
     env: EnvConfig = field(default_factory=EnvConfig)
@@ -82,7 +83,7 @@ class TrainConfig:
         """The rsl-rl 5.5 ``train_cfg`` dict for ``OnPolicyRunner``."""
         from humam_legged.symmetry import mirror_augmentation
 
-        actor, critic = model_cfgs(self.policy, **self.model)
+        actor, critic = model_cfgs(self.policy, self.model)
         alg = dataclasses.asdict(self.algorithm)
         symmetry, coeff = alg.pop("symmetry"), alg.pop("mirror_loss_coeff")
         alg["class_name"] = "PPO"
@@ -106,12 +107,6 @@ class TrainConfig:
             "torch_compile_mode": None if self.runner.torch_compile_mode == "none" else self.runner.torch_compile_mode,
             "run_name": None,
         }
-
-
-def check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:
-    """Raise ``ValueError("unknown <name> 'value'; valid choices: ...")`` unless ``value`` is a choice."""
-    if value not in choices:
-        raise ValueError(f"unknown {name} {value!r}; valid choices: {', '.join(choices)}")
 
 
 def load_preset(name: str) -> dict[str, Any]:
@@ -138,8 +133,8 @@ def resolve(
     cfg = apply_overrides(cfg, {k: v for k, v in data.items() if k != "model"})
     cfg = apply_overrides(cfg, {f"model.{k}": v for k, v in (data.get("model", {}) or {}).get(policy, {}).items()})
     cfg = apply_overrides(cfg, overrides or {})
-    model_cfgs(cfg.policy, **cfg.model)  # validates option values
-    if cfg.env.critic_privileged and cfg.model.get("shared_encoder"):
+    cfg.model.check()  # overrides set fields one by one, so their values are checked here
+    if cfg.env.critic_privileged and getattr(cfg.model, "shared_encoder", False):
         raise ValueError(
             "env.critic_privileged=true gives the critic 48 inputs and the actor 39, so they cannot share one "
             "encoder: set model.shared_encoder=false"
@@ -152,16 +147,44 @@ def resolve(
     return cfg
 
 
+REQUIRED_KEYS = tuple(f.name for f in dataclasses.fields(TrainConfig))
+"""Top-level keys every run config has; keys below them that a config lacks (it predates them) take the
+defaults, which is how the configs of earlier runs keep loading."""
+
+
 def from_yaml(path: str | Path) -> TrainConfig:
-    """Rebuild a run's config from its ``config.yaml``."""
-    data = yaml.safe_load(Path(path).read_text())
-    cfg = TrainConfig(
-        task=data["task"],
-        policy=data["policy"],
-        model=model_options(data["policy"]),
-        env=envs.make_config(data["task"]),
-    )
-    return apply_overrides(cfg, data)
+    """Rebuild a run's config from its ``config.yaml``.
+
+    Raises:
+        FileNotFoundError: No such file.
+        ValueError: The file is not YAML, lacks a top-level key, or has a key or value this version does not know;
+            the message is one line naming the file.
+    """
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (yaml.YAMLError, UnicodeDecodeError) as err:
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise ValueError(f"{path}: not a readable run config ({first})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: not a run config (expected a mapping of {', '.join(REQUIRED_KEYS)})")
+    missing = [key for key in REQUIRED_KEYS if key not in data]
+    if missing:
+        raise ValueError(f"{path}: missing key(s) {', '.join(missing)} (a config of another version?)")
+    try:
+        check_choice("task", data["task"], envs.TASKS)
+        check_choice("policy", data["policy"], POLICIES)
+        cfg = TrainConfig(
+            task=data["task"],
+            policy=data["policy"],
+            model=model_options(data["policy"]),
+            env=envs.make_config(data["task"]),
+        )
+        cfg = apply_overrides(cfg, data)
+        cfg.model.check()
+    except (ValueError, TypeError) as err:
+        raise ValueError(f"{path}: {err}") from None
+    return cfg
 
 
 def save_yaml(cfg: TrainConfig, path: str | Path) -> None:

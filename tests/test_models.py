@@ -209,7 +209,7 @@ def test_fixed_normalization_constants_and_modes() -> None:
     assert "obs_normalizer.mean" in enc.state_dict()  # baked in as buffers
     with pytest.raises(ValueError, match="obs_normalization='bogus'.*fixed"):
         TokenMambaEncoder(obs_normalization="bogus")
-    with pytest.raises(ValueError, match="mixer='s4'.*paper_gate"):
+    with pytest.raises(ValueError, match="unknown mixer 's4'; valid choices: mamba, paper_gate"):
         TokenMambaEncoder(mixer="s4")
 
 
@@ -316,9 +316,9 @@ def test_model_cfgs() -> None:
     mlp_actor, mlp_critic = model_cfgs("mlp", learn_std=True)
     assert mlp_actor["hidden_dims"] == [256, 256] and mlp_critic["hidden_dims"] == [256, 256]
     assert mlp_actor["obs_normalization"] == "fixed" and mlp_actor["distribution_cfg"]["learn_std"] is True
-    with pytest.raises(ValueError, match=r"'lstm'.*\('mamba', 'mlp'\)"):
+    with pytest.raises(ValueError, match="unknown policy 'lstm'; valid choices: mamba, mlp"):
         model_cfgs("lstm")
-    with pytest.raises(ValueError, match="norm='layer'"):
+    with pytest.raises(ValueError, match="unknown norm 'layer'"):
         model_cfgs("mamba", norm="layer")
     with pytest.raises(TypeError, match="d_model"):
         model_cfgs("mlp", d_model=64)
@@ -328,7 +328,7 @@ def test_model_cfgs() -> None:
     assert "d_model" not in critic and "shared_encoder" not in critic
     with pytest.raises(ValueError, match="critic_model='mlp'.*shared_encoder=False"):
         model_cfgs("mamba", critic_model="mlp")
-    with pytest.raises(ValueError, match="critic_model='lstm'"):
+    with pytest.raises(ValueError, match="unknown critic_model 'lstm'"):
         model_cfgs("mamba", shared_encoder=False, critic_model="lstm")
 
 
@@ -525,3 +525,46 @@ def test_jit_export(trained: dict, tmp_path: Path) -> None:
     obs = env.get_observations()
     with torch.no_grad():
         assert torch.allclose(scripted(obs["policy"]), runner.get_inference_policy()(obs), atol=1e-6)
+
+
+# --------------------------------------------------------------------------------------------------
+# Shipped checkpoints: same module names, same state_dict keys, same actions as when they were trained
+# --------------------------------------------------------------------------------------------------
+
+ROOT = Path(__file__).resolve().parents[1]
+SHIPPED = {
+    "mamba": "resources/policies/mamba/model_3305.pt",
+    "mlp": "resources/policies/mlp/model_406.pt",
+    "mamba_s6": "docs/results/mamba_fast_s6_mixed/model_3305.pt",
+    "mlp_s6": "docs/results/mlp_fast_s6_mixed/model_1653.pt",
+}
+
+
+@pytest.mark.parametrize("name", sorted(SHIPPED))
+def test_shipped_checkpoints_load_strictly_and_act_as_recorded(name: str) -> None:
+    """The actions in tests/data/shipped_actions.npz were recorded with the models before they were split (the split
+    itself was checked bitwise: same actions, values, state_dict keys and module reprs)."""
+    import numpy as np
+    from rsl_rl.utils import resolve_class
+
+    from humam_legged.config import from_yaml
+
+    path = ROOT / SHIPPED[name]
+    cfg = from_yaml(path.parent / "config.yaml")
+    actor_cfg, critic_cfg = model_cfgs(cfg.policy, cfg.model)
+    critic_dim = 48 if cfg.env.critic_privileged else OBS_DIM
+    obs = TensorDict({"policy": torch.zeros(1, OBS_DIM), "critic": torch.zeros(1, critic_dim)}, batch_size=[1])
+    groups = {"actor": ["policy"], "critic": ["critic"]}
+    models = {}
+    for role, model_cfg, out in (("actor", actor_cfg, NUM_ACTIONS), ("critic", critic_cfg, 1)):
+        cls, kwargs = resolve_class(model_cfg)
+        models[role] = cls(obs, groups, role, out, **kwargs)
+    saved = torch.load(path, weights_only=False, map_location="cpu")
+    models["actor"].load_state_dict(saved["actor_state_dict"], strict=True)
+    models["critic"].load_state_dict(saved["critic_state_dict"], strict=True)
+    recorded = np.load(ROOT / "tests" / "data" / "shipped_actions.npz")
+    x = torch.from_numpy(recorded["obs"])
+    with torch.no_grad():
+        actions = models["actor"].eval()(TensorDict({"policy": x}, batch_size=[len(x)])).numpy()
+    # recorded at batch 64 by the compiled runner: kernels may round differently in the last bits
+    np.testing.assert_allclose(actions, recorded[f"{name}_actions"], rtol=0, atol=1e-6)

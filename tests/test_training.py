@@ -52,7 +52,7 @@ def test_privileged_mlp_critic_trains_on_the_real_env(tmp_path):
     critic = getattr(critic, "_orig_mod", critic)
     assert type(critic).__name__ == "MLPCritic" and critic.obs_dim == 48
     assert critic.obs_normalizer.mean.shape == (48,)  # fixed constants for the 9 privileged inputs too
-    assert from_yaml(tmp_path / "config.yaml").model["critic_model"] == "mlp"
+    assert from_yaml(tmp_path / "config.yaml").model.critic_model == "mlp"
     rows = list(csv.DictReader((tmp_path / "progress.csv").open()))
     assert [int(r["iteration"]) for r in rows] == [0, 1] and float(rows[-1]["Loss/value"]) > 0
     with pytest.raises(ValueError, match="cannot share one encoder"):

@@ -1,4 +1,9 @@
-"""HuMam policy models for rsl-rl 5.5: Mamba-1 token encoder, actor/critic classes, the MLP baseline, export.
+"""HuMam policy models for rsl-rl: Mamba-1 token encoder, actor/critic classes, the MLP baseline, export.
+
+Modules: ``options`` (typed options, defaults and choices), ``configs`` (rsl-rl actor/critic cfgs), ``heads``
+(action noise, head init, actor/critic roles), ``sharing`` (the critic's use of the actor's encoder),
+``encoder``/``mamba`` (the token encoder), ``token_models`` (``MambaActor``/``MambaCritic``), ``mlp_models``
+(the baseline), ``export`` (export module and ONNX), ``normalization`` (observation constants).
 
 Use in a runner cfg::
 
@@ -6,10 +11,12 @@ Use in a runner cfg::
     train_cfg["actor"], train_cfg["critic"] = actor_cfg, critic_cfg   # algorithm: plain {"class_name": "PPO"}
 """
 
-from .configs import POLICY_CHOICES, model_cfgs, model_options
-from .encoder import MIXER_CHOICES, NORM_CHOICES, TOKEN_ORDER_CHOICES, TokenMambaEncoder
+from .configs import model_cfgs
+from .encoder import TokenMambaEncoder
 from .export import export_policy_onnx, onnx_module
+from .heads import gaussian_distribution_cfg
 from .mamba import MambaMixer, PaperGateMixer, mamba_reference_forward, selective_scan_reference
+from .mlp_models import MLPActor, MLPCritic
 from .normalization import (
     EXTERNAL_OBS_DIM,
     HALF_SITTING_POSE,
@@ -24,21 +31,33 @@ from .normalization import (
     obs_mean,
     obs_std,
 )
-from .policies import (
+from .options import (
+    CRITIC_MODEL_CHOICES,
     DEFAULT_INIT_STD,
-    ENCODER_DEFAULTS,
-    MambaActor,
-    MambaCritic,
-    MLPActor,
-    MLPCritic,
-    gaussian_distribution_cfg,
+    HEAD_INIT_CHOICES,
+    MIXER_CHOICES,
+    NORM_CHOICES,
+    POLICY_CHOICES,
+    TOKEN_ORDER_CHOICES,
+    EncoderConfig,
+    MambaPolicyOptions,
+    MLPPolicyOptions,
+    PolicyOptions,
+    model_options,
 )
+from .token_models import MambaActor, MambaCritic
+
+ENCODER_DEFAULTS: dict = EncoderConfig().to_dict()
+"""HuMam encoder options and their defaults (``EncoderConfig``), as a dict."""
 
 __all__ = [
+    "CRITIC_MODEL_CHOICES",
     "DEFAULT_INIT_STD",
     "ENCODER_DEFAULTS",
     "EXTERNAL_OBS_DIM",
+    "EncoderConfig",
     "HALF_SITTING_POSE",
+    "HEAD_INIT_CHOICES",
     "MIXER_CHOICES",
     "NORM_CHOICES",
     "OBS_DIM",
@@ -55,7 +74,10 @@ __all__ = [
     "MambaActor",
     "MambaCritic",
     "MambaMixer",
+    "MambaPolicyOptions",
+    "MLPPolicyOptions",
     "PaperGateMixer",
+    "PolicyOptions",
     "TokenMambaEncoder",
     "export_policy_onnx",
     "onnx_module",

@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import torch
 import torch.nn as nn
 
 from .mamba import MambaMixer, PaperGateMixer
-from .normalization import OBS_DIM, ROBOT_OBS_DIM, make_obs_normalizer, resolve_obs_normalization
+from .normalization import OBS_DIM, make_obs_normalizer
+from .options import MIXER_CHOICES, NORM_CHOICES, TOKEN_ORDER_CHOICES, EncoderConfig
 
-MIXER_CHOICES = ("mamba", "paper_gate")
-NORM_CHOICES = ("prenorm_residual", "post_ln")
-TOKEN_ORDER_CHOICES = ("robot_first", "external_first")
+__all__ = ["MIXER_CHOICES", "NORM_CHOICES", "TOKEN_ORDER_CHOICES", "RMSNorm", "TokenMambaEncoder"]
 
 
 class RMSNorm(nn.Module):
@@ -31,11 +32,6 @@ class RMSNorm(nn.Module):
         return x / torch.sqrt(x.pow(2).mean(-1, keepdim=True) + self.eps) * self.weight
 
 
-def _check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:
-    if value not in choices:
-        raise ValueError(f"{name}={value!r} is not valid; choose one of {choices}")
-
-
 class TokenMambaEncoder(nn.Module):
     """Two-token single-layer Mamba encoder of HuMam.
 
@@ -45,66 +41,37 @@ class TokenMambaEncoder(nn.Module):
 
     Args:
         obs_dim: Observation width (39).
-        robot_obs_dim: Width of the robot token's input (29); the rest forms the external token.
-        d_model: Token width (128).
-        d_state, d_conv, expand: Mamba-1 sizes (16, 4, 2); ignored by ``mixer="paper_gate"``.
-        mixer: "mamba" (Mamba-1, default, what the authors' code uses) or "paper_gate" (paper Eq. 15).
-        norm: "prenorm_residual" (default): ``h = RMSNorm(tok + mixer(RMSNorm(tok)))``, as mamba_ssm's Block
-            plus its final norm; "post_ln": ``h = LayerNorm(mixer(tok))`` without residual, as in LocoMamba.
-        token_order: "robot_first" (default) or "external_first". The scan is causal, so only the second
-            token's output sees both tokens; the head sees both outputs either way.
-        obs_normalization: "fixed" (reference constants, default) | "empirical" | "none".
+        config: The encoder's options (``EncoderConfig``: robot_obs_dim, d_model, d_state, d_conv, expand, mixer,
+            norm, token_order, obs_normalization), or
+        **options: the same options by name (the rest default); not both.
     """
 
-    def __init__(
-        self,
-        obs_dim: int = OBS_DIM,
-        robot_obs_dim: int = ROBOT_OBS_DIM,
-        d_model: int = 128,
-        d_state: int = 16,
-        d_conv: int = 4,
-        expand: int = 2,
-        mixer: str = "mamba",
-        norm: str = "prenorm_residual",
-        token_order: str = "robot_first",
-        obs_normalization: str | bool = "fixed",
-    ) -> None:
+    def __init__(self, obs_dim: int = OBS_DIM, config: EncoderConfig | None = None, **options: Any) -> None:
         super().__init__()
-        _check_choice("mixer", mixer, MIXER_CHOICES)
-        _check_choice("norm", norm, NORM_CHOICES)
-        _check_choice("token_order", token_order, TOKEN_ORDER_CHOICES)
-        if not 0 < robot_obs_dim < obs_dim:
-            raise ValueError(f"robot_obs_dim must be in (0, obs_dim={obs_dim}), got {robot_obs_dim}")
-        obs_normalization = resolve_obs_normalization(obs_normalization)
+        if config is not None and options:
+            raise TypeError("pass the encoder options as config or by name, not both")
+        cfg = config if config is not None else EncoderConfig.from_options(options)
+        if not 0 < cfg.robot_obs_dim < obs_dim:
+            raise ValueError(f"robot_obs_dim must be in (0, obs_dim={obs_dim}), got {cfg.robot_obs_dim}")
+        robot_obs_dim, d_model, mixer = cfg.robot_obs_dim, cfg.d_model, cfg.mixer
         # Everything needed to rebuild an identical encoder (also used to check a shared critic's options).
-        self.config: dict = dict(
-            obs_dim=obs_dim,
-            robot_obs_dim=robot_obs_dim,
-            d_model=d_model,
-            d_state=d_state,
-            d_conv=d_conv,
-            expand=expand,
-            mixer=mixer,
-            norm=norm,
-            token_order=token_order,
-            obs_normalization=obs_normalization,
-        )
+        self.config: dict = dict(obs_dim=obs_dim, **cfg.to_dict())
         self.obs_dim = obs_dim
         self.robot_obs_dim = robot_obs_dim
         self.d_model = d_model
         self.output_dim = 2 * d_model
-        self.robot_first = token_order == "robot_first"
-        self.obs_normalization = obs_normalization
+        self.robot_first = cfg.token_order == "robot_first"
+        self.obs_normalization = cfg.obs_normalization
 
-        self.obs_normalizer = make_obs_normalizer(obs_normalization, obs_dim)
+        self.obs_normalizer = make_obs_normalizer(cfg.obs_normalization, obs_dim)
         self.robot_proj = nn.Sequential(nn.Linear(robot_obs_dim, d_model), nn.ReLU())
         self.external_proj = nn.Sequential(nn.Linear(obs_dim - robot_obs_dim, d_model), nn.ReLU())
         if mixer == "mamba":
-            self.mixer: nn.Module = MambaMixer(d_model, d_state=d_state, d_conv=d_conv, expand=expand)
+            self.mixer: nn.Module = MambaMixer(d_model, d_state=cfg.d_state, d_conv=cfg.d_conv, expand=cfg.expand)
         else:
             self.mixer = PaperGateMixer(d_model)
         # Identity pre-norm and a flag keep forward branch-free on module types (TorchScript-friendly).
-        self.residual = norm == "prenorm_residual"
+        self.residual = cfg.norm == "prenorm_residual"
         if self.residual:
             self.pre_norm: nn.Module = RMSNorm(d_model, eps=1e-5)
             self.out_norm: nn.Module = RMSNorm(d_model, eps=1e-5)

@@ -1,0 +1,65 @@
+"""Feed-forward baseline (reference ``Gaussian_FF_Actor`` / ``FF_V``: 2 x 256 ReLU) as rsl-rl ``MLPModel``s."""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDict
+
+from .heads import HeadModel, Role
+from .normalization import make_obs_normalizer, resolve_obs_normalization
+
+
+class NormalizedMLPModel(HeadModel):
+    """MLPModel with the selectable HuMam obs normalisation and head init: normalised obs (B, obs_dim) -> MLP.
+
+    Args (cfg keys): ``hidden_dims`` (default: the role's, (256, 256)), ``activation`` "relu",
+    ``obs_normalization`` "fixed" | "empirical" | "none", ``distribution_cfg`` (actor only; None -> Gaussian,
+    std 0.223, fixed), ``head_init`` "lhw" | "torch", ``output_init_scale`` (default: 0.01 actor, 1.0 critic).
+    """
+
+    def __init__(
+        self,
+        obs: TensorDict,
+        obs_groups: dict[str, list[str]],
+        obs_set: str,
+        output_dim: int,
+        hidden_dims: tuple[int, ...] | list[int] | None = None,
+        activation: str = "relu",
+        obs_normalization: str | bool = "fixed",
+        distribution_cfg: dict | None = None,
+        head_init: str = "lhw",
+        output_init_scale: float | None = None,
+    ) -> None:
+        mode = resolve_obs_normalization(obs_normalization)
+        self._build_head(
+            obs,
+            obs_groups,
+            obs_set,
+            output_dim,
+            hidden_dims,
+            activation,
+            distribution_cfg,
+            head_init,
+            output_init_scale,
+        )
+        self.obs_normalization_mode = mode
+        # MLPModel's flag means "has running statistics"; its JIT/ONNX wrappers deep-copy obs_normalizer, so
+        # the fixed constants are baked into exports.
+        self.obs_normalization = mode == "empirical"
+        self.obs_normalizer = make_obs_normalizer(mode, self.obs_dim)
+
+    def update_normalization(self, obs: TensorDict) -> None:
+        """Update empirical statistics (no-op for "fixed"/"none")."""
+        self.obs_normalizer.update(torch.cat([obs[g] for g in self.obs_groups], dim=-1))  # type: ignore[operator]
+
+
+class MLPActor(NormalizedMLPModel):
+    """Baseline actor: normalised obs -> 2 x 256 ReLU -> 12 action means, Gaussian std 0.223 fixed."""
+
+    role = Role(stochastic=True, hidden_dims=(256, 256), output_init_scale=0.01)
+
+
+class MLPCritic(NormalizedMLPModel):
+    """Baseline critic: normalised obs -> 2 x 256 ReLU -> 1 value (no noise)."""
+
+    role = Role(stochastic=False, hidden_dims=(256, 256), output_init_scale=1.0)

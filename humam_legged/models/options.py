@@ -1,0 +1,174 @@
+"""Typed model options: the one home of the encoder's and the policies' defaults and valid choices.
+
+``EncoderConfig`` describes a ``TokenMambaEncoder``; ``MLPPolicyOptions`` / ``MambaPolicyOptions`` are the
+``model`` section of a run's ``config.yaml`` (``TrainConfig.model``), flat so that ``--set model.d_model=64``
+and every stored run config keep their keys. The Mamba options take the encoder's defaults from
+``EncoderConfig`` instead of repeating them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+from humam_legged.choices import check_choice
+
+from .normalization import OBS_NORMALIZATION_CHOICES, ROBOT_OBS_DIM, resolve_obs_normalization
+
+POLICY_CHOICES = ("mamba", "mlp")
+MIXER_CHOICES = ("mamba", "paper_gate")
+NORM_CHOICES = ("prenorm_residual", "post_ln")
+TOKEN_ORDER_CHOICES = ("robot_first", "external_first")
+HEAD_INIT_CHOICES = ("lhw", "torch")
+CRITIC_MODEL_CHOICES = ("mamba", "mlp")
+"""Critic architecture of the Mamba policy: its own (or the shared) Mamba encoder, or the baseline's MLP."""
+
+DEFAULT_INIT_STD = 0.223
+"""Action noise std of the reference (LearningHumanoidWalking), rad."""
+
+
+@dataclass
+class EncoderConfig:
+    """Options of the HuMam token encoder (``TokenMambaEncoder``); the observation width is the model's.
+
+    Attributes:
+        robot_obs_dim: Width of the robot token's input (29); the rest of the obs forms the external token.
+        d_model: Token width (128).
+        d_state, d_conv, expand: Mamba-1 sizes (16, 4, 2); ignored by ``mixer="paper_gate"``.
+        mixer: "mamba" (Mamba-1, what the authors' code uses) or "paper_gate" (paper Eq. 15).
+        norm: "prenorm_residual" (``RMSNorm(tok + mixer(RMSNorm(tok)))``) or "post_ln" (``LayerNorm(mixer(tok))``).
+        token_order: "robot_first" or "external_first" (only the second token's output sees both tokens).
+        obs_normalization: "fixed" (reference constants) | "empirical" | "none"; rsl-rl's booleans are accepted
+            and stored as "empirical" / "none".
+    """
+
+    robot_obs_dim: int = ROBOT_OBS_DIM
+    d_model: int = 128
+    d_state: int = 16
+    d_conv: int = 4
+    expand: int = 2
+    mixer: str = "mamba"
+    norm: str = "prenorm_residual"
+    token_order: str = "robot_first"
+    obs_normalization: str = "fixed"
+
+    def __post_init__(self) -> None:
+        check_choice("mixer", self.mixer, MIXER_CHOICES)
+        check_choice("norm", self.norm, NORM_CHOICES)
+        check_choice("token_order", self.token_order, TOKEN_ORDER_CHOICES)
+        self.obs_normalization = resolve_obs_normalization(self.obs_normalization)
+
+    @classmethod
+    def from_options(cls, options: dict[str, Any]) -> EncoderConfig:
+        """Build from keyword options, where ``None`` means the default.
+
+        Raises:
+            TypeError: An option the encoder does not have.
+        """
+        given = {k: v for k, v in options.items() if v is not None}
+        unknown = sorted(set(given) - set(cls.names()))
+        if unknown:
+            raise TypeError(f"unknown encoder options {unknown}; valid: {sorted(cls.names())}")
+        return cls(**given)
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+_ENCODER = EncoderConfig()  # the defaults the Mamba policy options refer to
+
+
+@dataclass
+class MLPPolicyOptions:
+    """Options of the feed-forward baseline (reference 2 x 256 ReLU actor and critic); common to both policies.
+
+    Attributes:
+        obs_normalization: "fixed" | "empirical" | "none".
+        init_std, learn_std: Gaussian action noise (0.223 rad, fixed).
+        head_init: "lhw" (normc, last actor layer x 0.01) or "torch".
+        activation: Head activation ("relu").
+        actor_hidden_dims, critic_hidden_dims: Head hidden sizes.
+    """
+
+    policy: ClassVar[str] = "mlp"
+    obs_normalization: str = "fixed"
+    init_std: float = DEFAULT_INIT_STD
+    learn_std: bool = False
+    head_init: str = "lhw"
+    activation: str = "relu"
+    actor_hidden_dims: tuple[int, ...] = (256, 256)
+    critic_hidden_dims: tuple[int, ...] = (256, 256)
+
+    def __post_init__(self) -> None:
+        self.check()
+
+    def check(self) -> None:
+        """Raise ``ValueError`` on a value outside its choices (also after ``apply_overrides``, which sets fields)."""
+        check_choice("obs_normalization", self.obs_normalization, OBS_NORMALIZATION_CHOICES)
+        check_choice("head_init", self.head_init, HEAD_INIT_CHOICES)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+@dataclass
+class MambaPolicyOptions(MLPPolicyOptions):
+    """Options of the HuMam policy: the common options with single 256 heads, the encoder's, and the critic's.
+
+    Attributes:
+        d_model, d_state, d_conv, expand, mixer, norm, token_order, robot_obs_dim: ``EncoderConfig`` options
+            (``obs_normalization`` is the common option).
+        shared_encoder: The critic uses the actor's encoder (paper default).
+        critic_model: "mamba" or "mlp" (a feed-forward critic of ``critic_hidden_dims``; needs
+            ``shared_encoder=False``).
+    """
+
+    policy: ClassVar[str] = "mamba"
+    actor_hidden_dims: tuple[int, ...] = (256,)
+    critic_hidden_dims: tuple[int, ...] = (256,)
+    d_model: int = _ENCODER.d_model
+    d_state: int = _ENCODER.d_state
+    d_conv: int = _ENCODER.d_conv
+    expand: int = _ENCODER.expand
+    mixer: str = _ENCODER.mixer
+    norm: str = _ENCODER.norm
+    token_order: str = _ENCODER.token_order
+    robot_obs_dim: int = _ENCODER.robot_obs_dim
+    shared_encoder: bool = True
+    critic_model: str = "mamba"
+
+    def check(self) -> None:
+        super().check()
+        self.encoder()  # checks the encoder's choices
+        check_choice("critic_model", self.critic_model, CRITIC_MODEL_CHOICES)
+        if self.critic_model == "mlp" and self.shared_encoder:
+            raise ValueError("critic_model='mlp' has no encoder to share: set shared_encoder=False")
+
+    def encoder(self) -> EncoderConfig:
+        """The actor's encoder."""
+        return EncoderConfig(**{name: getattr(self, name) for name in EncoderConfig.names()})
+
+
+PolicyOptions = MLPPolicyOptions | MambaPolicyOptions
+_OPTIONS: dict[str, type[MLPPolicyOptions]] = {"mlp": MLPPolicyOptions, "mamba": MambaPolicyOptions}
+
+
+def model_options(policy: str, **overrides: Any) -> MLPPolicyOptions:
+    """The typed options of ``policy`` ("mamba" | "mlp"): defaults, then ``overrides``.
+
+    Raises:
+        ValueError: Unknown ``policy`` or an option value outside its choices.
+        TypeError: An option that ``policy`` does not have.
+    """
+    check_choice("policy", policy, POLICY_CHOICES)
+    cls = _OPTIONS[policy]
+    valid = [f.name for f in dataclasses.fields(cls)]
+    unknown = sorted(set(overrides) - set(valid))
+    if unknown:
+        raise TypeError(f"unknown option(s) {unknown} for policy {policy!r}; valid: {sorted(valid)}")
+    return cls(**overrides)
