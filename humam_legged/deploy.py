@@ -19,22 +19,23 @@ Usage (episodes drawn as the training env draws them, ``envs.episodes.EpisodeSam
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 import onnxruntime as ort
 
-from envs.config import EnvConfig, FootstepConfig, GaitConfig, RewardConfig, SimConfig
-from envs.episodes import sampled_modes
+from envs.config import FootstepConfig, GaitConfig, RewardConfig, SimConfig
 from envs.footsteps import scored_spots, to_world, update_window
 from envs.gait import cycle_length, force_clocks
 from envs.observations import policy_observation
 from envs.robot import HALF_SITTING, ROBOT_MASS, load_model
 from envs.task import fallen, read_state, reward_terms, reward_weights, sensor_slices
+from humam_legged.policy_io import POLICY_ENV_FIELDS, PolicyEnv, policy_env
 
-POLICY_ENV_FIELDS = ("sim", "gait", "rewards", "action_smoothing", "episode_length")
+OBS_SIZE, ACTION_SIZE = 39, 12
+
+__all__ = ["POLICY_ENV_FIELDS", "OnnxPolicy", "Trace", "rollout"]
 
 
 class OnnxPolicy:
@@ -49,35 +50,42 @@ class OnnxPolicy:
         options = ort.SessionOptions()
         options.intra_op_num_threads = threads
         options.inter_op_num_threads = 1
-        self.session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+        self.path = str(path)
+        try:
+            self.session = ort.InferenceSession(self.path, options, providers=["CPUExecutionProvider"])
+        except Exception as err:  # onnxruntime raises its own error types (Fail, InvalidProtobuf, ...) for bad files
+            text = str(err).strip()
+            first = text.splitlines()[0] if text else type(err).__name__
+            raise ValueError(f"ONNX file {self.path} is damaged or not an ONNX model ({first})") from None
+        inputs, outputs = self.session.get_inputs(), self.session.get_outputs()
+        shapes = [tuple(a.shape) for a in (*inputs, *outputs)]
+        if len(inputs) != 1 or len(outputs) != 1 or [s[-1] if s else None for s in shapes] != [OBS_SIZE, ACTION_SIZE]:
+            raise ValueError(
+                f"ONNX file {self.path} maps {' '.join(map(str, shapes))}: not a JVRC-1 policy "
+                f"(one input (batch, {OBS_SIZE}) -> one output (batch, {ACTION_SIZE}))"
+            )
         self.metadata = dict(self.session.get_modelmeta().custom_metadata_map)
-        self.input_name = self.session.get_inputs()[0].name
+        self.input_name = inputs[0].name
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         return self.session.run(None, {self.input_name: np.asarray(obs, dtype=np.float32)})[0]
 
+    def env(self, task: str | None = None) -> PolicyEnv:
+        """The env to run the policy in on ``task`` (default: its own), from its metadata (``policy_env``)."""
+        return policy_env(self.metadata, task, source=f"ONNX file {self.path}")
+
     def sim_config(self) -> SimConfig:
         """Physics and control periods the policy was trained with (from the metadata)."""
-        rates = json.loads(self.metadata.get("rates", "{}"))
-        return SimConfig(physics_dt=rates.get("physics_dt", 0.001), control_dt=rates.get("control_dt", 0.025))
+        return self.env().env.sim
 
     def env_overrides(self) -> dict:
-        """Env settings the policy depends on, from its metadata: rates, gait clock, rewards, action smoothing and
-        episode length (``POLICY_ENV_FIELDS``). The task itself (modes, plans, randomization) is the caller's."""
-        if "env_config" in self.metadata:
-            trained = json.loads(self.metadata["env_config"])
-            return {key: trained[key] for key in POLICY_ENV_FIELDS}
-        return {  # files exported before the full env config was stored
-            "sim": json.loads(self.metadata.get("rates", "{}")),
-            "action_smoothing": json.loads(self.metadata.get("action_smoothing", "true")),
-        }
+        """Env settings the policy depends on (``POLICY_ENV_FIELDS``), from its metadata."""
+        env = self.env().env
+        return {key: getattr(env, key) for key in POLICY_ENV_FIELDS}
 
     def trained_modes(self) -> dict[str, float] | None:
-        """The walking modes the policy was trained on, as its episodes were drawn (None for files that do not
-        record them)."""
-        if "env_config" not in self.metadata:
-            return None
-        return sampled_modes(EnvConfig.from_dict(json.loads(self.metadata["env_config"])))
+        """The walking modes the policy was trained on (None for files that do not record them)."""
+        return self.env().trained_modes
 
 
 @dataclass

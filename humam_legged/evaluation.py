@@ -16,7 +16,7 @@ import envs
 from envs.config import EnvConfig, apply_overrides
 from envs.gait import swing_steps
 from humam_legged import metrics
-from humam_legged.config import check_choice
+from humam_legged.choices import check_choice
 
 EVAL_TASKS: tuple[str, ...] = ("jvrc_forward", "jvrc_backward", "jvrc_lateral", "jvrc_curved", "jvrc_standing")
 
@@ -66,9 +66,9 @@ class OnnxActor:
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         return self.policy(obs)
 
-    def env_overrides(self) -> dict:
-        """What the policy was trained with and depends on (``OnnxPolicy.env_overrides``)."""
-        return self.policy.env_overrides()
+    def env_config(self, task: str) -> EnvConfig:
+        """The env to run the policy in on ``task``, from its metadata (``policy_io.policy_env``)."""
+        return self.policy.env(task).env
 
 
 def resolve_policy(source: str | Path, work_dir: str | Path, label: str, checkpoint: str | None = None) -> Path:
@@ -106,8 +106,7 @@ def task_config(
 ) -> EnvConfig:
     """The evaluation env of ``task`` for ``actor``: its rates, randomization on or off, optional plans and
     episode length (e.g. 1,200 steps, past the end of a 20-step plan, to see the robot stand at its end)."""
-    overrides = actor.env_overrides()
-    cfg = envs.make_config(task, **overrides)
+    cfg = actor.env_config(task)
     changes: dict = {"domain_rand.enabled": domain_rand}
     if plans_file and task == "jvrc_curved":
         changes["plans_file"] = plans_file

@@ -1,25 +1,87 @@
-"""Loading trained runs and exporting their actor as a verified, self-describing ONNX file."""
+"""A policy's description of itself: loading trained runs, the ONNX metadata they are exported with, and what that
+metadata restores (``policy_env``, the one reader every consumer of a policy file uses).
+
+Importing this module needs no torch (``deploy`` uses ``policy_env``); loading and exporting runs import it.
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import json
+from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import onnx
-import torch
 
-from envs.config import to_plain
-from envs.jvrc_env import JvrcStepEnv
+import envs
+from envs.config import EnvConfig, to_plain
+from envs.episodes import sampled_modes
 from envs.observations import OBS_NAMES
 from envs.robot import HALF_SITTING, KD, KP, LEG_JOINTS
-from humam_legged.config import TrainConfig, from_yaml
-from humam_legged.models import export_policy_onnx, onnx_module
-from humam_legged.runner import HumamRunner
-from humam_legged.training import TrainingError, find_checkpoint, make_runner
+from humam_legged.choices import check_choice
+
+if TYPE_CHECKING:
+    import torch
+
+    from humam_legged.config import TrainConfig
+    from humam_legged.runner import HumamRunner
 
 ONNX_TOLERANCE = 1e-5
+POLICY_ENV_FIELDS = ("sim", "gait", "rewards", "action_smoothing", "episode_length")
+"""Env settings a trained policy depends on; the task (modes, plans, randomization) is the caller's choice."""
+
+
+@dataclass
+class PolicyEnv:
+    """What a policy's metadata restores.
+
+    Attributes:
+        env: The env to run the policy in: the task's registered config with the policy's ``POLICY_ENV_FIELDS``.
+        task: ``env.task``; trained_task: the task the policy was trained on (None if not recorded).
+        policy: "mamba" | "mlp" ("?" if not recorded).
+        trained_modes: The walking modes it was trained on, as its episodes were drawn (None if not recorded).
+    """
+
+    env: EnvConfig
+    task: str
+    trained_task: str | None
+    policy: str
+    trained_modes: dict[str, float] | None
+
+
+def policy_env(metadata: Mapping[str, str], task: str | None = None, source: str = "policy") -> PolicyEnv:
+    """Turn a policy's metadata (``onnx_metadata``, as stored in its ONNX file) into the env to run it in.
+
+    Args:
+        metadata: The ONNX ``metadata_props`` (JSON strings); files exported before the full env config was stored
+            carry only ``rates`` and ``action_smoothing``.
+        task: The task to run (default: the policy's own, else ``jvrc_forward``).
+        source: The file the metadata comes from, for error messages.
+
+    Raises:
+        ValueError: Unknown task, or metadata that is not what ``onnx_metadata`` writes (naming ``source``).
+    """
+    trained_task = metadata.get("task")
+    task = task or trained_task or "jvrc_forward"
+    check_choice("task", task, envs.TASKS)
+    try:
+        if "env_config" in metadata:
+            trained = json.loads(metadata["env_config"])
+            overrides = {key: trained[key] for key in POLICY_ENV_FIELDS}
+            # only what decides the modes, so that a file whose other env keys this version lacks still loads
+            modes = sampled_modes(EnvConfig.from_dict({k: trained[k] for k in ("modes", "plans_file") if k in trained}))
+        else:
+            overrides = {
+                "sim": json.loads(metadata.get("rates", "{}")),
+                "action_smoothing": json.loads(metadata.get("action_smoothing", "true")),
+            }
+            modes = None
+        env = envs.make_config(task, **overrides)
+    except (ValueError, TypeError, KeyError) as err:  # json.JSONDecodeError is a ValueError
+        raise ValueError(f"{source}: policy metadata this version cannot read ({err})") from None
+    return PolicyEnv(env, task, trained_task, metadata.get("policy", "?"), modes)
 
 
 def load_run(run_dir: str | Path, checkpoint: str | None = None) -> tuple[TrainConfig, HumamRunner, Path]:
@@ -29,6 +91,9 @@ def load_run(run_dir: str | Path, checkpoint: str | None = None) -> tuple[TrainC
         TrainingError: Missing run directory, config or checkpoint.
         ValueError: The checkpoint does not fit the run's policy (e.g. an MLP checkpoint in a Mamba run).
     """
+    from humam_legged.config import from_yaml
+    from humam_legged.training import TrainingError, find_checkpoint, make_runner
+
     run_dir = Path(run_dir)
     if not (run_dir / "config.yaml").is_file():
         raise TrainingError(f"{run_dir} is not a run directory (no config.yaml)")
@@ -42,6 +107,10 @@ def load_run(run_dir: str | Path, checkpoint: str | None = None) -> tuple[TrainC
 
 def rollout_observations(cfg: TrainConfig, actor: torch.nn.Module, count: int, seed: int = 0) -> np.ndarray:
     """(>= count, 39) observations from deterministic rollouts of ``actor`` in the run's task (randomization on)."""
+    import torch
+
+    from envs.jvrc_env import JvrcStepEnv
+
     env = JvrcStepEnv(cfg.env, num_envs=64, seed=seed)
     obs, rows = env.get_observations(), []
     with torch.inference_mode():
@@ -52,6 +121,7 @@ def rollout_observations(cfg: TrainConfig, actor: torch.nn.Module, count: int, s
 
 
 def onnx_metadata(cfg: TrainConfig, run_dir: Path, iteration: int) -> dict[str, str]:
+    """The metadata a run's ONNX file carries: its interface, the env it was trained in, and its origin."""
     return {
         "observation_layout": json.dumps(list(OBS_NAMES)),
         "action": "12 joint-position offsets (rad) from the half-sitting pose, joints " + ", ".join(LEG_JOINTS),
@@ -78,7 +148,11 @@ def export_run(
     Returns:
         ``{"max_abs_err_batch1": ..., "max_abs_err_batch1024": ..., "num_obs": ...}``.
     """
+    import onnx
     import onnxruntime as ort
+    import torch
+
+    from humam_legged.models import export_policy_onnx, onnx_module
 
     run_dir = Path(run_dir)
     cfg, runner, path = load_run(run_dir, checkpoint)
@@ -86,8 +160,7 @@ def export_run(
     output = Path(output)
     export_policy_onnx(actor, output)
     model = onnx.load(str(output))
-    iteration = torch.load(path, weights_only=False, map_location="cpu")["iter"]
-    for key, value in onnx_metadata(cfg, run_dir, iteration).items():
+    for key, value in onnx_metadata(cfg, run_dir, runner.current_learning_iteration).items():
         entry = model.metadata_props.add()
         entry.key, entry.value = key, value
     onnx.save(model, str(output))

@@ -43,7 +43,7 @@ if any(a.split("=")[0] in RENDERING_FLAGS for a in sys.argv[1:]) and __name__ ==
         sys.exit(f"play.py: error: {err}")
 
 import envs  # noqa: E402
-from envs.episodes import EpisodeSampler, sampled_modes  # noqa: E402
+from envs.episodes import EpisodeSampler  # noqa: E402
 from humam_legged.training import TrainingError, find_run  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -51,11 +51,11 @@ PRETRAINED = ROOT / "resources" / "policies"
 
 
 def torch_policy(run_dir: Path, checkpoint: str | None):
-    """(config, numpy policy) of a run's checkpoint."""
+    """(metadata, numpy policy) of a run's checkpoint; the metadata is what its exported ONNX file would carry."""
     import torch
 
     from humam_legged.models import onnx_module
-    from humam_legged.policy_io import load_run
+    from humam_legged.policy_io import load_run, onnx_metadata
 
     cfg, runner, path = load_run(run_dir, checkpoint)
     module = onnx_module(runner.get_inference_policy()).eval()
@@ -65,7 +65,7 @@ def torch_policy(run_dir: Path, checkpoint: str | None):
         with torch.inference_mode():
             return module(torch.from_numpy(obs)).numpy()
 
-    return cfg.env, act
+    return onnx_metadata(cfg, run_dir, runner.current_learning_iteration), act
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -95,7 +95,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def replay(args: argparse.Namespace) -> int:
-    from humam_legged.deploy import POLICY_ENV_FIELDS, OnnxPolicy, rollout
+    from humam_legged.deploy import OnnxPolicy, rollout
+    from humam_legged.policy_io import policy_env
 
     if args.task is not None and args.task not in envs.TASKS:
         raise ValueError(f"unknown task {args.task!r}; valid choices: {', '.join(envs.TASKS)}")
@@ -110,20 +111,17 @@ def replay(args: argparse.Namespace) -> int:
         if not Path(args.onnx).is_file():
             raise FileNotFoundError(f"ONNX file not found: {args.onnx}")
         policy = OnnxPolicy(args.onnx)
-        task = args.task or policy.metadata.get("task", "jvrc_forward")
-        env_cfg = envs.make_config(task, **policy.env_overrides())
-        trained_modes = policy.trained_modes()
+        spec = policy.env(args.task)
         out_root = Path(args.onnx).parent / "play"
-        print(f"policy: {args.onnx} ({policy.metadata.get('policy', '?')}, onnxruntime)")
+        print(f"policy: {args.onnx} ({spec.policy}, onnxruntime)")
     else:
         if args.task is None and args.load_run is None:
             args.task = "jvrc_forward"
         run_dir = find_run(Path(args.log_dir) / (args.task or ""), args.load_run)
-        env_cfg, policy = torch_policy(run_dir, args.checkpoint)
-        trained_modes = sampled_modes(env_cfg)
-        if args.task is not None and args.task != env_cfg.task:
-            env_cfg = envs.make_config(args.task, **{k: getattr(env_cfg, k) for k in POLICY_ENV_FIELDS})
+        metadata, policy = torch_policy(run_dir, args.checkpoint)
+        spec = policy_env(metadata, args.task, source=str(run_dir))
         out_root = Path("play") / f"pretrained_{args.pretrained}" if args.pretrained else run_dir / "play"
+    env_cfg, trained_modes = spec.env, spec.trained_modes
     sampler = EpisodeSampler(env_cfg)
     playing = {m for m, w in sampler.modes.items() if w > 0}
     trained = {m for m, w in trained_modes.items() if w > 0} if trained_modes is not None else playing
