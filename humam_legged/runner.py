@@ -28,6 +28,53 @@ PROJECT_ROOT = Path(__file__).resolve().parent.parent
 MODE_STATS = ("return", "episode_length", "targets_reached")
 MODE_KEYS = [f"Mode/{m}/{stat}" for m in WALKING_MODES for stat in MODE_STATS]
 EPISODE_WINDOW = 100  # finished episodes behind each mean (as rsl-rl's return buffer), overall and per mode
+CHECKPOINT_KEYS = ("actor_state_dict", "critic_state_dict", "optimizer_state_dict", "iter")
+
+
+def _first_line(err: BaseException) -> str:
+    text = str(err).strip()
+    return text.splitlines()[0] if text else type(err).__name__
+
+
+def read_checkpoint(path: str | os.PathLike) -> dict:
+    """The saved dict of an rsl-rl checkpoint (on the CPU).
+
+    Raises:
+        FileNotFoundError: No such file.
+        ValueError: A damaged or truncated file, or one that is not an rsl-rl checkpoint (one line, naming it).
+    """
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"checkpoint not found: {path}")
+    try:
+        saved = torch.load(path, weights_only=False, map_location="cpu")
+    except Exception as err:  # a damaged file surfaces as any of pickle's, zipfile's or torch's error types
+        raise ValueError(f"checkpoint {path} is damaged or not a checkpoint ({_first_line(err)})") from None
+    missing = [key for key in CHECKPOINT_KEYS if not isinstance(saved, dict) or key not in saved]
+    if missing:
+        raise ValueError(f"checkpoint {path} is not an rsl-rl checkpoint (no {', '.join(missing)})")
+    return saved
+
+
+def state_dict_mismatch(model: torch.nn.Module, state: dict) -> str | None:
+    """How ``state`` fails to fit ``model`` (missing or extra tensors, shapes), in one line; None if it fits."""
+    own = model.state_dict()
+    if not isinstance(state, dict):
+        return f"a {type(state).__name__} instead of a state dict"
+    problems = []
+    missing = [k for k in own if k not in state]
+    extra = [k for k in state if k not in own]
+    if missing:
+        problems.append(f"{len(missing)} tensor(s) of this model missing, e.g. {missing[0]}")
+    if extra:
+        problems.append(f"{len(extra)} tensor(s) this model does not have, e.g. {extra[0]}")
+    for key in own:
+        theirs = state.get(key)
+        if isinstance(theirs, torch.Tensor) and theirs.shape != own[key].shape:
+            problems.append(f"{key} is {tuple(theirs.shape)} in the file but {tuple(own[key].shape)} here")
+            break
+    return "; ".join(problems) or None
+
+
 PROGRESS_FIELDS = (
     ["iteration", "env_samples", "wall_s", "resumed", "mean_return", "mean_episode_length"]
     + [f"Reward/{t}" for t in TERMS]
@@ -82,13 +129,19 @@ class HumamRunner(OnPolicyRunner):
         self.logger.save_model(path, self.current_learning_iteration)
 
     def load(self, path: str, load_cfg: dict | None = None, strict: bool = True, map_location: str | None = None):
-        if not os.path.isfile(path):
-            raise FileNotFoundError(f"checkpoint not found: {path}")
+        """rsl-rl's ``load`` after checking the file: a damaged file or one of another policy or observation size
+        raises ``ValueError`` (``FileNotFoundError`` if missing), one line naming the file and the problem."""
+        saved = read_checkpoint(path)
+        for name in ("actor", "critic"):
+            if strict and (load_cfg is None or load_cfg.get(name)):
+                model = getattr(self.alg, f"_raw_{name}", getattr(self.alg, name))  # the uncompiled module
+                problem = state_dict_mismatch(model, saved[f"{name}_state_dict"])
+                if problem:
+                    raise ValueError(f"checkpoint {path} does not match this policy/config ({name}: {problem})")
         try:
             infos = super().load(path, load_cfg=load_cfg, strict=strict, map_location=map_location)
-        except RuntimeError as err:  # state_dict key or shape mismatch
-            first = str(err).strip().splitlines()[0]
-            raise ValueError(f"checkpoint {path} does not match this policy/config: {first}") from None
+        except (RuntimeError, ValueError, KeyError) as err:  # e.g. an optimizer state of other parameter groups
+            raise ValueError(f"checkpoint {path} does not match this policy/config: {_first_line(err)}") from None
         self.next_iteration = self.current_learning_iteration + 1
         for key, values in ((infos or {}).get("episode_buffers") or {}).items():
             if key in self.episode_buffers:

@@ -1,0 +1,199 @@
+"""Damaged, truncated, mismatched or foreign policy files: each command says in one line what is wrong (exit 2)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import onnx
+import pytest
+import torch
+import yaml
+from onnx import TensorProto, helper, numpy_helper
+
+ROOT = Path(__file__).resolve().parent.parent
+MLP = ROOT / "resources" / "policies" / "mlp"
+MAMBA = ROOT / "resources" / "policies" / "mamba"
+
+
+def run(script: str, *args: str) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, str(ROOT / "scripts" / script), *map(str, args)]
+    return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+
+
+def one_error_line(result: subprocess.CompletedProcess, *needles: str) -> str:
+    """The command failed with exit 2 and a single stderr line containing every needle."""
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 2, result.stderr
+    assert len(lines) == 1, result.stderr
+    assert all(n in lines[0] for n in needles), lines[0]
+    return lines[0]
+
+
+def make_run(tmp_path: Path, source: Path = MLP, **changes) -> Path:
+    """A run directory with ``source``'s config, made cheap to load (1 env, no compile), and no checkpoint yet."""
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    cfg = yaml.safe_load((source / "config.yaml").read_text())
+    cfg["runner"].update(num_envs=1, torch_compile_mode="none", num_ranks=1)
+    for key, value in changes.items():
+        cfg[key] = value
+    (run_dir / "config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))
+    return run_dir
+
+
+def mlp_checkpoint() -> dict:
+    return torch.load(MLP / "model_406.pt", weights_only=False, map_location="cpu")
+
+
+CHECKPOINTS = {
+    "corrupted": (lambda path: path.write_bytes(b"\x8fnot a checkpoint at all"), "is damaged or not a checkpoint"),
+    "truncated": (
+        lambda path: path.write_bytes((MLP / "model_406.pt").read_bytes()[:4096]),
+        "is damaged or not a checkpoint",
+    ),
+    "not_rsl_rl": (lambda path: torch.save({"weights": torch.zeros(2)}, path), "not an rsl-rl checkpoint"),
+    "wrong_shape": (
+        lambda path: torch.save(
+            {
+                **(c := mlp_checkpoint()),
+                "actor_state_dict": {**c["actor_state_dict"], "mlp.0.weight": torch.zeros(256, 40)},
+            },
+            path,
+        ),
+        "mlp.0.weight is (256, 40) in the file but (256, 39) here",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CHECKPOINTS))
+def test_play_names_a_bad_checkpoint(case, tmp_path):
+    write, message = CHECKPOINTS[case]
+    run_dir = make_run(tmp_path)
+    write(run_dir / "model_1.pt")
+    result = run("play.py", "--load-run", run_dir, "--steps", "2", "--out-dir", tmp_path / "play")
+    one_error_line(result, str(run_dir / "model_1.pt"), message)
+
+
+def test_play_names_a_checkpoint_of_another_policy(tmp_path):
+    run_dir = make_run(tmp_path, MAMBA)
+    shutil.copy(MLP / "model_406.pt", run_dir / "model_406.pt")
+    result = run("play.py", "--load-run", run_dir, "--steps", "2")
+    one_error_line(
+        result, "model_406.pt", "does not match this policy/config (actor:", "tensor(s) of this model missing"
+    )
+
+
+@pytest.mark.parametrize("script", ["export_onnx.py", "evaluate.py", "ship_policy.py", "train.py"])
+def test_every_command_names_a_damaged_checkpoint(script, tmp_path):
+    run_dir = make_run(tmp_path)
+    (run_dir / "model_1.pt").write_bytes(b"PK\x03\x04 truncated")
+    args = {
+        "export_onnx.py": ["--load-run", run_dir, "--output", tmp_path / "p.onnx"],
+        "evaluate.py": [run_dir, "--tasks", "jvrc_standing", "--steps", "2", "--output", tmp_path / "eval"],
+        "ship_policy.py": [run_dir, "--name", "x", "--dest", tmp_path / "dest"],
+        "train.py": ["--task", "jvrc_mixed", "--policy", "mlp", "--resume", "--load-run", run_dir, "--ranks", "1"],
+    }[script]
+    one_error_line(run(script, *args), str(run_dir / "model_1.pt"), "is damaged or not a checkpoint")
+
+
+CONFIGS = {
+    "unknown_key": (lambda cfg: cfg["model"].update(attention_heads=4), "unknown config key 'model.attention_heads'"),
+    "missing_key": (lambda cfg: cfg.pop("env"), "missing key(s) env"),
+    "bad_value": (lambda cfg: cfg["model"].update(head_init="xavier"), "unknown head_init 'xavier'"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CONFIGS))
+@pytest.mark.parametrize("script", ["play.py", "train.py"])
+def test_a_config_of_another_version_is_named(case, script, tmp_path):
+    change, message = CONFIGS[case]
+    run_dir = make_run(tmp_path)
+    cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
+    change(cfg)
+    (run_dir / "config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))
+    shutil.copy(MLP / "model_406.pt", run_dir / "model_406.pt")
+    args = ["--load-run", run_dir, "--steps", "2"] if script == "play.py" else []
+    if script == "train.py":
+        args = ["--task", "jvrc_mixed", "--policy", "mlp", "--resume", "--load-run", run_dir, "--ranks", "1"]
+    one_error_line(run(script, *args), str(run_dir / "config.yaml"), message)
+
+
+def test_a_config_that_is_not_yaml_is_named(tmp_path):
+    run_dir = make_run(tmp_path)
+    (run_dir / "config.yaml").write_text("task: [jvrc_forward\n")
+    shutil.copy(MLP / "model_406.pt", run_dir / "model_406.pt")
+    one_error_line(run("play.py", "--load-run", run_dir), str(run_dir / "config.yaml"), "not a readable run config")
+
+
+def tiny_onnx(path: Path, obs_dim: int = 39, metadata: dict[str, str] | None = None) -> Path:
+    """A linear policy (batch, obs_dim) -> (batch, 12) with the given metadata."""
+    weight = numpy_helper.from_array(np.zeros((obs_dim, 12), dtype=np.float32), "w")
+    graph = helper.make_graph(
+        [helper.make_node("MatMul", ["obs", "w"], ["actions"])],
+        "policy",
+        [helper.make_tensor_value_info("obs", TensorProto.FLOAT, ["batch", obs_dim])],
+        [helper.make_tensor_value_info("actions", TensorProto.FLOAT, ["batch", 12])],
+        [weight],
+    )
+    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 18)])
+    model.ir_version = 8
+    for key, value in (metadata or {}).items():
+        entry = model.metadata_props.add()
+        entry.key, entry.value = key, value
+    onnx.save(model, str(path))
+    return path
+
+
+ONNX_FILES = {
+    "corrupted": (lambda p: p.write_bytes(b"\x08\x07garbage"), "is damaged or not an ONNX model"),
+    "truncated": (
+        lambda p: p.write_bytes((MLP / "policy.onnx").read_bytes()[:2048]),
+        "is damaged or not an ONNX model",
+    ),
+    "wrong_shape": (lambda p: tiny_onnx(p, obs_dim=48), "not a JVRC-1 policy"),
+    "bad_metadata": (
+        lambda p: tiny_onnx(p, metadata={"task": "jvrc_forward", "env_config": "{not json"}),
+        "policy metadata this version cannot read",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(ONNX_FILES))
+@pytest.mark.parametrize("script", ["play.py", "evaluate.py"])
+def test_a_bad_onnx_file_is_named(case, script, tmp_path):
+    write, message = ONNX_FILES[case]
+    path = tmp_path / "policy.onnx"
+    write(path)
+    if script == "play.py":
+        args = ["--onnx", path, "--steps", "2", "--out-dir", tmp_path / "play"]
+    else:
+        args = [path, "--tasks", "jvrc_standing", "--steps", "2", "--output", tmp_path / "eval"]
+    one_error_line(run(script, *args), str(path), message)
+
+
+def test_every_reader_restores_the_same_env_from_one_file(tmp_path):
+    """play (ONNX and checkpoint), evaluation and deploy turn the same metadata into the same env config."""
+    from humam_legged.config import from_yaml
+    from humam_legged.deploy import OnnxPolicy
+    from humam_legged.evaluation import OnnxActor, task_config
+    from humam_legged.policy_io import onnx_metadata, policy_env
+
+    cfg = from_yaml(MAMBA / "config.yaml")
+    metadata = onnx_metadata(cfg, MAMBA, 3305)
+    path = tiny_onnx(tmp_path / "policy.onnx", metadata=metadata)
+    stored = {p.key: p.value for p in onnx.load(str(MAMBA / "policy.onnx")).metadata_props}
+    assert json.loads(stored["env_config"]) == json.loads(metadata["env_config"])  # what export_run wrote
+    for task in ("jvrc_forward", "jvrc_mixed"):
+        expected = policy_env(metadata, task).env
+        assert OnnxPolicy(str(path)).env(task).env == expected  # play --onnx, deploy
+        assert task_config(task, OnnxActor(path), domain_rand=expected.domain_rand.enabled) == expected  # evaluate
+        assert policy_env(metadata, task, source="run").env == expected  # play --load-run
+        assert expected.sim == cfg.env.sim and expected.rewards == cfg.env.rewards
+    assert policy_env(metadata).task == "jvrc_mixed" and policy_env(metadata).trained_modes == {
+        m: w for m, w in cfg.env.modes.items()
+    }
