@@ -18,7 +18,7 @@ from pathlib import Path
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from humam_legged.evaluation import EVAL_TASKS, evaluate_policy  # noqa: E402
-from humam_legged.policy_io import export_run  # noqa: E402
+from humam_legged.policy_io import export_run, load_run  # noqa: E402
 from humam_legged.report import policy_summary  # noqa: E402
 from humam_legged.training import TrainingError, find_checkpoint  # noqa: E402
 
@@ -39,6 +39,7 @@ def main(argv: list[str] | None = None) -> int:
         if not (run / "config.yaml").is_file():
             raise TrainingError(f"{run} is not a run directory (no config.yaml)")
         checkpoint = find_checkpoint(run, args.checkpoint)
+        load_run(run, str(checkpoint))  # a bad config or checkpoint is named here, not as its staged copy
         if not args.name or "/" in args.name or args.name.startswith("."):
             raise ValueError(f"invalid policy name {args.name!r}: use a plain directory name such as mamba")
         out = Path(args.dest) / args.name
