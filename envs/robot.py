@@ -15,6 +15,7 @@ LEG_JOINTS: tuple[str, ...] = (
     "R_HIP_P", "R_HIP_R", "R_HIP_Y", "R_KNEE", "R_ANKLE_R", "R_ANKLE_P",
     "L_HIP_P", "L_HIP_R", "L_HIP_Y", "L_KNEE", "L_ANKLE_R", "L_ANKLE_P",
 )  # fmt: skip
+NUM_JOINTS = len(LEG_JOINTS)  # 12 actuated leg joints: the action size and the q / qd blocks of the observation
 
 # Half-sitting pose (rad), in LEG_JOINTS order: hip pitch -30 deg, knee +50 deg, ankle pitch -24 deg.
 HALF_SITTING = np.deg2rad(np.array([-30.0, 0.0, 0.0, 50.0, 0.0, -24.0] * 2))

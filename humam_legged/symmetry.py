@@ -3,7 +3,7 @@
 Mirroring in the sagittal (x-z) plane swaps the legs and negates every lateral quantity: roll, angular velocity
 about x and z, hip roll, hip yaw and ankle roll, footstep y and yaw. The gait clock is shifted by half a period
 (right swing <-> left swing), which negates both sin and cos. Each mirror is a signed permutation and an
-involution: applying it twice gives back the input.
+involution: applying it twice gives back the input. The rule of each value is in ``envs.observations.OBS_TABLE``.
 """
 
 from __future__ import annotations
@@ -11,37 +11,18 @@ from __future__ import annotations
 import torch
 from tensordict import TensorDict
 
-# Within one leg (HIP_P, HIP_R, HIP_Y, KNEE, ANKLE_R, ANKLE_P), the lateral joints change sign.
-_LEG_SIGN = [1.0, -1.0, -1.0, 1.0, -1.0, 1.0]
+from envs.observations import MIRROR_INDEX, MIRROR_SIGN, NUM_OBS, NUM_PRIVILEGED, OBS_SLICES
 
-
-def _signed_permutation(size: int, pairs: list[tuple[int, int]], negate: list[int]) -> tuple[list[int], list[float]]:
-    index, sign = list(range(size)), [1.0] * size
-    for a, b in pairs:
-        index[a], index[b] = b, a
-    for i in negate:
-        sign[i] = -1.0
-    return index, sign
-
-
-def _leg_pairs(offset: int) -> list[tuple[int, int]]:
-    return [(offset + i, offset + 6 + i) for i in range(6)]
-
-
-def _leg_negations(offset: int) -> list[int]:
-    return [offset + i + 6 * leg for leg in range(2) for i in range(6) if _LEG_SIGN[i] < 0]
-
-
-ACTION_INDEX, ACTION_SIGN = _signed_permutation(12, _leg_pairs(0), _leg_negations(0))
-# policy layout: roll pitch | w(3) | q(12) | qd(12) | t1(4) t2(4) | sin cos
-OBS_INDEX, OBS_SIGN = _signed_permutation(
-    39,
-    _leg_pairs(5) + _leg_pairs(17),
-    [0, 2, 4, *_leg_negations(5), *_leg_negations(17), 30, 32, 34, 36, 37, 38],
-)
-# privileged critic extras appended after the 39: lin vel (3), height, grf R, grf L, friction, push x, push y
-PRIVILEGED_INDEX = OBS_INDEX + [39, 40, 41, 42, 44, 43, 45, 46, 47]
-PRIVILEGED_SIGN = OBS_SIGN + [1.0, -1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, -1.0]
+# The policy observation is the first NUM_OBS entries of the table's mirror; it never reaches the extras.
+OBS_INDEX: list[int] = MIRROR_INDEX[:NUM_OBS].tolist()
+OBS_SIGN: list[float] = MIRROR_SIGN[:NUM_OBS].tolist()
+PRIVILEGED_INDEX: list[int] = MIRROR_INDEX.tolist()
+PRIVILEGED_SIGN: list[float] = MIRROR_SIGN.tolist()
+# Actions are offsets from the half-sitting pose, which is its own mirror image, so they mirror like the joint
+# positions of the observation.
+_Q = OBS_SLICES["joint_pos"]
+ACTION_INDEX: list[int] = (MIRROR_INDEX[_Q] - _Q.start).tolist()
+ACTION_SIGN: list[float] = MIRROR_SIGN[_Q].tolist()
 
 
 def _apply(x: torch.Tensor, index: list[int], sign: list[float]) -> torch.Tensor:
@@ -49,17 +30,19 @@ def _apply(x: torch.Tensor, index: list[int], sign: list[float]) -> torch.Tensor
 
 
 def mirror_actions(actions: torch.Tensor) -> torch.Tensor:
-    """Mirror (..., 12) joint offsets."""
+    """Mirror (..., NUM_JOINTS) joint-position offsets (rad), ``envs.robot.LEG_JOINTS`` order."""
     return _apply(actions, ACTION_INDEX, ACTION_SIGN)
 
 
 def mirror_observations(obs: torch.Tensor) -> torch.Tensor:
     """Mirror (..., 39) policy observations or (..., 48) privileged critic observations."""
-    if obs.shape[-1] == 39:
+    if obs.shape[-1] == NUM_OBS:
         return _apply(obs, OBS_INDEX, OBS_SIGN)
-    if obs.shape[-1] == 48:
+    if obs.shape[-1] == NUM_OBS + NUM_PRIVILEGED:
         return _apply(obs, PRIVILEGED_INDEX, PRIVILEGED_SIGN)
-    raise ValueError(f"cannot mirror observations of width {obs.shape[-1]}; expected 39 or 48")
+    raise ValueError(
+        f"cannot mirror observations of width {obs.shape[-1]}; expected {NUM_OBS} or {NUM_OBS + NUM_PRIVILEGED}"
+    )
 
 
 def mirror_augmentation(

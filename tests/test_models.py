@@ -198,7 +198,7 @@ def test_fixed_normalization_constants_and_modes() -> None:
     mean, std = obs_mean(), obs_std()
     assert mean.shape == std.shape == (OBS_DIM,)
     assert torch.allclose(mean[5:17], torch.tensor(HALF_SITTING_POSE))
-    assert torch.allclose(mean[5:8], torch.tensor([-0.5236, 0.0, 0.0]))
+    assert torch.allclose(mean[5:8], torch.tensor([-0.5236, 0.0, 0.0]), atol=5e-5)  # hip pitch -30 deg
     assert mean[[0, 1, 2, 3, 4]].abs().max() == 0 and mean[17:].abs().max() == 0
     assert torch.equal(std[:2], torch.full((2,), 0.2)) and torch.equal(std[2:5], torch.ones(3))
     assert torch.equal(std[5:17], torch.full((12,), 0.5)) and torch.equal(std[17:29], torch.full((12,), 4.0))

@@ -1,18 +1,12 @@
-"""Observation layout and the fixed observation normalisation of the reference (LearningHumanoidWalking).
+"""The fixed observation normalization of the reference (LearningHumanoidWalking) and the other normalizers.
 
-The policy observation is 39-dimensional (``TensorDict`` group ``"policy"``, same for ``"critic"``)::
-
-    0:2    roll, pitch                      rad
-    2:5    base angular velocity wx, wy, wz rad/s
-    5:17   joint positions q (12)           rad
-    17:29  joint velocities qd (12)         rad/s
-    29:33  target footstep 1 x, y, z, yaw   m, m, m, rad
-    33:37  target footstep 2 x, y, z, yaw   m, m, m, rad
-    37:39  clock sin(phase), cos(phase)     -
-
-Indices 0:29 form the robot token, 29:39 the external token. The fixed normalisation is ``(obs - mean) / std``
-with the reference's constants; the joint-position mean is the JVRC-1 half-sitting pose. Our clock is
-``(sin, cos)`` of the gait phase, already in [-1, 1], so mean 0 / std 1 is the natural choice.
+The layout and its constants live in one table, ``envs.observations.OBS_TABLE`` (also rendered in the README):
+the 39-dim policy observation (``TensorDict`` group ``"policy"``, same for ``"critic"``) is the robot token
+(indices 0:29: roll, pitch, angular velocity, 12 joint positions, 12 joint velocities) then the external token
+(29:39: two footstep targets and the gait clock); the privileged critic adds 9 values (39:48). The fixed
+normalization is ``(obs - mean) / std``; the joint-position mean is the JVRC-1 half-sitting pose
+(``envs.robot.HALF_SITTING``). The clock is ``(sin, cos)`` of the gait phase, already in [-1, 1], so mean 0 /
+std 1 is the natural choice.
 """
 
 from __future__ import annotations
@@ -21,40 +15,36 @@ import torch
 import torch.nn as nn
 from rsl_rl.modules import EmpiricalNormalization
 
-ROBOT_OBS_DIM = 29
-"""Robot-state part of the observation (roll, pitch, angular velocity, q, qd)."""
-EXTERNAL_OBS_DIM = 10
-"""External part of the observation (two footsteps + clock)."""
-OBS_DIM = ROBOT_OBS_DIM + EXTERNAL_OBS_DIM
-
-HALF_SITTING_LEG = (-0.5236, 0.0, 0.0, 0.8727, 0.0, -0.4189)
-"""Half-sitting pose of one leg (hip pitch, hip roll, hip yaw, knee, ankle roll, ankle pitch), rad."""
-HALF_SITTING_POSE = HALF_SITTING_LEG * 2
-"""Half-sitting pose of both legs (right then left, 12 joints), rad."""
-
-OBS_NAMES: tuple[str, ...] = (
-    ("roll", "pitch", "wx", "wy", "wz")
-    + tuple(f"q{i}" for i in range(12))
-    + tuple(f"qd{i}" for i in range(12))
-    + ("t1x", "t1y", "t1z", "t1yaw", "t2x", "t2y", "t2z", "t2yaw", "clock_sin", "clock_cos")
+from envs.observations import (
+    EXTERNAL_STATE_DIM,
+    NORMALIZATION_MEAN,
+    NORMALIZATION_STD,
+    NUM_OBS,
+    NUM_PRIVILEGED,
+    ROBOT_STATE_DIM,
 )
+from envs.observations import OBS_NAMES as OBS_NAMES  # re-exported for ``humam_legged.models``
+from envs.robot import HALF_SITTING
+
+ROBOT_OBS_DIM = ROBOT_STATE_DIM
+"""Robot-state part of the observation (roll, pitch, angular velocity, q, qd): 29."""
+EXTERNAL_OBS_DIM = EXTERNAL_STATE_DIM
+"""External part of the observation (two footsteps + clock): 10."""
+OBS_DIM = NUM_OBS
+"""The policy observation: 39."""
+PRIVILEGED_OBS_DIM = NUM_PRIVILEGED
+"""Extra critic inputs with ``env.critic_privileged`` (``envs.observations.PRIVILEGED_NAMES``): 9."""
+
+HALF_SITTING_POSE: tuple[float, ...] = tuple(HALF_SITTING.tolist())
+"""Half-sitting pose of both legs (right then left, ``envs.robot.LEG_JOINTS`` order), rad."""
 
 # Immutable tuples so no caller can modify the constants in place; use obs_mean()/obs_std() for tensors.
-OBS_MEAN: tuple[float, ...] = (0.0, 0.0) + (0.0,) * 3 + HALF_SITTING_POSE + (0.0,) * 12 + (0.0,) * 8 + (0.0,) * 2
-OBS_STD: tuple[float, ...] = (0.2, 0.2) + (1.0,) * 3 + (0.5,) * 12 + (4.0,) * 12 + (1.0,) * 8 + (1.0,) * 2
+OBS_MEAN: tuple[float, ...] = tuple(NORMALIZATION_MEAN[:OBS_DIM].tolist())
+OBS_STD: tuple[float, ...] = tuple(NORMALIZATION_STD[:OBS_DIM].tolist())
+PRIVILEGED_MEAN: tuple[float, ...] = tuple(NORMALIZATION_MEAN[OBS_DIM:].tolist())
+PRIVILEGED_STD: tuple[float, ...] = tuple(NORMALIZATION_STD[OBS_DIM:].tolist())
 
 OBS_NORMALIZATION_CHOICES = ("fixed", "empirical", "none")
-
-PRIVILEGED_OBS_DIM = 9
-"""Extra critic inputs with ``env.critic_privileged`` (``envs.observations.PRIVILEGED_NAMES``)."""
-# Scales of the privileged extras: pelvis linear velocity (m/s), pelvis height above the lower sole (m, 0.80 at
-# half-sitting), each foot's ground-reaction force over m*g (0.5 each in double support), friction (0.6-1.2) and
-# the push force / 100 N (at most 0.4).
-PRIVILEGED_MEAN: tuple[float, ...] = (0.0, 0.0, 0.0, 0.8, 0.5, 0.5, 0.9, 0.0, 0.0)
-PRIVILEGED_STD: tuple[float, ...] = (0.5, 0.5, 0.5, 0.05, 0.5, 0.5, 0.2, 0.2, 0.2)
-
-assert len(OBS_NAMES) == len(OBS_MEAN) == len(OBS_STD) == OBS_DIM
-assert len(PRIVILEGED_MEAN) == len(PRIVILEGED_STD) == PRIVILEGED_OBS_DIM
 
 
 def obs_mean(privileged: bool = False) -> torch.Tensor:
@@ -90,11 +80,11 @@ class FixedNormalization(nn.Module):
 
     @torch.jit.unused
     def update(self, x: torch.Tensor) -> None:
-        """Constants: nothing to learn (present so all normalisers share one interface)."""
+        """Constants: nothing to learn (present so all normalizers share one interface)."""
 
 
 class NoNormalization(nn.Identity):
-    """Identity normaliser with the ``update`` interface."""
+    """Identity normalizer with the ``update`` interface."""
 
     @torch.jit.unused
     def update(self, x: torch.Tensor) -> None:
@@ -114,7 +104,7 @@ def resolve_obs_normalization(mode: str | bool) -> str:
 
 
 def make_obs_normalizer(mode: str | bool, obs_dim: int) -> nn.Module:
-    """Build the observation normaliser for ``mode`` ("fixed" | "empirical" | "none") over ``obs_dim`` inputs.
+    """Build the observation normalizer for ``mode`` ("fixed" | "empirical" | "none") over ``obs_dim`` inputs.
 
     "fixed" needs the 39-dim HuMam layout or the 48-dim privileged critic layout; "empirical" is rsl-rl's
     running mean/std (updated by ``update``, in train mode only); "none" is the identity. Every returned module
