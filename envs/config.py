@@ -10,6 +10,8 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
+from envs import rewards
+
 WALKING_MODES = ("forward", "backward", "lateral", "standing", "curved")
 
 
@@ -77,19 +79,31 @@ class FootstepConfig:
     hold_steps: int = 30
 
 
-@dataclass
-class RewardConfig:
-    """Weights of the six HuMam terms (each term is in [0, 1] before weighting; the weights sum to 0.9)."""
+# One float field per registered reward term (``env.rewards.<term>`` in YAML and ``--set``), defaulting to the
+# registry's weight, so that a new term needs no edit here. They come first, as the weights did when written out
+# by hand, so a saved config.yaml keeps its layout.
+RewardWeights = dataclasses.make_dataclass(
+    "RewardWeights",
+    [(term.name, float, field(default=term.weight)) for term in rewards.REGISTRY],
+)
+RewardWeights.__doc__ = "Weight of each term of ``envs.rewards.REGISTRY``, one field per term name."
 
-    foot_force: float = 0.15
-    foot_velocity: float = 0.15
-    step: float = 0.45
-    orientation: float = 0.05
-    height: float = 0.05
-    upper_body: float = 0.05
-    target_height: float = 0.80  # pelvis above the lowest foot contact (m)
-    height_deadzone: float = 0.01  # m
-    foot_speed_saturation: float = 0.2  # m/s
+
+@dataclass
+class RewardConfig(RewardWeights):
+    """Reward weights (one field per registered term, see ``envs.rewards.REGISTRY``) and the terms' parameters.
+
+    Each term is in [0, 1] before weighting; the default weights of the six HuMam terms sum to 0.9.
+
+    Attributes:
+        target_height: Pelvis height above the lowest foot contact that the ``height`` term asks for (m).
+        height_deadzone: Height error (m) that the ``height`` term ignores.
+        foot_speed_saturation: Ankle speed (m/s) that the ``foot_velocity`` term counts as fully moving.
+    """
+
+    target_height: float = 0.80
+    height_deadzone: float = 0.01
+    foot_speed_saturation: float = 0.2
 
 
 @dataclass

@@ -22,8 +22,18 @@ from envs.episodes import EpisodeSampler
 from envs.footsteps import MODE_IDS, scored_spots, to_world, update_window
 from envs.gait import force_clocks
 from envs.observations import NOISE_STD, NUM_OBS, policy_observation, quat_to_mat
-from envs.robot import HALF_SITTING, ROBOT_MASS, load_model
-from envs.task import fallen, read_state, reward_terms, reward_weights
+from envs.robot import (
+    HALF_SITTING,
+    NUM_JOINTS,
+    QPOS_JOINTS,
+    QPOS_PELVIS_POS,
+    QPOS_PELVIS_QUAT,
+    QVEL_JOINTS,
+    QVEL_PELVIS_LIN,
+    ROBOT_MASS,
+    load_model,
+)
+from envs.task import fallen, read_state, reward_state, sensor_slices
 
 _BAD_STATE_WARNINGS = [
     mujoco.mjtWarning.mjWARN_BADQPOS.value,
@@ -38,13 +48,30 @@ class JvrcStepEnv(VecEnv):
     """JVRC-1 stepping task over ``num_envs`` simulations.
 
     Observation groups: ``policy`` (num_envs, 39) and ``critic`` (num_envs, 39, or 48 with
-    ``critic_privileged``). Actions: (num_envs, 12) joint-position offsets (rad) from the half-sitting pose.
+    ``critic_privileged``). Actions: (num_envs, NUM_JOINTS = 12) joint-position offsets (rad) from the
+    half-sitting pose, in ``envs.robot.LEG_JOINTS`` order.
 
     With ``record_substeps`` the physics is stepped one substep at a time (same trajectory, slower) and every
     ``step()`` leaves ``substep_torque`` and ``substep_joint_vel`` (substeps, num_envs, 12): the actuator torque
     (N·m) applied during each physics step and the joint velocity (rad/s) at its end, for energy metrics.
-    After every ``step()``, ``last_terms`` (num_envs, 6), ``last_sole`` (num_envs, 2, 3), ``last_pelvis_xy``
-    (num_envs, 2) and ``last_reached`` (num_envs,) describe the step's final state before any auto-reset.
+    After every ``step()``, ``last_terms`` (num_envs, num_terms) weighted reward terms in ``rewards.TERMS``
+    order, ``last_sole`` (num_envs, 2, 3), ``last_pelvis_xy`` (num_envs, 2) and ``last_reached`` (num_envs,)
+    describe the step's final state before any auto-reset.
+
+    Read-only state, for evaluation, benchmarks and tests (copies: writing to them changes nothing; n = num_envs,
+    positions in the world frame, sides ordered right then left):
+
+    - ``qpos`` (n, 19), ``qvel`` (n, 18): generalized positions and velocities (pelvis free joint, then the legs).
+    - ``joint_pos`` (n, 12) rad and ``joint_vel`` (n, 12) rad/s, in ``LEG_JOINTS`` order.
+    - ``pelvis_pos`` (n, 3) m and ``pelvis_quat`` (n, 4) unit quaternion (w, x, y, z).
+    - ``sole_pos`` (n, 2, 3) m: sole centres. ``foot_forces`` (n, 2) N: net ground-reaction force magnitudes.
+    - ``targets`` (n, 2, 4): footstep targets 1 and 2 (x, y, z in m, yaw in rad).
+    - ``sensor(name)`` (n, dim): one MuJoCo sensor's reading, e.g. ``"leg_leg"`` (n, 1) > 0 on leg-leg contact.
+    - ``reward_weights`` (num_terms,) and ``term_sums`` (n, num_terms): the weights and the weighted per-term
+      sums of the current episodes, in ``rewards.TERMS`` order.
+
+    ``set_state(ids, qpos=..., qvel=..., plans=...)`` puts envs in a given state (for tests and probes) and
+    refreshes the sensors and observations.
     """
 
     def __init__(
@@ -61,7 +88,7 @@ class JvrcStepEnv(VecEnv):
         cfg = replace(cfg, modes=self.episodes.modes)
         self.cfg = cfg
         self.num_envs = num_envs
-        self.num_actions = 12
+        self.num_actions = NUM_JOINTS
         self.max_episode_length = cfg.episode_length
         self.device = torch.device(device)
         self.substeps = cfg.sim.substeps
@@ -79,17 +106,12 @@ class JvrcStepEnv(VecEnv):
         self.record_substeps = record_substeps
         if record_substeps:
             self._actuator_force = self.batch.bind("actuator_force")
-            self.substep_torque = np.zeros((self.substeps, num_envs, 12))
-            self.substep_joint_vel = np.zeros((self.substeps, num_envs, 12))
-        self._sensor = {
-            self.model.sensor(i).name: slice(
-                self.model.sensor_adr[i], self.model.sensor_adr[i] + self.model.sensor_dim[i]
-            )
-            for i in range(self.model.nsensor)
-        }
+            self.substep_torque = np.zeros((self.substeps, num_envs, NUM_JOINTS))
+            self.substep_joint_vel = np.zeros((self.substeps, num_envs, NUM_JOINTS))
+        self._sensor = sensor_slices(self.model)
         self._pelvis_id = self.model.body("PELVIS_S").id
         self.mass = ROBOT_MASS
-        self._weights = reward_weights(cfg.rewards)  # (6,), fixed for the env's life
+        self._weights = rewards.weights(cfg.rewards)  # (num_terms,), fixed for the env's life
 
         self.mode_names = self.episodes.mode_names
         self._clock = force_clocks(cfg.gait, cfg.sim.control_dt)  # (L, 2)
@@ -104,7 +126,7 @@ class JvrcStepEnv(VecEnv):
         self.hold = np.zeros(n, dtype=np.int64)
         self.stance_soles = np.zeros((n, 2, 3))  # world sole centres at reset: a standing episode's scored spots
         self.targets_reached = np.zeros(n, dtype=np.int64)
-        self.prev_action = np.zeros((n, 12))
+        self.prev_action = np.zeros((n, NUM_JOINTS))
         self._ep_len = np.zeros(n, dtype=np.int64)  # drives time-outs; the runner may randomize it
         self._steps = np.zeros(n, dtype=np.int64)  # true steps since reset, for episode statistics
         self._staggered = np.zeros(n, dtype=bool)  # the current episode was shortened by a staggered start
@@ -177,7 +199,7 @@ class JvrcStepEnv(VecEnv):
         reward = terms @ self._weights
         reward[nan] = 0.0
         terms[nan] = 0.0
-        self.last_terms = terms * self._weights  # (n, 6) weighted terms of this step, for traces
+        self.last_terms = terms * self._weights  # (n, num_terms) weighted terms of this step, for traces
         self._term_sums += self.last_terms
         self._ep_len += 1
         self._steps += 1
@@ -210,8 +232,103 @@ class JvrcStepEnv(VecEnv):
                 failed[err.ids] = True
             if self.record_substeps:
                 self.substep_torque[k] = self._actuator_force
-                self.substep_joint_vel[k] = self._qvel[:, 6:]
+                self.substep_joint_vel[k] = self._qvel[:, QVEL_JOINTS]
         return failed
+
+    # ------------------------------------------------------------------ read-only state and set_state
+    @property
+    def qpos(self) -> np.ndarray:
+        """(num_envs, nq = 19) generalized positions: pelvis position (m), quaternion (w, x, y, z), joints (rad)."""
+        return self._qpos.copy()
+
+    @property
+    def qvel(self) -> np.ndarray:
+        """(num_envs, nv = 18) generalized velocities: pelvis linear (m/s) and angular (rad/s), joints (rad/s)."""
+        return self._qvel.copy()
+
+    @property
+    def joint_pos(self) -> np.ndarray:
+        """(num_envs, NUM_JOINTS) leg joint angles (rad) in ``LEG_JOINTS`` order."""
+        return self._qpos[:, QPOS_JOINTS].copy()
+
+    @property
+    def joint_vel(self) -> np.ndarray:
+        """(num_envs, NUM_JOINTS) leg joint velocities (rad/s) in ``LEG_JOINTS`` order."""
+        return self._qvel[:, QVEL_JOINTS].copy()
+
+    @property
+    def pelvis_pos(self) -> np.ndarray:
+        """(num_envs, 3) world pelvis position (m)."""
+        return self._qpos[:, QPOS_PELVIS_POS].copy()
+
+    @property
+    def pelvis_quat(self) -> np.ndarray:
+        """(num_envs, 4) world pelvis orientation, unit quaternion (w, x, y, z)."""
+        return self._qpos[:, QPOS_PELVIS_QUAT].copy()
+
+    @property
+    def sole_pos(self) -> np.ndarray:
+        """(num_envs, 2, 3) world sole centres (m), right then left."""
+        return self._read_state()["sole"]
+
+    @property
+    def foot_forces(self) -> np.ndarray:
+        """(num_envs, 2) magnitude of the net ground-reaction force on each foot (N), right then left."""
+        return self._read_state()["grf"]
+
+    @property
+    def targets(self) -> np.ndarray:
+        """(num_envs, 2, 4) world footstep targets 1 and 2: x, y, z (m) and yaw (rad)."""
+        return np.stack(self._current_targets(), axis=1)
+
+    @property
+    def reward_weights(self) -> np.ndarray:
+        """(num_terms,) weight of each reward term, in ``rewards.TERMS`` order."""
+        return self._weights.copy()
+
+    @property
+    def term_sums(self) -> np.ndarray:
+        """(num_envs, num_terms) weighted reward terms summed over each current episode, ``rewards.TERMS`` order."""
+        return self._term_sums.copy()
+
+    def sensor(self, name: str) -> np.ndarray:
+        """(num_envs, dim) reading of the MuJoCo sensor ``name`` (units of the sensor) at the current state.
+
+        Raises:
+            ValueError: On an unknown sensor, naming the valid ones.
+        """
+        if name not in self._sensor:
+            raise ValueError(f"unknown sensor {name!r}; valid sensors: {', '.join(self._sensor)}")
+        return self._sensordata[:, self._sensor[name]].copy()
+
+    def set_state(
+        self,
+        ids: np.ndarray | list[int] | None = None,
+        *,
+        qpos: np.ndarray | None = None,
+        qvel: np.ndarray | None = None,
+        plans: np.ndarray | None = None,
+    ) -> None:
+        """Put envs ``ids`` (default all) in a given state, then refresh sensors and observations.
+
+        Only what is given changes; the episode bookkeeping (phase, target index, hold, step counts, stance soles)
+        stays. With observation noise on, the refresh draws noise as a step does.
+
+        Args:
+            ids: Env indices.
+            qpos: (len(ids), 19) or (19,) generalized positions (see ``qpos``).
+            qvel: (len(ids), 18) or (18,) generalized velocities (see ``qvel``).
+            plans: (len(ids), K, 4) or (K, 4) world footstep plans (x, y, z in m, yaw in rad); ``plan_len`` stays.
+        """
+        ids = self._arange if ids is None else np.asarray(ids, dtype=np.int64)
+        if qpos is not None:
+            self._qpos[ids] = np.broadcast_to(qpos, (len(ids), self.model.nq))
+        if qvel is not None:
+            self._qvel[ids] = np.broadcast_to(qvel, (len(ids), self.model.nv))
+        if plans is not None:
+            self.plans[ids] = np.broadcast_to(plans, (len(ids), *self.plans.shape[1:]))
+        self.batch.forward(ids)  # sensors (soles, forces, contacts) at the new state, as after a step
+        self._compute_observations()
 
     # ------------------------------------------------------------------ task logic
     def _read_state(self) -> dict[str, np.ndarray]:
@@ -223,7 +340,11 @@ class JvrcStepEnv(VecEnv):
         return t1, t2
 
     def _task_step(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Rewards, footstep window and termination after the physics; returns ((n, 6) terms, fall, self, advance)."""
+        """Rewards, footstep window and termination after the physics.
+
+        Returns:
+            (n, num_terms) unweighted reward terms, and (n,) fall, self-collision and window-advance flags.
+        """
         st = self._read_state()
         cfg_fs = self.cfg.footsteps
         t1, t2 = self._current_targets()
@@ -235,7 +356,8 @@ class JvrcStepEnv(VecEnv):
 
         force_clock = self._clock[self.phase]
         force_clock[standing] = 1.0
-        terms = reward_terms(st, t1, t2, dist, on_target & ~advance, force_clock, self.mass, self.cfg.rewards)
+        state = reward_state(st, t1, t2, dist, on_target & ~advance, force_clock, self.mass)
+        terms = rewards.compute_terms(state, self.cfg.rewards)
 
         self.last_reached = advance & (self.target_idx < self.plan_len - 1)
         self.targets_reached += self.last_reached
@@ -283,7 +405,7 @@ class JvrcStepEnv(VecEnv):
         if self.cfg.critic_privileged:
             st = self._read_state()
             rot = quat_to_mat(st["pelvis_quat"])
-            lin_vel = np.einsum("nji,nj->ni", rot, self._qvel[:, :3])
+            lin_vel = np.einsum("nji,nj->ni", rot, self._qvel[:, QVEL_PELVIS_LIN])
             height = st["pelvis_pos"][:, 2:3] - st["sole"][:, :, 2].min(axis=1, keepdims=True)
             friction = self._friction[:, None] if self._friction is not None else np.ones((self.num_envs, 1))
             extra = [lin_vel, height, st["grf"] / (self.mass * rewards.GRAVITY), friction, self._push_force / 100.0]
@@ -321,12 +443,12 @@ class JvrcStepEnv(VecEnv):
         self._dr["body_inertia"][np.ix_(ids, self._robot_bodies)] = (
             nom["body_inertia"][self._robot_bodies] * scale[..., None]
         )
-        kp = rng.uniform(*dr.kp_scale, size=(n, 12))
-        kd = rng.uniform(*dr.kd_scale, size=(n, 12))
+        kp = rng.uniform(*dr.kp_scale, size=(n, NUM_JOINTS))
+        kd = rng.uniform(*dr.kd_scale, size=(n, NUM_JOINTS))
         self._dr["actuator_gainprm"][ids, :, 0] = nom["actuator_gainprm"][:, 0] * kp
         self._dr["actuator_biasprm"][ids, :, 1] = nom["actuator_biasprm"][:, 1] * kp
         self._dr["actuator_biasprm"][ids, :, 2] = nom["actuator_biasprm"][:, 2] * kd
-        self._dr["dof_damping"][ids, 6:] = rng.uniform(*dr.joint_damping, size=(n, 12))
+        self._dr["dof_damping"][ids, QVEL_JOINTS] = rng.uniform(*dr.joint_damping, size=(n, NUM_JOINTS))
         self.batch.set_const(ids)
 
     def _apply_pushes(self) -> None:
@@ -354,7 +476,8 @@ class JvrcStepEnv(VecEnv):
         self.batch.reset(ids, keyframe=self._key, stage=mujoco.mjtStage.mjSTAGE_NONE)
         if dr.enabled:
             self._randomize(ids)
-            self._qpos[ids, 7:19] += self.rng.uniform(-dr.init_joint_noise, dr.init_joint_noise, size=(n, 12))
+            noise = self.rng.uniform(-dr.init_joint_noise, dr.init_joint_noise, size=(n, NUM_JOINTS))
+            self._qpos[ids, QPOS_JOINTS] += noise
         self.batch.forward(ids)
         self._warn_seen[ids] = self.batch.warning[ids][:, _BAD_STATE_WARNINGS, _WARNING_COUNT].sum(axis=1)
 

@@ -1,16 +1,28 @@
-"""The six HuMam reward terms, vectorized over envs. Each returns values in [0, 1] before weighting.
+"""The HuMam reward terms and their registry, vectorized over envs. Each term is in [0, 1] before weighting.
 
 Definitions follow the LearningHumanoidWalking stepping task, with two changes: the clock scores, which the
 reference keeps in [-1, 1], are mapped to [0, 1] by ``(1 + score) / 2`` so every term shares one range; and
 the foot-force normalizer uses the robot's own mass (the reference counted static terrain bodies).
+
+``REGISTRY`` is the one list of terms: a term's name, the function that scores it from the step's
+``RewardState`` and its default weight. Everything else derives from it: ``TERMS`` (the column order of
+``last_terms``, episode sums and the ``Reward/<term>`` logs), the weight fields of ``envs.config.RewardConfig``
+(``env.rewards.<term>`` in YAML and ``--set``) and the stacking order of ``compute_terms``. Adding a term is one
+``RewardTerm`` entry; the fields it reads must be in ``RewardState``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
 import numpy as np
 
+if TYPE_CHECKING:  # envs.config builds RewardConfig's weight fields from REGISTRY, so it imports this module
+    from envs.config import RewardConfig
+
 GRAVITY = 9.81  # m/s²
-TERMS: tuple[str, ...] = ("foot_force", "foot_velocity", "step", "orientation", "height", "upper_body")
 
 
 def _clock_score(clock: np.ndarray, signal: np.ndarray) -> np.ndarray:
@@ -75,3 +87,89 @@ def height(pelvis_height: np.ndarray, target: float, deadzone: float) -> np.ndar
 def upper_body(head_xy: np.ndarray, pelvis_xy: np.ndarray) -> np.ndarray:
     """Upper-body stability: exp(-10 |head_xy - pelvis_xy|^2)."""
     return np.exp(-10.0 * np.sum((head_xy - pelvis_xy) ** 2, axis=1))
+
+
+@dataclass(frozen=True)
+class RewardState:
+    """Everything a reward term may read at one control step: the state after the physics, before any reset.
+
+    Attributes:
+        pelvis_pos: (n, 3) pelvis position (m).
+        pelvis_quat: (n, 4) pelvis orientation, (w, x, y, z).
+        sole: (n, 2, 3) right and left sole centres (m).
+        ankle_speed: (n, 2) linear speed of each ankle (m/s).
+        grf: (n, 2) magnitude of the net ground-reaction force per foot (N).
+        contact: (n, 2) whether each foot touches the ground.
+        head: (n, 3) head position (m).
+        target_1, target_2: (n, 4) world footstep targets 1 and 2 (x, y, z in m, yaw in rad).
+        distance: (n,) 3-D distance of the nearer sole to target 1 (m).
+        hit: (n,) a sole is on target 1 this step (and the window does not advance on it).
+        force_clock: (n, 2) force clocks in [-1, 1]; the velocity clocks are their negatives.
+        mass: Robot mass (kg).
+    """
+
+    pelvis_pos: np.ndarray
+    pelvis_quat: np.ndarray
+    sole: np.ndarray
+    ankle_speed: np.ndarray
+    grf: np.ndarray
+    contact: np.ndarray
+    head: np.ndarray
+    target_1: np.ndarray
+    target_2: np.ndarray
+    distance: np.ndarray
+    hit: np.ndarray
+    force_clock: np.ndarray
+    mass: float
+
+
+@dataclass(frozen=True)
+class RewardTerm:
+    """One registered reward term.
+
+    Attributes:
+        name: Identifier: the ``RewardConfig`` weight field, the ``last_terms`` column and ``Reward/<name>``.
+        func: ``func(state, cfg) -> (n,)`` unweighted values in [0, 1]; ``cfg`` carries the shared parameters.
+        weight: Default weight.
+    """
+
+    name: str
+    func: Callable[[RewardState, RewardConfig], np.ndarray]
+    weight: float
+
+
+def _contact_height(s: RewardState) -> np.ndarray:
+    """(n,) pelvis height above the lowest sole in contact, or above the ground plane with no contact (m)."""
+    z_contact = np.where(s.contact, s.sole[:, :, 2], np.inf).min(axis=1)
+    z_contact = np.where(np.isfinite(z_contact), z_contact, 0.0)
+    return s.pelvis_pos[:, 2] - z_contact
+
+
+# The HuMam terms; the weights sum to 0.9, so a step's reward lies in [0, 0.9].
+REGISTRY: tuple[RewardTerm, ...] = (
+    RewardTerm("foot_force", lambda s, cfg: foot_force(s.grf, s.force_clock, s.mass), 0.15),
+    RewardTerm(
+        "foot_velocity",
+        lambda s, cfg: foot_velocity(s.ankle_speed, -s.force_clock, cfg.foot_speed_saturation),
+        0.15,
+    ),
+    RewardTerm(
+        "step",
+        lambda s, cfg: step(s.distance, s.hit, s.pelvis_pos[:, :2], 0.5 * (s.target_1[:, :2] + s.target_2[:, :2])),
+        0.45,
+    ),
+    RewardTerm("orientation", lambda s, cfg: orientation(s.pelvis_quat, s.target_1[:, 3]), 0.05),
+    RewardTerm("height", lambda s, cfg: height(_contact_height(s), cfg.target_height, cfg.height_deadzone), 0.05),
+    RewardTerm("upper_body", lambda s, cfg: upper_body(s.head[:, :2], s.pelvis_pos[:, :2]), 0.05),
+)
+TERMS: tuple[str, ...] = tuple(term.name for term in REGISTRY)
+
+
+def compute_terms(state: RewardState, cfg: RewardConfig) -> np.ndarray:
+    """Every registered term, unweighted: (n, len(TERMS)) in registry order."""
+    return np.stack([term.func(state, cfg) for term in REGISTRY], axis=1)
+
+
+def weights(cfg: RewardConfig) -> np.ndarray:
+    """(len(TERMS),) weights of ``cfg`` in registry order."""
+    return np.array([getattr(cfg, name) for name in TERMS], dtype=np.float64)

@@ -15,6 +15,7 @@ LEG_JOINTS: tuple[str, ...] = (
     "R_HIP_P", "R_HIP_R", "R_HIP_Y", "R_KNEE", "R_ANKLE_R", "R_ANKLE_P",
     "L_HIP_P", "L_HIP_R", "L_HIP_Y", "L_KNEE", "L_ANKLE_R", "L_ANKLE_P",
 )  # fmt: skip
+NUM_JOINTS = len(LEG_JOINTS)
 
 # Half-sitting pose (rad), in LEG_JOINTS order: hip pitch -30 deg, knee +50 deg, ankle pitch -24 deg.
 HALF_SITTING = np.deg2rad(np.array([-30.0, 0.0, 0.0, 50.0, 0.0, -24.0] * 2))
@@ -22,6 +23,14 @@ PELVIS_HEIGHT = 0.81  # m, root height of the half_sitting keyframe
 KP = np.array([200.0, 200.0, 200.0, 250.0, 80.0, 80.0] * 2)  # N·m/rad
 KD = np.array([20.0, 20.0, 20.0, 25.0, 8.0, 8.0] * 2)  # N·m·s/rad
 ROBOT_MASS = 62.4  # kg, used to normalize foot forces
+
+# Layout of qpos (nq = 19) and qvel (nv = 18): the pelvis free joint (position and (w, x, y, z) quaternion;
+# linear then angular velocity, world frame), then the leg joints in LEG_JOINTS order.
+QPOS_PELVIS_POS = slice(0, 3)
+QPOS_PELVIS_QUAT = slice(3, 7)
+QPOS_JOINTS = slice(7, 7 + NUM_JOINTS)
+QVEL_PELVIS_LIN = slice(0, 3)
+QVEL_JOINTS = slice(6, 6 + NUM_JOINTS)
 
 
 def load_model(sim: SimConfig | None = None, path: Path | str = MJCF_PATH) -> mujoco.MjModel:

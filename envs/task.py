@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 
 from envs import rewards
-from envs.config import RewardConfig
+from envs.robot import QPOS_PELVIS_POS, QPOS_PELVIS_QUAT
 
 FALL_HEIGHT = 0.60  # m, pelvis above the lower sole below which the episode ends
 
@@ -30,8 +30,8 @@ def read_state(qpos: np.ndarray, sensordata: np.ndarray, s: dict[str, slice]) ->
     """
     grf_r, grf_l = sensordata[:, s["R_foot_grf"]], sensordata[:, s["L_foot_grf"]]
     return {
-        "pelvis_pos": qpos[:, :3],
-        "pelvis_quat": qpos[:, 3:7],
+        "pelvis_pos": qpos[:, QPOS_PELVIS_POS],
+        "pelvis_quat": qpos[:, QPOS_PELVIS_QUAT],
         "sole": np.stack([sensordata[:, s["R_sole_pos"]], sensordata[:, s["L_sole_pos"]]], axis=1),
         "ankle_speed": np.stack(
             [
@@ -47,7 +47,7 @@ def read_state(qpos: np.ndarray, sensordata: np.ndarray, s: dict[str, slice]) ->
     }
 
 
-def reward_terms(
+def reward_state(
     st: dict[str, np.ndarray],
     t1: np.ndarray,
     t2: np.ndarray,
@@ -55,9 +55,8 @@ def reward_terms(
     hit: np.ndarray,
     force_clock: np.ndarray,
     mass: float,
-    cfg: RewardConfig,
-) -> np.ndarray:
-    """The six unweighted terms, (n, 6) in the order of ``rewards.TERMS``.
+) -> rewards.RewardState:
+    """The step's ``RewardState`` from the ``read_state`` output and the footstep window.
 
     Args:
         st: ``read_state`` output.
@@ -65,26 +64,12 @@ def reward_terms(
         distance: (n,) nearer sole to target 1 (m).
         hit: (n,) a sole is on target 1 this step (and the window does not advance on it).
         force_clock: (n, 2) force clocks; the velocity clocks are their negatives.
+        mass: Robot mass (kg).
     """
-    pelvis_xy = st["pelvis_pos"][:, :2]
-    z_contact = np.where(st["contact"], st["sole"][:, :, 2], np.inf).min(axis=1)
-    z_contact = np.where(np.isfinite(z_contact), z_contact, 0.0)  # no contact: the ground plane
-    return np.stack(
-        [
-            rewards.foot_force(st["grf"], force_clock, mass),
-            rewards.foot_velocity(st["ankle_speed"], -force_clock, cfg.foot_speed_saturation),
-            rewards.step(distance, hit, pelvis_xy, 0.5 * (t1[:, :2] + t2[:, :2])),
-            rewards.orientation(st["pelvis_quat"], t1[:, 3]),
-            rewards.height(st["pelvis_pos"][:, 2] - z_contact, cfg.target_height, cfg.height_deadzone),
-            rewards.upper_body(st["head"][:, :2], pelvis_xy),
-        ],
-        axis=1,
+    robot = {k: st[k] for k in ("pelvis_pos", "pelvis_quat", "sole", "ankle_speed", "grf", "contact", "head")}
+    return rewards.RewardState(
+        **robot, target_1=t1, target_2=t2, distance=distance, hit=hit, force_clock=force_clock, mass=mass
     )
-
-
-def reward_weights(cfg: RewardConfig) -> np.ndarray:
-    """(6,) weights in the order of ``rewards.TERMS``."""
-    return np.array([cfg.foot_force, cfg.foot_velocity, cfg.step, cfg.orientation, cfg.height, cfg.upper_body])
 
 
 def fallen(st: dict[str, np.ndarray]) -> np.ndarray:

@@ -26,13 +26,14 @@ import mujoco
 import numpy as np
 import onnxruntime as ort
 
+from envs import rewards
 from envs.config import EnvConfig, FootstepConfig, GaitConfig, RewardConfig, SimConfig
 from envs.episodes import sampled_modes
 from envs.footsteps import scored_spots, to_world, update_window
 from envs.gait import cycle_length, force_clocks
 from envs.observations import policy_observation
-from envs.robot import HALF_SITTING, ROBOT_MASS, load_model
-from envs.task import fallen, read_state, reward_terms, reward_weights, sensor_slices
+from envs.robot import HALF_SITTING, NUM_JOINTS, ROBOT_MASS, load_model
+from envs.task import fallen, read_state, reward_state, sensor_slices
 
 POLICY_ENV_FIELDS = ("sim", "gait", "rewards", "action_smoothing", "episode_length")
 
@@ -144,13 +145,13 @@ def rollout(
     substeps = sim.substeps
     cycle = cycle_length(gait, sim.control_dt)
     clock = force_clocks(gait, sim.control_dt)
-    weights = reward_weights(reward_cfg)
+    weights = rewards.weights(reward_cfg)
     plan = np.asarray(plan, dtype=np.float64)
     stance = read_state(data.qpos[None], data.sensordata[None], slices)["sole"]  # (1, 2, 3)
     if not plan_in_world:
         plan = to_world(plan[None], stance[:, :, :2].mean(axis=1), np.zeros(1))[0]
     index, hold, reached = 0, np.zeros(1, dtype=np.int64), 0
-    previous = np.zeros(12)
+    previous = np.zeros(NUM_JOINTS)
     log: dict[str, list] = {k: [] for k in ("time", "qpos", "qvel", "torque", "action", "sole", "grf", "targets")}
     log.update(terms=[], reward=[])
     fell = False
@@ -173,9 +174,8 @@ def rollout(
             st["sole"], spots, hold, footsteps.target_radius, footsteps.hold_steps
         )
         force_clock = np.ones((1, 2)) if standing else clock[phase][None]
-        terms = reward_terms(
-            st, t1[None], t2[None], distance, on_target & ~advance, force_clock, ROBOT_MASS, reward_cfg
-        )
+        state = reward_state(st, t1[None], t2[None], distance, on_target & ~advance, force_clock, ROBOT_MASS)
+        terms = rewards.compute_terms(state, reward_cfg)
         for key, value in (
             ("time", data.time),
             ("qpos", data.qpos.copy()),

@@ -15,6 +15,7 @@ import numpy as np
 import envs
 from envs.config import EnvConfig, apply_overrides
 from envs.gait import swing_steps
+from envs.rewards import TERMS
 from humam_legged import metrics
 from humam_legged.config import check_choice
 
@@ -26,7 +27,7 @@ class EvalTrace:
     """One policy on one task: T control steps of N envs (S physics substeps per control step).
 
     Attributes:
-        terms: (T, N, 6) weighted reward terms. done / terminated / reached: (T, N) an episode ended, ended
+        terms: (T, N, len(TERMS)) weighted reward terms. done / terminated / reached: (T, N) an episode ended, ended
         by a fall (or self-collision, NaN), a target was reached. torque, joint_vel: (T·S, N, 12) N·m and
         rad/s per physics step. start_xy, end_xy: (T, N, 2) pelvis before and after each control step
         (m, world). sole: (T, N, 2, 3) right/left sole centres after each step. target: (T, N, 4) target 1
@@ -130,7 +131,7 @@ def rollout_batch(actor, cfg: EnvConfig, num_envs: int, steps: int, seed: int = 
     env = JvrcStepEnv(cfg, num_envs=num_envs, seed=seed, record_substeps=True)
     s, n = env.substeps, num_envs
     out = {
-        "terms": np.zeros((steps, n, 6)),
+        "terms": np.zeros((steps, n, len(TERMS))),
         "done": np.zeros((steps, n), dtype=bool),
         "terminated": np.zeros((steps, n), dtype=bool),
         "reached": np.zeros((steps, n), dtype=bool),
@@ -144,8 +145,8 @@ def rollout_batch(actor, cfg: EnvConfig, num_envs: int, steps: int, seed: int = 
     }
     obs = env.get_observations()["policy"].numpy()
     for t in range(steps):
-        out["start_xy"][t] = env._qpos[:, :2]
-        out["target"][t] = env.plans[env._arange, env.target_idx]
+        out["start_xy"][t] = env.pelvis_pos[:, :2]
+        out["target"][t] = env.targets[:, 0]
         out["plan_len"][t] = env.plan_len
         action = np.asarray(actor(obs.astype(np.float32)), dtype=np.float32)
         observations, _, done, extras = env.step(torch.from_numpy(action))

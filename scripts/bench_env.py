@@ -31,7 +31,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 import envs  # noqa: E402
 from envs.robot import HALF_SITTING  # noqa: E402
-from envs.task import FALL_HEIGHT  # noqa: E402
+from envs.task import FALL_HEIGHT, sensor_slices  # noqa: E402
 
 ACTION_STD = 0.1  # rad, random actions for both loops
 
@@ -46,8 +46,9 @@ def time_env(env: envs.JvrcStepEnv, steps: int, rng: np.random.Generator) -> flo
 
 def time_physics(env: envs.JvrcStepEnv, batch: mj_batch.Batch, steps: int, rng: np.random.Generator) -> float:
     ctrl, qpos, sensordata = batch.bind("ctrl"), batch.bind("qpos"), batch.bind("sensordata")
-    sole_z = [env._sensor["R_sole_pos"].start + 2, env._sensor["L_sole_pos"].start + 2]
-    leg_leg = env._sensor["leg_leg"].start
+    sensors = sensor_slices(env.model)  # addresses in this batch's sensordata, the same model as the env's
+    sole_z = [sensors["R_sole_pos"].start + 2, sensors["L_sole_pos"].start + 2]
+    leg_leg = sensors["leg_leg"].start
     key = env.model.key("half_sitting").id
     age = np.zeros(batch.nsim, dtype=np.int64)
     actions = rng.normal(0.0, ACTION_STD, size=(steps, batch.nsim, 12))

@@ -19,7 +19,6 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-TERMS = ("foot_force", "foot_velocity", "step", "orientation", "height", "upper_body")
 MODES = ("forward", "backward", "lateral", "curved", "standing")
 MODE_PANELS = (("return", "return per mode"), ("episode_length", "episode length per mode"))
 MODE_PANELS += (("targets_reached", "targets reached per mode"),)
@@ -57,7 +56,8 @@ def main() -> None:
         x = [v * scale for v in data[key]]
         axes[0].plot(x, data["mean_return"], label=run.name)
         axes[1].plot(x, data["mean_episode_length"], label=run.name)
-        for term in TERMS:
+        # the runner writes one Reward/<term> column per registered term (envs.rewards.TERMS), in registry order
+        for term in [k.removeprefix("Reward/") for k in data if k.startswith("Reward/")]:
             axes[2].plot(x, data[f"Reward/{term}"], label=f"{term}" if len(args.runs) == 1 else None)
     for ax, target in ((axes[0], args.target), (axes[1], args.length_target)):
         if target is not None:

@@ -87,7 +87,7 @@ def test_deploy_loop_reproduces_the_torch_rollout(trained):
             obs, _, done, _ = env.step(0.1 * actor(obs))  # scaled so the untrained robot stays up longer
             if done[0]:
                 break
-            qpos.append(env._qpos[0].copy())
+            qpos.append(env.qpos[0])
     onnx_policy = OnnxPolicy(str(onnx_path))
     trace = rollout(lambda o: 0.1 * onnx_policy(o), plan, phase=phase, steps=len(qpos), plan_in_world=True)
     n = min(len(qpos), len(trace.qpos))

@@ -1,17 +1,23 @@
 """The batched JVRC-1 env on a real MuJoCo model: layout, frames, rewards, footsteps, termination, resets."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import torch
+import yaml
 from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
 import envs
 from envs import rewards
 from envs.config import EnvConfig
-from envs.footsteps import scored_spots, update_window
+from envs.footsteps import MODE_IDS, scored_spots, update_window
+from envs.gait import force_clocks
 from envs.observations import OBS_NAMES, PRIVILEGED_NAMES
-from envs.robot import HALF_SITTING
+from envs.robot import HALF_SITTING, NUM_JOINTS, QPOS_JOINTS
+from envs.task import read_state, sensor_slices
+from humam_legged.config import from_yaml, presets, resolve
 
 CLEAN = {"domain_rand": {"enabled": False}}
 
@@ -53,19 +59,20 @@ def test_privileged_critic_group():
 
 def test_target_straight_ahead_is_positive_x_zero_y():
     env = make(num_envs=2)
-    pelvis = env._qpos[:, :3].copy()
-    env.plans[:, :, :] = 0.0
-    env.plans[:, :, 0] = pelvis[:, :1] + 0.5
-    env.plans[:, :, 1] = pelvis[:, 1:2]
-    env._compute_observations()
+    pelvis = env.pelvis_pos
+    plans = np.zeros_like(env.plans)
+    plans[:, :, 0] = pelvis[:, :1] + 0.5
+    plans[:, :, 1] = pelvis[:, 1:2]
+    env.set_state(plans=plans)
+    np.testing.assert_array_equal(env.targets, plans[:, :2])
     t1 = env.get_observations()["policy"][:, 29:33].numpy()
     np.testing.assert_allclose(t1[:, 0], 0.5, atol=1e-6)
     np.testing.assert_allclose(t1[:, 1], 0.0, atol=1e-6)
     np.testing.assert_allclose(t1[:, 3], 0.0, atol=1e-6)
     # a target to the left with a heading of +0.3 rad appears at +y with yaw +0.3
-    env.plans[:, :, 1] += 0.2
-    env.plans[:, :, 3] = 0.3
-    env._compute_observations()
+    plans[:, :, 1] += 0.2
+    plans[:, :, 3] = 0.3
+    env.set_state(plans=plans)
     t1 = env.get_observations()["policy"][:, 29:33].numpy()
     np.testing.assert_allclose(t1[:, 1], 0.2, atol=1e-6)
     np.testing.assert_allclose(t1[:, 3], 0.3, atol=1e-6)
@@ -74,10 +81,11 @@ def test_target_straight_ahead_is_positive_x_zero_y():
 def test_roll_and_pitch_signs():
     env = make(num_envs=2)
     angle = 0.2
-    env._qpos[0, 3:7] = [np.cos(angle / 2), np.sin(angle / 2), 0, 0]  # +roll about x
-    env._qpos[1, 3:7] = [np.cos(angle / 2), 0, np.sin(angle / 2), 0]  # +pitch about y
-    env.batch.forward(None)
-    env._compute_observations()
+    qpos = env.qpos
+    qpos[0, 3:7] = [np.cos(angle / 2), np.sin(angle / 2), 0, 0]  # +roll about x
+    qpos[1, 3:7] = [np.cos(angle / 2), 0, np.sin(angle / 2), 0]  # +pitch about y
+    env.set_state([0, 1], qpos=qpos)
+    np.testing.assert_array_equal(env.pelvis_quat, qpos[:, 3:7])
     policy = env.get_observations()["policy"].numpy()
     np.testing.assert_allclose(policy[0, :2], [angle, 0.0], atol=1e-6)
     np.testing.assert_allclose(policy[1, :2], [0.0, angle], atol=1e-6)
@@ -85,7 +93,7 @@ def test_roll_and_pitch_signs():
 
 def test_reward_terms_in_unit_range_and_weighted_sum_at_most_0_9():
     env = envs.make("jvrc_mixed", 16, seed=1)  # randomization on, all modes
-    weights = env._weights
+    weights = env.reward_weights
     assert weights.sum() == pytest.approx(0.9)
     gen = torch.Generator().manual_seed(0)
     seen = 0
@@ -118,7 +126,7 @@ def test_foot_force_nonzero_when_standing():
     env = make("jvrc_standing", num_envs=2)
     for _ in range(5):
         env.step(zero(env))
-    grf = env._read_state()["grf"]
+    grf = env.foot_forces
     assert np.all(grf > 100.0)
     assert grf.sum(axis=1) == pytest.approx(np.full(2, 62.4 * 9.81), rel=0.25)
 
@@ -142,9 +150,10 @@ def test_target_advances_after_30_frames_within_radius():
 
 def test_fall_terminates_without_time_out():
     env = make(num_envs=2)
-    env._qpos[0, 2] = 0.3  # lying on its back: pelvis level with the soles
-    env._qpos[0, 3:7] = [np.cos(np.pi / 4), 0.0, -np.sin(np.pi / 4), 0.0]
-    env.batch.forward(None)
+    qpos = env.qpos[0]
+    qpos[2] = 0.3  # lying on its back: pelvis level with the soles
+    qpos[3:7] = [np.cos(np.pi / 4), 0.0, -np.sin(np.pi / 4), 0.0]
+    env.set_state([0], qpos=qpos)
     _, _, done, extras = env.step(zero(env))
     assert done.tolist() == [True, False]
     assert not extras["time_outs"].any()
@@ -155,9 +164,11 @@ def test_leg_on_leg_contact_terminates():
     env = make(num_envs=1)
     cross = np.zeros(12)
     cross[1], cross[7] = 0.349, -0.349  # hip rolls swing both legs inward until they touch
-    env._qpos[0, 7:19] = HALF_SITTING + cross
-    env.batch.forward(None)
-    assert env._read_state()["leg_leg"][0]
+    qpos = env.qpos
+    qpos[0, QPOS_JOINTS] = HALF_SITTING + cross
+    env.set_state([0], qpos=qpos)
+    np.testing.assert_array_equal(env.joint_pos[0], HALF_SITTING + cross)
+    assert env.sensor("leg_leg")[0, 0] > 0
     _, _, done, extras = env.step(torch.from_numpy(cross[None]).float())
     assert done[0]
     assert float(extras["log"]["Termination/self_collision"]) == 1.0
@@ -183,11 +194,13 @@ def test_nan_in_simulation_resets_that_env_and_counts_it(field, index):
     if field == "action":
         actions[1, index] = float("nan")
     else:
-        getattr(env, f"_{field}")[1, index] = np.nan
+        state = getattr(env, field)  # a copy of qpos or qvel
+        state[1, index] = np.nan
+        env.set_state([1], **{field: state[1]})
     obs, reward, done, extras = env.step(actions)
     assert done.tolist() == [False, True, False]
     assert reward[1] == 0.0
-    np.testing.assert_allclose(env._qpos[1, 7:], HALF_SITTING, atol=1e-8)  # back at the keyframe, not qpos0
+    np.testing.assert_allclose(env.joint_pos[1], HALF_SITTING, atol=1e-8)  # back at the keyframe, not qpos0
     assert float(extras["log"]["Episode/nan_resets"]) == 1.0
     assert env.nan_resets == 1
     assert torch.isfinite(obs["policy"]).all()
@@ -275,3 +288,98 @@ def test_every_walking_target_needs_a_real_step():
         # the foot of target i stood at target i - 2 (or at its start position for i = 1)
         moved = np.linalg.norm(plans[:, 3:] - plans[:, 1:-2], axis=2)
         assert np.all(moved > radius), (task, moved.min())
+
+
+def _frozen_terms(st, t1, t2, distance, hit, force_clock, mass, cfg):
+    """The six terms as ``envs.task.reward_terms`` computed them before the registry (frozen copy, commit 5cf10dc)."""
+    pelvis_xy = st["pelvis_pos"][:, :2]
+    z_contact = np.where(st["contact"], st["sole"][:, :, 2], np.inf).min(axis=1)
+    z_contact = np.where(np.isfinite(z_contact), z_contact, 0.0)
+    return np.stack(
+        [
+            rewards.foot_force(st["grf"], force_clock, mass),
+            rewards.foot_velocity(st["ankle_speed"], -force_clock, cfg.foot_speed_saturation),
+            rewards.step(distance, hit, pelvis_xy, 0.5 * (t1[:, :2] + t2[:, :2])),
+            rewards.orientation(st["pelvis_quat"], t1[:, 3]),
+            rewards.height(st["pelvis_pos"][:, 2] - z_contact, cfg.target_height, cfg.height_deadzone),
+            rewards.upper_body(st["head"][:, :2], pelvis_xy),
+        ],
+        axis=1,
+    )
+
+
+@pytest.mark.parametrize("weights", [{}, {"step": 0.3, "height": 0.1, "target_height": 0.78}])
+def test_registry_rewards_match_the_frozen_formula_bit_for_bit(weights):
+    env = envs.make("jvrc_mixed", 8, seed=2, rewards=weights)  # randomization on, every mode
+    cfg = env.cfg.rewards
+    old_weights = np.array([cfg.foot_force, cfg.foot_velocity, cfg.step, cfg.orientation, cfg.height, cfg.upper_body])
+    np.testing.assert_array_equal(env.reward_weights, old_weights)
+    assert rewards.TERMS == ("foot_force", "foot_velocity", "step", "orientation", "height", "upper_body")
+    model = env.model
+    clock = force_clocks(env.cfg.gait, env.step_dt)
+    gen = torch.Generator().manual_seed(0)
+    compared = 0
+    for _ in range(40):
+        t1, t2 = env.targets[:, 0], env.targets[:, 1]
+        hold, standing, stance = env.hold.copy(), env.mode == MODE_IDS["standing"], env.stance_soles.copy()
+        _, reward, done, _ = env.step(0.3 * torch.randn(8, 12, generator=gen))
+        # an env that did not reset still holds the state its reward was computed from
+        sensordata = np.concatenate([env.sensor(model.sensor(i).name) for i in range(model.nsensor)], axis=1)
+        st = read_state(env.qpos, sensordata, sensor_slices(model))
+        radius, hold_steps = env.cfg.footsteps.target_radius, env.cfg.footsteps.hold_steps
+        spots = scored_spots(t1, stance, standing)
+        dist, on_target, _, advance = update_window(st["sole"], spots, hold, radius, hold_steps)
+        force_clock = clock[env.phase]
+        force_clock[standing] = 1.0
+        terms = _frozen_terms(st, t1, t2, dist, on_target & ~advance, force_clock, env.mass, cfg)
+        alive = ~done.numpy()
+        np.testing.assert_array_equal(env.last_terms[alive], (terms * old_weights)[alive])
+        np.testing.assert_array_equal(reward.numpy()[alive], (terms @ old_weights).astype(np.float32)[alive])
+        compared += int(alive.sum())
+    assert compared > 200
+
+
+def _saved_configs():
+    root = Path(__file__).resolve().parent.parent
+    return sorted([*root.glob("docs/results/*/config.yaml"), *root.glob("resources/policies/*/config.yaml")])
+
+
+@pytest.mark.parametrize("path", _saved_configs(), ids=lambda p: f"{p.parent.parent.name}/{p.parent.name}")
+def test_saved_run_configs_load_the_same_reward_values(path):
+    saved = yaml.safe_load(path.read_text())["env"]["rewards"]
+    cfg = from_yaml(path)
+    assert cfg.env.to_dict()["rewards"] == saved  # same keys, in the same order, and values
+    assert list(saved) == [*rewards.TERMS, "target_height", "height_deadzone", "foot_speed_saturation"]
+
+
+@pytest.mark.parametrize("preset", presets())
+def test_presets_and_set_overrides_reach_the_reward_weights(preset):
+    cfg = resolve("jvrc_forward", "mlp", preset)
+    defaults = {term.name: term.weight for term in rewards.REGISTRY}
+    assert {name: getattr(cfg.env.rewards, name) for name in rewards.TERMS} == defaults
+    assert defaults == {
+        "foot_force": 0.15, "foot_velocity": 0.15, "step": 0.45, "orientation": 0.05, "height": 0.05, "upper_body": 0.05
+    }  # fmt: skip
+    cfg = resolve("jvrc_forward", "mlp", preset, {"env.rewards.step": "0.3", "env.rewards.target_height": 0.7})
+    assert cfg.env.rewards.step == 0.3 and cfg.env.rewards.target_height == 0.7
+    with pytest.raises(ValueError, match=r"unknown config key 'env.rewards.stepp'.*env.rewards.step"):
+        resolve("jvrc_forward", "mlp", preset, {"env.rewards.stepp": 0.3})
+
+
+def test_public_state_api_shapes_and_copies():
+    env = make(num_envs=3)
+    shapes = {
+        "qpos": (3, 19), "qvel": (3, 18), "joint_pos": (3, NUM_JOINTS), "joint_vel": (3, NUM_JOINTS),
+        "pelvis_pos": (3, 3), "pelvis_quat": (3, 4), "sole_pos": (3, 2, 3), "foot_forces": (3, 2),
+        "targets": (3, 2, 4), "reward_weights": (len(rewards.TERMS),), "term_sums": (3, len(rewards.TERMS)),
+    }  # fmt: skip
+    for name, shape in shapes.items():
+        value = getattr(env, name)
+        assert value.shape == shape, name
+        value[...] = 7.0  # a copy: the env is untouched
+        assert not np.any(getattr(env, name) == 7.0), name
+    np.testing.assert_array_equal(env.joint_pos, env.qpos[:, QPOS_JOINTS])
+    np.testing.assert_array_equal(env.sole_pos[:, 0], env.sensor("R_sole_pos"))
+    assert env.sensor("leg_leg").shape == (3, 1)
+    with pytest.raises(ValueError, match=r"unknown sensor 'nose'; valid sensors: .*R_sole_pos"):
+        env.sensor("nose")

@@ -77,7 +77,7 @@ def test_episode_log_carries_per_mode_returns_lengths_and_targets():
     env = envs.make("jvrc_mixed", 24, seed=1, episode_length=6, **CLEAN)
     for _ in range(5):
         env.step(torch.zeros(24, 12))
-    modes, sums = env.mode.copy(), env._term_sums.sum(axis=1)  # the last step adds the 6th reward
+    modes, sums = env.mode.copy(), env.term_sums.sum(axis=1)  # the last step adds the 6th reward
     _, reward, done, extras = env.step(torch.zeros(24, 12))
     assert done.all()
     log = extras["log"]

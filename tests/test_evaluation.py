@@ -27,11 +27,11 @@ def test_recording_substeps_keeps_the_trajectory_and_records_the_physics():
         g = torch.Generator().manual_seed(0)
         for _ in range(20):
             _, _, done, _ = env.step(0.2 * torch.randn(4, 12, generator=g))
-        finals.append(env._qpos.copy())
+        finals.append(env.qpos)
     np.testing.assert_array_equal(finals[0], finals[1])  # the same physics, one substep at a time
     assert env.substep_torque.shape == (25, 4, 12)
     alive = ~done.numpy()
-    np.testing.assert_array_equal(env.substep_joint_vel[-1][alive], env._qvel[alive, 6:])
+    np.testing.assert_array_equal(env.substep_joint_vel[-1][alive], env.joint_vel[alive])
     assert np.abs(env.substep_torque).max() > 1.0  # the PD servos are working against gravity
     assert len(np.unique(env.substep_torque[:, 0, 3])) > 1  # a new torque every physics step
 
