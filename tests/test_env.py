@@ -1,5 +1,9 @@
 """The batched JVRC-1 env on a real MuJoCo model: layout, frames, rewards, footsteps, termination, resets."""
 
+import os
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -383,3 +387,26 @@ def test_public_state_api_shapes_and_copies():
     assert env.sensor("leg_leg").shape == (3, 1)
     with pytest.raises(ValueError, match=r"unknown sensor 'nose'; valid sensors: .*R_sole_pos"):
         env.sensor("nose")
+
+
+def test_a_new_reward_term_is_one_registry_entry(tmp_path):
+    """One RewardTerm appended to REGISTRY (in a copy of envs/) gives its weight field, column and log entry."""
+    root = Path(__file__).resolve().parent.parent
+    shutil.copytree(root / "envs", tmp_path / "envs", ignore=shutil.ignore_patterns("__pycache__"))
+    (tmp_path / "resources").symlink_to(root / "resources")
+    with (tmp_path / "envs" / "rewards.py").open("a") as f:
+        f.write('REGISTRY = (*REGISTRY, RewardTerm("alive", lambda s, cfg: np.ones(len(s.distance)), 0.1))\n')
+        f.write("TERMS = tuple(term.name for term in REGISTRY)\n")
+    code = """
+import numpy as np
+import torch
+import envs
+assert envs.make_config("jvrc_forward").rewards.alive == 0.1
+env = envs.make("jvrc_forward", 2, episode_length=3, domain_rand={"enabled": False}, rewards={"alive": 0.2})
+for _ in range(3):
+    _, reward, _, extras = env.step(torch.zeros(2, 12))
+assert env.last_terms.shape == (2, 7) and np.all(env.last_terms[:, 6] == 0.2), env.last_terms
+assert abs(float(extras["log"]["Reward/alive"]) - 0.2) < 1e-6 and env.cfg.to_dict()["rewards"]["alive"] == 0.2
+"""
+    env = {**os.environ, "PYTHONPATH": str(tmp_path)}
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=tmp_path, env=env)
