@@ -24,6 +24,14 @@ KP = np.array([200.0, 200.0, 200.0, 250.0, 80.0, 80.0] * 2)  # N·m/rad
 KD = np.array([20.0, 20.0, 20.0, 25.0, 8.0, 8.0] * 2)  # N·m·s/rad
 ROBOT_MASS = 62.4  # kg, used to normalize foot forces
 
+# Layout of qpos (nq = 19) and qvel (nv = 18): the pelvis free joint (position and (w, x, y, z) quaternion;
+# linear then angular velocity, world frame), then the leg joints in LEG_JOINTS order.
+QPOS_PELVIS_POS = slice(0, 3)
+QPOS_PELVIS_QUAT = slice(3, 7)
+QPOS_JOINTS = slice(7, 7 + NUM_JOINTS)
+QVEL_PELVIS_LIN = slice(0, 3)
+QVEL_JOINTS = slice(6, 6 + NUM_JOINTS)
+
 
 def load_model(sim: SimConfig | None = None, path: Path | str = MJCF_PATH) -> mujoco.MjModel:
     """Compile the JVRC-1 MJCF with the rates and solver caps of ``sim``.
