@@ -18,6 +18,7 @@ from tensordict import TensorDict
 
 from envs import rewards
 from envs.config import EnvConfig
+from envs.episode_stats import EpisodeWindows, window_keys
 from envs.episodes import EpisodeSampler
 from envs.footsteps import MODE_IDS, scored_spots, to_world, update_window
 from envs.gait import force_clocks
@@ -113,6 +114,7 @@ class JvrcStepEnv(VecEnv):
         self._push_force = np.zeros((n, 2))
         self._warn_seen = np.zeros(n, dtype=np.int64)
         self.nan_resets = 0  # total over the env's life
+        self.episode_windows = EpisodeWindows(window_keys(self.mode_names))
         self._arange = np.arange(n)
         self._setup_randomization()
         self._obs = np.zeros((n, NUM_OBS))
@@ -191,6 +193,7 @@ class JvrcStepEnv(VecEnv):
             self.nan_resets += int(nan.sum())
             extras["log"] = self._episode_log(done_ids, fall, self_collision, time_out, nan)
             self.reset_ids(done_ids)
+        extras["log"].update({k: torch.tensor(v) for k, v in self.episode_windows.means().items()})
         self._compute_observations()
         return (
             self.get_observations(),
@@ -255,19 +258,17 @@ class JvrcStepEnv(VecEnv):
         log["Termination/time_out"] = time_out[ids].astype(np.float64)
         out = {k: torch.from_numpy(v).float().mean() for k, v in log.items()}
         out["Episode/nan_resets"] = torch.tensor(float(self.nan_resets))  # running total of this env
-        # One value per finished episode (not a mean), so a runner can keep episode buffers, overall and per mode.
-        # Episodes cut short by a staggered start are left out: their returns would read as a drop in performance.
+        # Complete episodes feed the rolling windows, whose means go out at every step (see envs.episode_stats).
         complete = ~self._staggered[ids]
         episode_return = self._term_sums[ids].sum(axis=1)
-        if complete.any():
-            out["Episodes/return"] = torch.from_numpy(episode_return[complete]).float()
-            out["Episodes/length"] = torch.from_numpy(length[complete]).float()
+        windows = self.episode_windows
+        windows.add("Episodes/return", episode_return[complete])
+        windows.add("Episodes/length", length[complete])
         for name in self.mode_names:
             sel = (self.mode[ids] == MODE_IDS[name]) & complete
-            if sel.any():
-                out[f"Mode/{name}/return"] = torch.from_numpy(episode_return[sel]).float()
-                out[f"Mode/{name}/episode_length"] = torch.from_numpy(length[sel]).float()
-                out[f"Mode/{name}/targets_reached"] = torch.from_numpy(self.targets_reached[ids][sel]).float()
+            windows.add(f"Mode/{name}/return", episode_return[sel])
+            windows.add(f"Mode/{name}/episode_length", length[sel])
+            windows.add(f"Mode/{name}/targets_reached", self.targets_reached[ids][sel])
         return out
 
     # ------------------------------------------------------------------ observations

@@ -1,85 +1,112 @@
-"""``HumamRunner``: rsl-rl's ``OnPolicyRunner`` with resumable numbering, Ctrl-C checkpoints, a CSV of progress,
-one console line per iteration, and multi-process training on CPU (gloo) as well as GPU (NCCL)."""
+"""``HumamRunner``: rsl-rl's ``OnPolicyRunner`` with what this project adds to it, and nothing else.
+
+- Ctrl-C checkpoints: a SIGINT finishes the current iteration, writes ``model_<it>.pt`` and returns; the ranks of
+  a multi-process run agree to stop at the same iteration, so none is left waiting in a collective.
+- Multi-process training on CPU (gloo) as well as GPU (NCCL); rsl-rl's own set-up is NCCL on CUDA only.
+- Checkpoints written whole and then renamed into place, carrying the env's episode windows, so a resumed run's
+  curve continues where it stopped.
+
+Iteration numbering across resumes, the learning loop and the averaging of what the env reports are rsl-rl's;
+``progress.csv`` and the console line come from its log-writer extension point (``humam_legged.progress``).
+"""
 
 from __future__ import annotations
 
 import contextlib
-import csv
-import datetime
 import io
 import os
 import signal
-import statistics
 import time
-from collections import deque
 from pathlib import Path
 
 import torch
 from rsl_rl.runners import OnPolicyRunner
-from rsl_rl.utils import check_nan
+from rsl_rl.utils.logger import Logger
 
-from envs.config import WALKING_MODES
-from envs.rewards import TERMS
+from humam_legged.progress import ProgressWriter
 
 SECOND_SIGINT_S = 1.0  # a Ctrl-C this long after the first aborts at once
-ETA_WINDOW = 20  # iterations behind the ETA (a moving mean)
-WARMUP_ITERATIONS = 2  # the first iterations of a session compile and allocate: kept out of the ETA
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
-MODE_STATS = ("return", "episode_length", "targets_reached")
-MODE_KEYS = [f"Mode/{m}/{stat}" for m in WALKING_MODES for stat in MODE_STATS]
-EPISODE_WINDOW = 100  # finished episodes behind each mean (as rsl-rl's return buffer), overall and per mode
-PROGRESS_FIELDS = (
-    ["iteration", "env_samples", "wall_s", "resumed", "mean_return", "mean_episode_length"]
-    + [f"Reward/{t}" for t in TERMS]
-    + ["targets_reached", "fps", "collect_s", "learn_s", "learning_rate", "action_std"]
-    + ["Loss/value", "Loss/surrogate", "Loss/entropy", "nan_resets"]
-    + MODE_KEYS
-)
+
+
+class _StopRequested(Exception):
+    """Raised inside rsl-rl's loop once the stop is agreed and the iteration's checkpoint is written."""
+
+
+class _QuietLogger(Logger):
+    """rsl-rl's logger without its console block (``ProgressWriter`` prints one line per iteration instead) that
+    keeps each iteration's ``(collect_s, learn_s)`` in ``timings``, on every rank, for the benchmarks."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.timings: list[tuple[float, float]] = []
+
+    def log(self, it: int, start_it: int, total_it: int, collect_time: float, learn_time: float, **kwargs) -> None:
+        self.timings.append((collect_time, learn_time))
+        with contextlib.redirect_stdout(io.StringIO()):
+            super().log(it, start_it, total_it, collect_time, learn_time, **kwargs)
+        if isinstance(self.writer, ProgressWriter):
+            self.writer.flush()  # the iteration's row and console line, now that it has every scalar
+
+    def init_logging_writer(self) -> None:
+        with contextlib.redirect_stdout(io.StringIO()):  # its note of where it stored the git diff
+            super().init_logging_writer()
 
 
 class HumamRunner(OnPolicyRunner):
-    """On-policy runner whose iteration numbers continue across resumes.
+    """On-policy runner with Ctrl-C checkpoints, CPU multi-process training and episode windows in checkpoints.
 
-    ``save()`` stores the last *completed* iteration; ``load()`` makes ``learn()`` start at the next one. A SIGINT
-    (Ctrl-C) stops after the current env step, writes ``model_<last completed>.pt`` and returns. Under torchrun the
-    ranks finish the current rollout and agree to stop before the update, so none is left in a collective.
+    ``next_iteration`` is the iteration ``learn()`` starts at: 0 for a new run, the checkpoint's plus one after
+    ``load()``. ``interrupted`` tells whether the last ``learn()`` stopped on a Ctrl-C.
     """
 
     def __init__(self, env, train_cfg: dict, log_dir: str | None = None, device: str = "cpu") -> None:
+        backend = train_cfg.get("logger", "tensorboard")
+        writer = f"{ProgressWriter.__module__}:{ProgressWriter.__name__}"
+        train_cfg = {**train_cfg, "logger": {"class_name": writer, "backend": backend}}
         super().__init__(env, train_cfg, log_dir=log_dir, device=device)
-        self.next_iteration = 0
+        self.logger = _QuietLogger(
+            log_dir=log_dir,
+            cfg=self.cfg,
+            env_cfg=self.env.cfg,
+            num_envs=self.env.num_envs,
+            is_distributed=self.is_distributed,
+            gpu_world_size=self.gpu_world_size,
+            gpu_global_rank=self.gpu_global_rank,
+            device=self.device,
+        )
+        # rsl-rl stores the git diff of its own install; ours is what reproduces a run (none outside a checkout)
+        self.logger.git_status_repos = [str(PROJECT_ROOT)] if (PROJECT_ROOT / ".git").exists() else []
+        self.iteration_callbacks.append(_stop_on_request)
         self.interrupted = False
         self._stop_requested = False
         self._stop_time = 0.0
-        self._samples = 0
-        self._wall = 0.0
-        self.timings: list[tuple[float, float]] = []  # (collect_s, learn_s) per iteration of this process
-        # The last EPISODE_WINDOW complete episodes (the env leaves out those cut short by a staggered start), overall
-        # and per mode, so a mode that lags is visible in the mixture. Checkpoints carry them, so a resumed run's
-        # curve continues where it stopped instead of restarting from the first short episodes.
-        keys = ["Episodes/return", "Episodes/length", *MODE_KEYS]
-        self.episode_buffers = {k: deque(maxlen=EPISODE_WINDOW) for k in keys}
-        self._resumed = False
-        self._iteration_s: deque[float] = deque(maxlen=ETA_WINDOW)
-        # rsl-rl stores the git diff of its own install; ours is what reproduces a run (none outside a checkout)
-        self.logger.git_status_repos = [str(PROJECT_ROOT)] if (PROJECT_ROOT / ".git").exists() else []
-        self.progress_path = Path(log_dir) / "progress.csv" if log_dir and self.gpu_global_rank == 0 else None
-        if self.progress_path is not None and self.progress_path.exists():
-            rows = list(csv.DictReader(self.progress_path.open()))
-            if rows:
-                self._samples, self._wall = int(rows[-1]["env_samples"]), float(rows[-1]["wall_s"])
+        self._stopping = False
+
+    @property
+    def next_iteration(self) -> int:
+        return 0 if self.current_learning_iteration is None else self.current_learning_iteration + 1
+
+    @property
+    def timings(self) -> list[tuple[float, float]]:
+        """(collect_s, learn_s) of every iteration this process ran."""
+        return self.logger.timings
+
+    @property
+    def episode_windows(self):
+        return self.env.unwrapped.episode_windows
 
     # ------------------------------------------------------------------ checkpoints
     def save(self, path: str, infos: dict | None = None) -> None:
-        self.current_learning_iteration = self.next_iteration - 1
-        buffers = {k: list(b) for k, b in self.episode_buffers.items()}
-        saved = self.alg.save()  # rsl-rl's save, with the file written whole and then renamed into place, so that
-        saved["iter"] = self.current_learning_iteration  # a save cut short never leaves a torn checkpoint
-        saved["infos"] = {**(infos or {}), "episode_buffers": buffers}
-        partial = f"{path}.partial"
+        saved = self.alg.save()
+        saved["iter"] = self.current_learning_iteration
+        saved["infos"] = {**(infos or {}), "episode_buffers": self.episode_windows.state()}
+        partial = f"{path}.partial"  # a save cut short never leaves a torn checkpoint
         torch.save(saved, partial)
         os.replace(partial, path)
         self.logger.save_model(path, self.current_learning_iteration)
+        if self._stopping:
+            raise _StopRequested
 
     def load(self, path: str, load_cfg: dict | None = None, strict: bool = True, map_location: str | None = None):
         if not os.path.isfile(path):
@@ -89,91 +116,39 @@ class HumamRunner(OnPolicyRunner):
         except RuntimeError as err:  # state_dict key or shape mismatch
             first = str(err).strip().splitlines()[0]
             raise ValueError(f"checkpoint {path} does not match this policy/config: {first}") from None
-        self.next_iteration = self.current_learning_iteration + 1
-        for key, values in ((infos or {}).get("episode_buffers") or {}).items():
-            if key in self.episode_buffers:
-                self.episode_buffers[key].extend(values)
-        self._resumed = True
-        self._truncate_progress()
+        self.episode_windows.load((infos or {}).get("episode_buffers") or {})
         return infos
-
-    def _truncate_progress(self) -> None:
-        """Drop progress rows at or after ``next_iteration`` (resuming from an older checkpoint) and continue the
-        sample and wall-clock totals from the last kept row."""
-        if self.progress_path is None or not self.progress_path.exists():
-            return
-        with self.progress_path.open() as f:
-            rows = list(csv.DictReader(f))
-        kept = [r for r in rows if int(r["iteration"]) < self.next_iteration]
-        if len(kept) != len(rows):
-            self._write_progress(kept)
-        self._samples = int(kept[-1]["env_samples"]) if kept else 0
-        self._wall = float(kept[-1]["wall_s"]) if kept else 0.0
 
     def checkpoint_path(self, iteration: int) -> str:
         return os.path.join(self.logger.log_dir, f"model_{max(iteration, 0)}.pt")
 
     # ------------------------------------------------------------------ training loop
     def learn(self, num_learning_iterations: int, init_at_random_ep_len: bool = False) -> None:
-        """Run ``num_learning_iterations`` PPO iterations starting at ``next_iteration``."""
-        if init_at_random_ep_len:
-            self.env.episode_length_buf = torch.randint_like(
-                self.env.episode_length_buf, high=int(self.env.max_episode_length)
-            )
-        obs = self.env.get_observations().to(self.device)
-        self.alg.train_mode()
-        if self.is_distributed:
-            self.alg.broadcast_parameters()
-        with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl's note of where it stored the git diff
-            self.logger.init_logging_writer()
-        writer = self.logger.writer
-        self._stop_requested = self.interrupted = False
+        """Run ``num_learning_iterations`` PPO iterations starting at ``next_iteration``; Ctrl-C stops cleanly."""
         start_it = self.next_iteration
-        total_it = start_it + num_learning_iterations
-        previous = signal.signal(signal.SIGINT, self._on_sigint)
-        self._iteration_s.clear()
-        if writer is not None and self.cfg.get("torch_compile_mode"):
+        self.cfg["logger"].update(
+            samples_per_iteration=self.cfg["num_steps_per_env"] * self.env.num_envs * self.gpu_world_size,
+            start_iteration=start_it,
+            total_iterations=start_it + num_learning_iterations,
+        )
+        if self.gpu_global_rank == 0 and self.cfg.get("torch_compile_mode"):
             print(
                 f"warm-up: compiling the policy (torch.compile, mode {self.cfg['torch_compile_mode']}); the first "
                 "iterations take longer and are left out of the ETA",
                 flush=True,
             )
+        self._stop_requested = self._stopping = self.interrupted = False
+        save_interval = self.cfg["save_interval"]
+        previous = signal.signal(signal.SIGINT, self._on_sigint)
         try:
-            for it in range(start_it, total_it):
-                t0 = time.time()
-                with torch.inference_mode():
-                    for _ in range(self.cfg["num_steps_per_env"]):
-                        actions = self.alg.act(obs)
-                        obs, rewards, dones, extras = self.env.step(actions.to(self.env.device))
-                        if self.cfg.get("check_for_nan", True):
-                            check_nan(obs, rewards, dones)
-                        obs, rewards, dones = obs.to(self.device), rewards.to(self.device), dones.to(self.device)
-                        self.alg.process_env_step(obs, rewards, dones, extras)
-                        self.logger.process_env_step(rewards, dones, extras, None)
-                        if self._stop_requested and not self.is_distributed:
-                            break
-                    if self._stop_agreed():
-                        self.alg.storage.clear()
-                        self.interrupted = True
-                        break
-                    collect = time.time() - t0
-                    t1 = time.time()
-                    self.alg.compute_returns(obs)
-                loss = self.alg.update()
-                learn = time.time() - t1
-                self.next_iteration = it + 1
-                if it - start_it >= WARMUP_ITERATIONS:
-                    self._iteration_s.append(time.time() - t0)
-                self._log(it, start_it, total_it, collect, learn, loss)
-                if writer is not None and it % self.cfg["save_interval"] == 0:
-                    self.save(self.checkpoint_path(it))
+            super().learn(num_learning_iterations, init_at_random_ep_len=init_at_random_ep_len)
+        except _StopRequested:  # rsl-rl has closed the writer (its abort path)
+            self.interrupted = True
+            if self.logger.writer is not None:
+                print(f"Interrupted: saved {self.checkpoint_path(self.next_iteration - 1)}; resume with --resume")
         finally:
             signal.signal(signal.SIGINT, previous)
-        if writer is not None:
-            self.save(self.checkpoint_path(self.next_iteration - 1))
-            if self.interrupted:
-                print(f"Interrupted: saved {self.checkpoint_path(self.next_iteration - 1)}; resume with --resume")
-            self.logger.stop_logging_writer()
+            self.cfg["save_interval"] = save_interval
 
     def _stop_agreed(self) -> bool:
         """Whether any rank was asked to stop (a MAX all-reduce of the flag in a distributed run)."""
@@ -191,110 +166,7 @@ class HumamRunner(OnPolicyRunner):
                 raise KeyboardInterrupt
             return
         self._stop_requested, self._stop_time = True, time.monotonic()
-        print("\nCtrl-C: finishing this env step, then saving a checkpoint (Ctrl-C again to abort)", flush=True)
-
-    # ------------------------------------------------------------------ logging
-    def _log(self, it, start_it, total_it, collect, learn, loss: dict) -> None:
-        lg = self.logger
-        samples = self.cfg["num_steps_per_env"] * self.env.num_envs * self.gpu_world_size
-        self.timings.append((collect, learn))
-        self._samples += samples
-        self._wall += collect + learn
-        extras: dict[str, float] = {}
-        for key in dict.fromkeys(k for info in lg.ep_extras for k in info):
-            values = [torch.as_tensor(info[key], dtype=torch.float).reshape(-1) for info in lg.ep_extras if key in info]
-            if key in self.episode_buffers:
-                self.episode_buffers[key].extend(torch.cat(values).tolist())
-            else:
-                extras[key if "/" in key else f"Episode/{key}"] = float(torch.cat(values).mean())
-        lg.ep_extras.clear()
-        means = {k: statistics.mean(b) for k, b in self.episode_buffers.items() if b}
-        mode_means = {k: v for k, v in means.items() if k.startswith("Mode/")}
-        mean_return = means.get("Episodes/return", float("nan"))
-        mean_length = means.get("Episodes/length", float("nan"))
-        resumed, self._resumed = self._resumed, False
-        fps = samples / max(collect + learn, 1e-9)
-        std = float(self.alg.get_policy().output_std.detach().mean())
-        if lg.writer is None:
-            return
-        scalars = {
-            **extras,
-            **mode_means,
-            **{f"Loss/{k}": v for k, v in loss.items()},
-            "Loss/learning_rate": self.alg.learning_rate,
-            "Policy/mean_std": std,
-            "Perf/total_fps": fps,
-            "Perf/collection_time": collect,
-            "Perf/learning_time": learn,
-        }
-        if "Episodes/return" in means:
-            scalars["Train/mean_reward"] = mean_return
-            scalars["Train/mean_episode_length"] = mean_length
-        for key, value in scalars.items():
-            lg.writer.add_scalar(key, value, it)
-        if self.progress_path is not None:
-            row = {
-                "iteration": it,
-                "env_samples": self._samples,
-                "wall_s": round(self._wall, 3),
-                "resumed": int(resumed),
-                "mean_return": mean_return,
-                "mean_episode_length": mean_length,
-                **{f"Reward/{t}": extras.get(f"Reward/{t}", float("nan")) for t in TERMS},
-                "targets_reached": extras.get("Episode/targets_reached", float("nan")),
-                "fps": round(fps, 1),
-                "collect_s": round(collect, 4),
-                "learn_s": round(learn, 4),
-                "learning_rate": self.alg.learning_rate,
-                "action_std": std,
-                "Loss/value": loss.get("value", float("nan")),
-                "Loss/surrogate": loss.get("surrogate", float("nan")),
-                "Loss/entropy": loss.get("entropy", float("nan")),
-                "nan_resets": extras.get("Episode/nan_resets", 0.0),
-                **{k: mode_means.get(k, float("nan")) for k in MODE_KEYS},
-            }
-            self._append_progress(row)
-        if self._iteration_s:
-            eta = str(datetime.timedelta(seconds=int(statistics.mean(self._iteration_s) * (total_it - it - 1))))
-        else:
-            eta = "after warm-up"
-        modes = getattr(self.env.unwrapped, "mode_names", ())
-        per_mode = " ".join(
-            f"{m} {mode_means[f'Mode/{m}/return']:.0f}" for m in modes if f"Mode/{m}/return" in mode_means
-        )
-        print(
-            f"it {it:5d}/{total_it - 1} | return {mean_return:7.2f} | ep len {mean_length:6.1f} | "
-            f"targets {extras.get('Episode/targets_reached', float('nan')):5.2f} | "
-            f"fps {fps:6.0f} | collect {collect:5.2f}s learn {learn:5.2f}s | "
-            f"samples {self._samples / 1e6:6.2f}M | ETA {eta}"
-            + (f" | per mode: {per_mode}" if len(modes) > 1 and per_mode else "")
-            + (" | resumed: episode statistics from the checkpoint" if resumed else ""),
-            flush=True,
-        )
-
-    def _append_progress(self, row: dict) -> None:
-        """Append one row to ``progress.csv``; a file written with older columns is rewritten with the current
-        header first (its missing columns empty), so a resumed run of an earlier version stays one table."""
-        path = self.progress_path
-        if path.exists():
-            with path.open() as f:
-                header = next(csv.reader(f), [])
-            if header != PROGRESS_FIELDS:
-                with path.open() as f:
-                    self._write_progress(list(csv.DictReader(f)))
-        new = not path.exists()
-        with path.open("a", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=PROGRESS_FIELDS)
-            if new:
-                writer.writeheader()
-            writer.writerow(row)
-
-    def _write_progress(self, rows: list[dict]) -> None:
-        """Rewrite ``progress.csv`` with the current columns: missing ones empty, unknown and ragged ones dropped."""
-        with self.progress_path.open("w", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=PROGRESS_FIELDS, extrasaction="ignore")
-            writer.writeheader()
-            writer.writerows({k: v for k, v in r.items() if k is not None} for r in rows)
+        print("\nCtrl-C: finishing this iteration, then saving a checkpoint (Ctrl-C again to abort)", flush=True)
 
     # ------------------------------------------------------------------ distributed
     def _configure_multi_gpu(self) -> None:
@@ -322,3 +194,14 @@ class HumamRunner(OnPolicyRunner):
             )
         if cuda:
             torch.cuda.set_device(self.gpu_local_rank)
+
+
+def _stop_on_request(runner: HumamRunner, it: int, loss_dict: dict, stats_dict: dict) -> None:
+    """Iteration callback (after the update, before rsl-rl logs and saves): once a stop is agreed, make rsl-rl save
+    this iteration's checkpoint, whose ``save()`` then ends the loop."""
+    if not runner._stop_agreed():
+        return
+    if runner.logger.writer is None:  # a rank that neither logs nor saves leaves at once
+        raise _StopRequested
+    runner._stopping = True
+    runner.cfg["save_interval"] = 1

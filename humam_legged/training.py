@@ -204,7 +204,7 @@ def _train(
             runner.alg.learning_rate = cfg.algorithm.learning_rate
             for group in runner.alg.optimizer.param_groups:
                 group["lr"] = cfg.algorithm.learning_rate
-        restored = len(runner.episode_buffers["Episodes/return"])
+        restored = len(runner.episode_windows)
         if rank == 0:
             print(
                 f"Resuming {resume_from} at iteration {runner.next_iteration}: {restored} episodes' statistics "

@@ -1,0 +1,55 @@
+"""Rolling windows over the last finished episodes, overall and per walking mode.
+
+The env feeds them with complete episodes only (those cut short by a staggered start would read as a drop in
+performance) and reports their means in ``extras["log"]`` at every step, so rsl-rl's logger sees a curve that
+neither restarts after a resume (the windows travel in the checkpoint) nor hides a mode that lags in a mixture.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+EPISODE_WINDOW = 100  # finished episodes behind each mean (as rsl-rl's own return buffer)
+MODE_STATS = ("return", "episode_length", "targets_reached")
+
+
+def window_keys(mode_names: tuple[str, ...] | list[str]) -> list[str]:
+    """The statistics an env with these modes keeps: overall return and length, then each mode's."""
+    return ["Episodes/return", "Episodes/length"] + [f"Mode/{m}/{stat}" for m in mode_names for stat in MODE_STATS]
+
+
+class EpisodeWindows:
+    """The last ``size`` values of each named episode statistic.
+
+    Args:
+        keys: Statistic names, e.g. ``"Episodes/return"`` or ``"Mode/forward/return"``.
+        size: Episodes per window.
+    """
+
+    def __init__(self, keys: list[str], size: int = EPISODE_WINDOW) -> None:
+        self.windows: dict[str, deque[float]] = {k: deque(maxlen=size) for k in keys}
+
+    def add(self, key: str, values: np.ndarray) -> None:
+        """Append one value per finished episode, (k,)."""
+        self.windows[key].extend(np.asarray(values, dtype=np.float64).tolist())
+
+    def means(self) -> dict[str, float]:
+        """Mean of every window that holds at least one episode."""
+        return {k: float(np.mean(w)) for k, w in self.windows.items() if w}
+
+    def __len__(self) -> int:
+        """Episodes in the overall return window (or the first window)."""
+        return len(self.windows.get("Episodes/return", next(iter(self.windows.values()), ())))
+
+    def state(self) -> dict[str, list[float]]:
+        """Plain lists, for a checkpoint."""
+        return {k: list(w) for k, w in self.windows.items()}
+
+    def load(self, state: dict[str, list[float]]) -> None:
+        """Restore windows saved by ``state()``; keys this env does not log are ignored."""
+        for key, values in state.items():
+            if key in self.windows:
+                self.windows[key].clear()
+                self.windows[key].extend(values)

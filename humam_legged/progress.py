@@ -1,0 +1,177 @@
+"""``ProgressWriter``: the rsl-rl log writer of a humam-legged run.
+
+rsl-rl's ``Logger`` averages what the env and PPO report and hands every scalar of an iteration to its writer
+(``cfg["logger"] = {"class_name": "humam_legged.progress:ProgressWriter", ...}``). This writer passes them on to
+tensorboard and turns each iteration into one row of ``progress.csv`` and one console line. The CSV continues
+across resumes: samples and wall-clock add up from the last row, and rows of iterations a resume will redo are
+dropped.
+"""
+
+from __future__ import annotations
+
+import csv
+import datetime
+import statistics
+from collections import deque
+from pathlib import Path
+
+from rsl_rl.utils.log_writer import LogWriter
+
+from envs.config import WALKING_MODES
+from envs.episode_stats import window_keys
+from envs.rewards import TERMS
+
+MODE_KEYS = window_keys(WALKING_MODES)[2:]
+PROGRESS_FIELDS = (
+    ["iteration", "env_samples", "wall_s", "resumed", "mean_return", "mean_episode_length"]
+    + [f"Reward/{t}" for t in TERMS]
+    + ["targets_reached", "fps", "collect_s", "learn_s", "learning_rate", "action_std"]
+    + ["Loss/value", "Loss/surrogate", "Loss/entropy", "nan_resets"]
+    + MODE_KEYS
+)
+# progress.csv column <- rsl-rl / env scalar tag
+_TAGS = {
+    "mean_return": "Episodes/return",
+    "mean_episode_length": "Episodes/length",
+    **{f"Reward/{t}": f"Reward/{t}" for t in TERMS},
+    "targets_reached": "Episode/targets_reached",
+    "collect_s": "Performance/collection_time",
+    "learn_s": "Performance/learning_time",
+    "learning_rate": "Optimizer/learning_rate",
+    "action_std": "Model/mean_policy_std",
+    "Loss/value": "Loss/value",
+    "Loss/surrogate": "Loss/surrogate",
+    "nan_resets": "Episode/nan_resets",
+    **{k: k for k in MODE_KEYS},
+}
+ETA_WINDOW = 20  # iterations behind the ETA (a moving mean)
+WARMUP_ITERATIONS = 2  # the first iterations of a session compile and allocate: kept out of the ETA
+BACKENDS = ("tensorboard", "csv")
+
+
+def read_progress_rows(path: Path) -> list[dict]:
+    """The rows of a ``progress.csv`` (empty when there is none)."""
+    if not path.exists():
+        return []
+    with path.open() as f:
+        return list(csv.DictReader(f))
+
+
+def write_progress_rows(path: Path, rows: list[dict]) -> None:
+    """Write ``rows`` with the current columns: missing ones empty, unknown and ragged ones dropped."""
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=PROGRESS_FIELDS, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows({k: v for k, v in r.items() if k is not None} for r in rows)
+
+
+class ProgressWriter(LogWriter):
+    """Tensorboard events, ``progress.csv`` and one console line per iteration.
+
+    Args:
+        log_dir: Run directory.
+        samples_per_iteration: Env samples one iteration collects over all ranks.
+        start_iteration: First iteration this session trains; rows at or after it are dropped (a resume from an
+            older checkpoint redoes them) and the totals continue from the last row kept.
+        total_iterations: Iterations of the whole run, for the ETA.
+        backend: ``"tensorboard"`` (events next to the CSV) or ``"csv"`` (``progress.csv`` only).
+    """
+
+    def __init__(
+        self,
+        log_dir: str,
+        samples_per_iteration: int,
+        start_iteration: int = 0,
+        total_iterations: int = 0,
+        backend: str = "tensorboard",
+    ) -> None:
+        if backend not in BACKENDS:
+            raise ValueError(f"runner.logger={backend!r} is not valid; choose one of {BACKENDS}")
+        self.path = Path(log_dir) / "progress.csv"
+        self.samples_per_iteration = samples_per_iteration
+        self.total_iterations = total_iterations
+        self.start_iteration = start_iteration
+        kept = [r for r in read_progress_rows(self.path) if int(r["iteration"]) < start_iteration]
+        if self.path.exists():
+            write_progress_rows(self.path, kept)  # also brings a file of an older version to the current columns
+        self.samples = int(kept[-1]["env_samples"]) if kept else 0
+        self.wall = float(kept[-1]["wall_s"]) if kept else 0.0
+        self.resumed = start_iteration > 0
+        self.events = None
+        if backend == "tensorboard":
+            from torch.utils.tensorboard import SummaryWriter
+
+            self.events = SummaryWriter(log_dir=log_dir, flush_secs=10)
+        self._iteration: int | None = None
+        self._scalars: dict[str, float] = {}
+        self._iteration_s: deque[float] = deque(maxlen=ETA_WINDOW)
+
+    def add_scalar(self, tag: str, scalar_value: float, global_step: int) -> None:
+        if self._iteration is not None and global_step != self._iteration:
+            self.flush()
+        self._iteration = global_step
+        self._scalars[tag] = float(scalar_value)
+        if self.events is not None:
+            self.events.add_scalar(tag, scalar_value, global_step)
+
+    def add_image(self, tag: str, img_tensor, global_step: int, dataformats: str = "HWC") -> None:
+        if self.events is not None:
+            self.events.add_image(tag, img_tensor, global_step, dataformats=dataformats)
+
+    def save_model(self, model_path: str, it: int) -> None:
+        self.flush()  # a checkpoint's iteration always has its row
+
+    def stop(self) -> None:
+        self.flush()
+        if self.events is not None:
+            self.events.close()
+
+    def flush(self) -> None:
+        """Write the pending iteration's row and console line."""
+        if self._iteration is None:
+            return
+        it, s = self._iteration, self._scalars
+        self._iteration, self._scalars = None, {}
+        iteration_s = s.get("Performance/collection_time", 0.0) + s.get("Performance/learning_time", 0.0)
+        self.samples += self.samples_per_iteration
+        self.wall += iteration_s
+        if it - self.start_iteration >= WARMUP_ITERATIONS:
+            self._iteration_s.append(iteration_s)
+        row = {col: s.get(tag, float("nan")) for col, tag in _TAGS.items()}
+        row.update(
+            iteration=it,
+            env_samples=self.samples,
+            wall_s=round(self.wall, 3),
+            resumed=int(self.resumed),
+            fps=round(self.samples_per_iteration / max(iteration_s, 1e-9), 1),
+            collect_s=round(row["collect_s"], 4),
+            learn_s=round(row["learn_s"], 4),
+            # rsl-rl 6 logs the entropy loss (minus the entropy); the column keeps the entropy, as in older files
+            **{"Loss/entropy": -s.get("Loss/entropy", float("nan"))},
+        )
+        row["nan_resets"] = s.get("Episode/nan_resets", 0.0)
+        new = not self.path.exists()
+        with self.path.open("a", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=PROGRESS_FIELDS)
+            if new:
+                writer.writeheader()
+            writer.writerow(row)
+        print(self._console_line(it, row, s), flush=True)
+        self.resumed = False
+
+    def _console_line(self, it: int, row: dict, s: dict[str, float]) -> str:
+        if self._iteration_s:
+            remaining = max(self.total_iterations - it - 1, 0)
+            eta = str(datetime.timedelta(seconds=int(statistics.mean(self._iteration_s) * remaining)))
+        else:
+            eta = "after warm-up"
+        modes = [m for m in WALKING_MODES if f"Mode/{m}/return" in s]
+        per_mode = " ".join(f"{m} {s[f'Mode/{m}/return']:.0f}" for m in modes)
+        return (
+            f"it {it:5d}/{self.total_iterations - 1} | return {row['mean_return']:7.2f} | "
+            f"ep len {row['mean_episode_length']:6.1f} | targets {row['targets_reached']:5.2f} | "
+            f"fps {row['fps']:6.0f} | collect {row['collect_s']:5.2f}s learn {row['learn_s']:5.2f}s | "
+            f"samples {self.samples / 1e6:6.2f}M | ETA {eta}"
+            + (f" | per mode: {per_mode}" if len(modes) > 1 else "")
+            + (" | resumed: episode statistics from the checkpoint" if row["resumed"] else "")
+        )
