@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from envs import rewards
+from envs.choices import check_choice
 
 WALKING_MODES = ("forward", "backward", "lateral", "standing", "curved")
 
@@ -199,7 +200,7 @@ def get_task_config(task: str) -> EnvConfig:
     """Return a fresh config of ``task`` or raise a ``ValueError`` naming the valid tasks."""
     configs = task_configs()
     if task not in configs:
-        raise ValueError(f"unknown task {task!r}; valid tasks: {', '.join(configs)}")
+        check_choice("task", task, configs)
     return configs[task]
 
 

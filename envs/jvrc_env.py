@@ -17,6 +17,7 @@ from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
 from envs import rewards
+from envs.choices import check_choice
 from envs.config import EnvConfig
 from envs.episode_stats import EpisodeWindows, window_keys
 from envs.episodes import EpisodeSampler
@@ -301,7 +302,7 @@ class JvrcStepEnv(VecEnv):
             ValueError: On an unknown sensor, naming the valid ones.
         """
         if name not in self._sensor:
-            raise ValueError(f"unknown sensor {name!r}; valid sensors: {', '.join(self._sensor)}")
+            check_choice("sensor", name, self._sensor)
         return self._sensordata[:, self._sensor[name]].copy()
 
     def set_state(

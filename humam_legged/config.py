@@ -10,8 +10,8 @@ from typing import Any
 import yaml
 
 import envs
+from envs.choices import check_choice
 from envs.config import EnvConfig, apply_overrides, to_plain
-from humam_legged.choices import check_choice
 from humam_legged.models import MambaPolicyOptions, MLPPolicyOptions, model_cfgs, model_options
 
 PRESET_DIR = Path(__file__).resolve().parent / "presets"

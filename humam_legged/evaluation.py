@@ -13,11 +13,12 @@ from pathlib import Path
 import numpy as np
 
 import envs
+from envs.choices import check_choice
 from envs.config import EnvConfig, apply_overrides
 from envs.gait import swing_steps
 from envs.rewards import TERMS
+from envs.robot import NUM_JOINTS
 from humam_legged import metrics
-from humam_legged.choices import check_choice
 
 EVAL_TASKS: tuple[str, ...] = ("jvrc_forward", "jvrc_backward", "jvrc_lateral", "jvrc_curved", "jvrc_standing")
 
@@ -134,8 +135,8 @@ def rollout_batch(actor, cfg: EnvConfig, num_envs: int, steps: int, seed: int = 
         "done": np.zeros((steps, n), dtype=bool),
         "terminated": np.zeros((steps, n), dtype=bool),
         "reached": np.zeros((steps, n), dtype=bool),
-        "torque": np.zeros((steps * s, n, 12)),
-        "joint_vel": np.zeros((steps * s, n, 12)),
+        "torque": np.zeros((steps * s, n, NUM_JOINTS)),
+        "joint_vel": np.zeros((steps * s, n, NUM_JOINTS)),
         "start_xy": np.zeros((steps, n, 2)),
         "end_xy": np.zeros((steps, n, 2)),
         "sole": np.zeros((steps, n, 2, 3)),

@@ -16,11 +16,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 import envs
+from envs.choices import check_choice
 from envs.config import EnvConfig, to_plain
 from envs.episodes import sampled_modes
 from envs.observations import OBS_NAMES
 from envs.robot import HALF_SITTING, KD, KP, LEG_JOINTS
-from humam_legged.choices import check_choice
 
 if TYPE_CHECKING:
     import torch

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from rsl_rl.utils.log_writer import LogWriter
 
+from envs.choices import check_choice
 from envs.config import WALKING_MODES
 from envs.episode_stats import window_keys
 from envs.rewards import TERMS
@@ -85,8 +86,7 @@ class ProgressWriter(LogWriter):
         total_iterations: int = 0,
         backend: str = "tensorboard",
     ) -> None:
-        if backend not in BACKENDS:
-            raise ValueError(f"runner.logger={backend!r} is not valid; choose one of {BACKENDS}")
+        check_choice("runner.logger", backend, BACKENDS)
         self.path = Path(log_dir) / "progress.csv"
         self.samples_per_iteration = samples_per_iteration
         self.total_iterations = total_iterations

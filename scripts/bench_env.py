@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 import time
 
 import mujoco
@@ -27,11 +26,9 @@ import numpy as np
 import torch
 from mujoco import batch as mj_batch
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-
-import envs  # noqa: E402
-from envs.robot import HALF_SITTING  # noqa: E402
-from envs.task import FALL_HEIGHT, sensor_slices  # noqa: E402
+import envs
+from envs.robot import HALF_SITTING
+from envs.task import FALL_HEIGHT, sensor_slices
 
 ACTION_STD = 0.1  # rad, random actions for both loops
 

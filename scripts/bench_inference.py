@@ -11,18 +11,15 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 import tempfile
 import time
 
 import numpy as np
 import torch
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-
-from humam_legged.config import POLICIES, resolve  # noqa: E402
-from humam_legged.models import export_policy_onnx, onnx_module  # noqa: E402
-from humam_legged.training import make_runner  # noqa: E402
+from humam_legged.config import POLICIES, resolve
+from humam_legged.models import export_policy_onnx, onnx_module
+from humam_legged.training import make_runner
 
 
 def latency_us(fn, x, repeats: int) -> tuple[float, float]:

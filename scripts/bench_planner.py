@@ -9,18 +9,13 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__)))
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-
-from make_plans import make_grid, sample_problem  # noqa: E402
-
-from envs.planner import FOOT_LENGTH, FOOT_WIDTH, PlannerConfig, plan  # noqa: E402
-from envs.plans import DEFAULT_PLANS, load_plan_set  # noqa: E402
+from envs.plan_generation import make_grid, sample_problem
+from envs.planner import FOOT_LENGTH, FOOT_WIDTH, PlannerConfig, plan
+from envs.plans import DEFAULT_PLANS, load_plan_set
 
 
 def bench(problems: int, seed: int) -> dict:

@@ -26,11 +26,9 @@ import os
 import statistics
 import sys
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-
-import envs  # noqa: E402
-from humam_legged.config import POLICIES, presets, resolve  # noqa: E402
-from humam_legged.training import auto_ranks, free_port, make_runner, parse_set, usable_cores  # noqa: E402
+import envs
+from humam_legged.config import POLICIES, presets, resolve
+from humam_legged.training import auto_ranks, free_port, make_runner, parse_set, usable_cores
 
 
 def _timings(task: str, policy: str, preset: str, iterations: int, overrides: dict, rank: int = 0) -> list:

@@ -13,16 +13,13 @@ Examples:
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from pathlib import Path
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-
-import envs  # noqa: E402
-from humam_legged.evaluation import EVAL_TASKS, check_tasks, evaluate_policy, resolve_policy  # noqa: E402
-from humam_legged.report import write_report  # noqa: E402
-from humam_legged.training import TrainingError  # noqa: E402
+import envs
+from humam_legged.evaluation import EVAL_TASKS, check_tasks, evaluate_policy, resolve_policy
+from humam_legged.report import write_report
+from humam_legged.training import TrainingError
 
 
 def main(argv: list[str] | None = None) -> int:

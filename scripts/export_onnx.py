@@ -10,13 +10,10 @@ Usage:
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-
-from humam_legged.policy_io import export_run  # noqa: E402
-from humam_legged.training import TrainingError  # noqa: E402
+from humam_legged.policy_io import export_run
+from humam_legged.training import TrainingError
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -17,81 +17,18 @@ Usage:
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import json
-import os
-import sys
 import time
 
-import numpy as np
-
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-
-from envs.planner import Grid, PlannerConfig, plan  # noqa: E402
-from envs.plans import (  # noqa: E402
+from envs.plan_generation import ARC_CURVATURES, generate
+from envs.planner import PlannerConfig
+from envs.plans import (
     DEFAULT_PLANS,
-    PlanSet,
     arc_plans,
     load_plans,
     plan_statistics,
     save_plan_set,
     save_text_plans,
 )
-
-ARC_CURVATURES = (0.3, -0.3, 0.6, -0.6, 0.9, -0.9)  # 1/m: turning radii of 3.3, 1.7 and 1.1 m, both ways
-
-
-def sample_problem(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """A goal (x, y, yaw) and obstacle boxes (M, 5) as (cx, cy, length, width, yaw)."""
-    distance = rng.uniform(1.0, 2.5)
-    direction = rng.uniform(-1.0, 1.0)
-    heading = float(np.clip(1.4 * direction + rng.uniform(-0.35, 0.35), -np.pi / 2, np.pi / 2))
-    goal = np.array([distance * np.cos(direction), distance * np.sin(direction), heading])
-    boxes = []
-    for _ in range(rng.integers(0, 5)):
-        t = rng.uniform(0.25, 0.8)
-        normal = np.array([-np.sin(direction), np.cos(direction)])
-        center = t * goal[:2] + rng.uniform(-0.6, 0.6) * normal
-        boxes.append([*center, rng.uniform(0.15, 0.5), rng.uniform(0.15, 0.5), rng.uniform(0, np.pi)])
-    return goal, np.array(boxes).reshape(-1, 5)
-
-
-def make_grid(boxes: np.ndarray) -> Grid:
-    grid = Grid.empty()
-    for cx, cy, length, width, yaw in boxes:
-        grid.add_box((cx, cy), (length, width), yaw)
-    return grid
-
-
-def generate(num: int, seed: int, cfg: PlannerConfig) -> tuple[PlanSet, dict]:
-    rng = np.random.default_rng(seed)
-    plans, goals, obstacles, expansions, failures = [], [], [], [], 0
-    while len(plans) < num:
-        goal, boxes = sample_problem(rng)
-        result = plan(np.zeros(3), goal, make_grid(boxes), cfg)
-        if not result.found:
-            failures += 1
-            continue
-        plans.append(result.steps)
-        goals.append(goal)
-        obstacles.append(boxes)
-        expansions.append(result.expansions)
-    meta = {
-        "seed": seed,
-        "num": num,
-        "planner": json.loads(json.dumps(dataclasses.asdict(cfg))),
-        "goals": "distance U(1, 2.5) m, direction U(-1, 1) rad, heading clip(1.4 dir + U(-0.35, 0.35), +-pi/2)",
-        "obstacles": "0-4 boxes, 0.15-0.5 m sides, near the straight line to the goal",
-    }
-    plan_set = PlanSet(
-        steps=np.concatenate(plans),
-        offsets=np.cumsum([0] + [len(p) for p in plans]),
-        goals=np.array(goals),
-        obstacles=np.concatenate(obstacles) if obstacles else np.zeros((0, 5)),
-        obstacle_offsets=np.cumsum([0] + [len(b) for b in obstacles]),
-        meta=meta,
-    )
-    return plan_set, {"redrawn_unsolved": failures, "mean_expansions": float(np.mean(expansions))}
 
 
 def main() -> None:

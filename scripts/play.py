@@ -16,6 +16,7 @@ torques, weighted reward terms) and ``foot_trajectory.png`` / ``joint_torques.pn
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import sys
 import time
@@ -23,9 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-
-from humam_legged.replay import (  # noqa: E402
+from humam_legged.replay import (
     FrameSampler,
     VideoRecorder,
     choose_gl_backend,
@@ -42,7 +41,8 @@ if any(a.split("=")[0] in RENDERING_FLAGS for a in sys.argv[1:]) and __name__ ==
     except RuntimeError as err:
         sys.exit(f"play.py: error: {err}")
 
-import envs  # noqa: E402
+import envs  # noqa: E402 (after the GL choice)
+from envs.choices import check_choice  # noqa: E402
 from envs.episodes import EpisodeSampler  # noqa: E402
 from humam_legged.training import TrainingError, find_run  # noqa: E402
 
@@ -51,7 +51,8 @@ PRETRAINED = ROOT / "resources" / "policies"
 
 
 def torch_policy(run_dir: Path, checkpoint: str | None):
-    """(metadata, numpy policy) of a run's checkpoint; the metadata is what its exported ONNX file would carry."""
+    """(run config, metadata, numpy policy) of a run's checkpoint; the metadata is what its exported ONNX file would
+    carry."""
     import torch
 
     from humam_legged.models import onnx_module
@@ -65,7 +66,7 @@ def torch_policy(run_dir: Path, checkpoint: str | None):
         with torch.inference_mode():
             return module(torch.from_numpy(obs)).numpy()
 
-    return onnx_metadata(cfg, run_dir, runner.current_learning_iteration), act
+    return cfg, onnx_metadata(cfg, run_dir, runner.current_learning_iteration), act
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -98,12 +99,11 @@ def replay(args: argparse.Namespace) -> int:
     from humam_legged.deploy import OnnxPolicy, rollout
     from humam_legged.policy_io import policy_env
 
-    if args.task is not None and args.task not in envs.TASKS:
-        raise ValueError(f"unknown task {args.task!r}; valid choices: {', '.join(envs.TASKS)}")
+    if args.task is not None:
+        check_choice("task", args.task, envs.TASKS)
     if args.pretrained is not None:
         shipped = sorted(p.name for p in PRETRAINED.glob("*") if (p / "config.yaml").is_file())
-        if args.pretrained not in shipped:
-            raise ValueError(f"no shipped policy {args.pretrained!r}; valid choices: {', '.join(shipped) or 'none'}")
+        check_choice("shipped policy", args.pretrained, shipped)
         if args.load_run or args.onnx:
             raise ValueError("--pretrained replaces --load-run and --onnx; pass only one of them")
         args.load_run = str(PRETRAINED / args.pretrained)
@@ -118,8 +118,10 @@ def replay(args: argparse.Namespace) -> int:
         if args.task is None and args.load_run is None:
             args.task = "jvrc_forward"
         run_dir = find_run(Path(args.log_dir) / (args.task or ""), args.load_run)
-        metadata, policy = torch_policy(run_dir, args.checkpoint)
+        cfg, metadata, policy = torch_policy(run_dir, args.checkpoint)
         spec = policy_env(metadata, args.task, source=str(run_dir))
+        if spec.task == cfg.task:  # on its own task a run replays with all of its env config, not only the metadata's
+            spec = dataclasses.replace(spec, env=cfg.env)
         out_root = Path("play") / f"pretrained_{args.pretrained}" if args.pretrained else run_dir / "play"
     env_cfg, trained_modes = spec.env, spec.trained_modes
     sampler = EpisodeSampler(env_cfg)

@@ -17,7 +17,7 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
 MODES = ("forward", "backward", "lateral", "curved", "standing")
 MODE_PANELS = (("return", "return per mode"), ("episode_length", "episode length per mode"))

@@ -10,17 +10,14 @@ Example:
 from __future__ import annotations
 
 import argparse
-import os
 import shutil
 import sys
 from pathlib import Path
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-
-from humam_legged.evaluation import EVAL_TASKS, evaluate_policy  # noqa: E402
-from humam_legged.policy_io import export_run, load_run  # noqa: E402
-from humam_legged.report import policy_summary  # noqa: E402
-from humam_legged.training import TrainingError, find_checkpoint  # noqa: E402
+from humam_legged.evaluation import EVAL_TASKS, evaluate_policy
+from humam_legged.policy_io import export_run, load_run
+from humam_legged.report import policy_summary
+from humam_legged.training import TrainingError, find_checkpoint
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -13,17 +13,14 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
 from pathlib import Path
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-
-import envs  # noqa: E402
-from humam_legged.config import POLICIES, presets  # noqa: E402
-from humam_legged.evaluation import EVAL_TASKS, check_tasks  # noqa: E402
-from humam_legged.study import StudySpec, evaluate_all, prepare, train_all  # noqa: E402
-from humam_legged.training import TrainingError, parse_set  # noqa: E402
+import envs
+from humam_legged.config import POLICIES, presets
+from humam_legged.evaluation import EVAL_TASKS, check_tasks
+from humam_legged.study import StudySpec, evaluate_all, prepare, train_all
+from humam_legged.training import TrainingError, parse_set
 
 
 def budget(text: str) -> int:

@@ -19,11 +19,9 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-
-import envs  # noqa: E402
-from humam_legged.config import POLICIES, from_yaml, presets, resolve  # noqa: E402
-from humam_legged.training import (  # noqa: E402
+import envs
+from humam_legged.config import POLICIES, from_yaml, presets, resolve
+from humam_legged.training import (
     MAX_AUTO_RANKS,
     TrainingError,
     auto_ranks,

@@ -17,6 +17,7 @@ from onnx import TensorProto, helper, numpy_helper
 
 ROOT = Path(__file__).resolve().parent.parent
 MLP = ROOT / "resources" / "policies" / "mlp"
+MLP_CHECKPOINT = next(MLP.glob("model_*.pt"))  # the one checkpoint of the shipped baseline
 MAMBA = ROOT / "resources" / "policies" / "mamba"
 
 
@@ -47,13 +48,13 @@ def make_run(tmp_path: Path, source: Path = MLP, **changes) -> Path:
 
 
 def mlp_checkpoint() -> dict:
-    return torch.load(MLP / "model_406.pt", weights_only=False, map_location="cpu")
+    return torch.load(MLP_CHECKPOINT, weights_only=False, map_location="cpu")
 
 
 CHECKPOINTS = {
     "corrupted": (lambda path: path.write_bytes(b"\x8fnot a checkpoint at all"), "is damaged or not a checkpoint"),
     "truncated": (
-        lambda path: path.write_bytes((MLP / "model_406.pt").read_bytes()[:4096]),
+        lambda path: path.write_bytes((MLP_CHECKPOINT).read_bytes()[:4096]),
         "is damaged or not a checkpoint",
     ),
     "not_rsl_rl": (lambda path: torch.save({"weights": torch.zeros(2)}, path), "not an rsl-rl checkpoint"),
@@ -81,10 +82,10 @@ def test_play_names_a_bad_checkpoint(case, tmp_path):
 
 def test_play_names_a_checkpoint_of_another_policy(tmp_path):
     run_dir = make_run(tmp_path, MAMBA)
-    shutil.copy(MLP / "model_406.pt", run_dir / "model_406.pt")
+    shutil.copy(MLP_CHECKPOINT, run_dir / MLP_CHECKPOINT.name)
     result = run("play.py", "--load-run", run_dir, "--steps", "2")
     one_error_line(
-        result, "model_406.pt", "does not match this policy/config (actor:", "tensor(s) of this model missing"
+        result, MLP_CHECKPOINT.name, "does not match this policy/config (actor:", "tensor(s) of this model missing"
     )
 
 
@@ -116,7 +117,7 @@ def test_a_config_of_another_version_is_named(case, script, tmp_path):
     cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
     change(cfg)
     (run_dir / "config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))
-    shutil.copy(MLP / "model_406.pt", run_dir / "model_406.pt")
+    shutil.copy(MLP_CHECKPOINT, run_dir / MLP_CHECKPOINT.name)
     args = ["--load-run", run_dir, "--steps", "2"] if script == "play.py" else []
     if script == "train.py":
         args = ["--task", "jvrc_mixed", "--policy", "mlp", "--resume", "--load-run", run_dir, "--ranks", "1"]
@@ -126,7 +127,7 @@ def test_a_config_of_another_version_is_named(case, script, tmp_path):
 def test_a_config_that_is_not_yaml_is_named(tmp_path):
     run_dir = make_run(tmp_path)
     (run_dir / "config.yaml").write_text("task: [jvrc_forward\n")
-    shutil.copy(MLP / "model_406.pt", run_dir / "model_406.pt")
+    shutil.copy(MLP_CHECKPOINT, run_dir / MLP_CHECKPOINT.name)
     one_error_line(run("play.py", "--load-run", run_dir), str(run_dir / "config.yaml"), "not a readable run config")
 
 

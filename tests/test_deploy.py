@@ -148,7 +148,7 @@ def test_shipped_policy_replays_without_training(name, tmp_path):
     meta = {p.key: p.value for p in onnx.load(str(shipped / "policy.onnx")).metadata_props}
     assert meta["policy"] == name and (shipped / f"model_{meta['checkpoint_iteration']}.pt").is_file()
     bad = play("--pretrained", "transformer")
-    assert bad.returncode == 2 and "no shipped policy 'transformer'" in bad.stderr and "mamba" in bad.stderr
+    assert bad.returncode == 2 and "unknown shipped policy 'transformer'" in bad.stderr and "mamba" in bad.stderr
 
 
 def test_ship_policy_writes_checkpoint_onnx_and_summary(trained, tmp_path):

@@ -273,7 +273,7 @@ def test_standing_scores_each_sole_on_its_own_spot_so_narrowing_the_stance_earns
 
 
 def test_bad_task_and_override_keys_raise_clear_errors():
-    with pytest.raises(ValueError, match=r"unknown task 'jvrc_flying'; valid tasks: jvrc_forward"):
+    with pytest.raises(ValueError, match=r"unknown task 'jvrc_flying'; valid choices: jvrc_forward"):
         envs.make("jvrc_flying", 2)
     with pytest.raises(ValueError, match=r"unknown config key 'episode_len'; valid keys: task, modes"):
         envs.make("jvrc_forward", 2, episode_len=10)
@@ -385,7 +385,7 @@ def test_public_state_api_shapes_and_copies():
     np.testing.assert_array_equal(env.joint_pos, env.qpos[:, QPOS_JOINTS])
     np.testing.assert_array_equal(env.sole_pos[:, 0], env.sensor("R_sole_pos"))
     assert env.sensor("leg_leg").shape == (3, 1)
-    with pytest.raises(ValueError, match=r"unknown sensor 'nose'; valid sensors: .*R_sole_pos"):
+    with pytest.raises(ValueError, match=r"unknown sensor 'nose'; valid choices: .*R_sole_pos"):
         env.sensor("nose")
 
 

@@ -4,20 +4,16 @@ from __future__ import annotations
 
 import copy
 import math
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 import torch
+from rsl_rl.env import VecEnv
+from rsl_rl.runners import OnPolicyRunner
 from tensordict import TensorDict
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from any cwd without installing
-
-from rsl_rl.env import VecEnv  # noqa: E402
-from rsl_rl.runners import OnPolicyRunner  # noqa: E402
-
-from humam_legged.models import (  # noqa: E402
+from humam_legged.models import (
     HALF_SITTING_POSE,
     OBS_DIM,
     MambaActor,
@@ -207,7 +203,7 @@ def test_fixed_normalization_constants_and_modes() -> None:
     enc = TokenMambaEncoder(obs_normalization="fixed")
     assert torch.equal(enc.obs_normalizer(mean.unsqueeze(0)), torch.zeros(1, OBS_DIM))
     assert "obs_normalizer.mean" in enc.state_dict()  # baked in as buffers
-    with pytest.raises(ValueError, match="obs_normalization='bogus'.*fixed"):
+    with pytest.raises(ValueError, match="unknown obs_normalization 'bogus'; valid choices: fixed"):
         TokenMambaEncoder(obs_normalization="bogus")
     with pytest.raises(ValueError, match="unknown mixer 's4'; valid choices: mamba, paper_gate"):
         TokenMambaEncoder(mixer="s4")
@@ -534,16 +530,17 @@ def test_jit_export(trained: dict, tmp_path: Path) -> None:
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = {
     "mamba": "resources/policies/mamba/model_3305.pt",
-    "mlp": "resources/policies/mlp/model_406.pt",
+    "mlp": "resources/policies/mlp/model_3305.pt",
     "mamba_s6": "docs/results/mamba_fast_s6_mixed/model_3305.pt",
-    "mlp_s6": "docs/results/mlp_fast_s6_mixed/model_1653.pt",
+    "mlp_s6": "docs/results/mlp_fast_s6_mixed/model_3305.pt",
 }
 
 
 @pytest.mark.parametrize("name", sorted(SHIPPED))
 def test_shipped_checkpoints_load_strictly_and_act_as_recorded(name: str) -> None:
     """The actions in tests/data/shipped_actions.npz were recorded with the models before they were split (the split
-    itself was checked bitwise: same actions, values, state_dict keys and module reprs)."""
+    itself was checked bitwise: same actions, values, state_dict keys and module reprs); those of the MLP checkpoints
+    shipped after the split were recorded with the split models when they were shipped."""
     import numpy as np
     from rsl_rl.utils import resolve_class
 

@@ -77,12 +77,8 @@ def test_unreachable_goals_return_no_plan():
 
 
 def test_generator_is_deterministic(tmp_path):
-    import sys
-    from importlib import import_module
-    from pathlib import Path
+    from envs import plan_generation as make_plans
 
-    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
-    make_plans = import_module("make_plans")
     digests = []
     for name in ("a.npz", "b.npz"):
         plan_set, _ = make_plans.generate(3, seed=5, cfg=PlannerConfig())

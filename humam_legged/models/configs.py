@@ -13,7 +13,7 @@ def model_cfgs(policy: str, options: MLPPolicyOptions | None = None, **overrides
 
     Args:
         policy: "mamba" (HuMam: shared ``TokenMambaEncoder`` + single 256 ReLU heads) or "mlp" (reference
-            2 x 256 ReLU actor and critic). Both use the same obs normalisation and action noise.
+            2 x 256 ReLU actor and critic). Both use the same obs normalization and action noise.
         options: The policy's typed options (default ``model_options(policy)``); see ``MLPPolicyOptions`` and
             ``MambaPolicyOptions`` for every option, its default and its choices.
         **overrides: Options to change (on top of ``options``), by name.

@@ -1,4 +1,4 @@
-"""HuMam token encoder: normalise obs -> two tokens (robot, external) -> one mixer layer -> (B, 2 d_model)."""
+"""HuMam token encoder: normalize obs -> two tokens (robot, external) -> one mixer layer -> (B, 2 d_model)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ __all__ = ["MIXER_CHOICES", "NORM_CHOICES", "TOKEN_ORDER_CHOICES", "RMSNorm", "T
 
 
 class RMSNorm(nn.Module):
-    """RMS normalisation over the last dim: ``x / sqrt(mean(x^2) + eps) * weight`` (as ``nn.RMSNorm``).
+    """RMS normalization over the last dim: ``x / sqrt(mean(x^2) + eps) * weight`` (as ``nn.RMSNorm``).
 
     Written out because the TorchScript ONNX exporter has no ``aten::rms_norm`` below opset 23; the parameter
     name ``weight`` matches ``nn.RMSNorm`` and mamba_ssm's RMSNorm. Shape: (..., dim) -> (..., dim).
@@ -35,7 +35,7 @@ class RMSNorm(nn.Module):
 class TokenMambaEncoder(nn.Module):
     """Two-token single-layer Mamba encoder of HuMam.
 
-    ``obs`` (B, obs_dim) is normalised and split into the robot part ``[:robot_obs_dim]`` and the external
+    ``obs`` (B, obs_dim) is normalized and split into the robot part ``[:robot_obs_dim]`` and the external
     part; each is projected by ``Linear -> ReLU`` to a ``d_model`` token, the two tokens are mixed by one
     causal mixer layer, and the output tokens are returned concatenated in sequence order: (B, 2 * d_model).
 

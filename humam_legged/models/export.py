@@ -1,7 +1,7 @@
 """Export of a policy: the deterministic export module of the Mamba models, and ONNX with a dynamic batch.
 
 rsl-rl's ``OnPolicyRunner.export_policy_to_onnx`` passes no dynamic shapes, so its graph is fixed to batch 1.
-``export_policy_onnx`` exports the same ``model.as_onnx()`` module (deterministic mean, normalisation baked
+``export_policy_onnx`` exports the same ``model.as_onnx()`` module (deterministic mean, normalization baked
 in) with a symbolic batch, as one self-contained file.
 """
 
@@ -22,7 +22,7 @@ EXPORT_BATCH = 3
 class ExportEncoderModel(nn.Module):
     """Self-contained deterministic copy of a Mamba model (``TokenEncoderModel``) for ONNX / TorchScript export.
 
-    Forward: raw obs (B, obs_dim) -> actions (B, A) (actor mean) or values (B, 1) (critic); the obs normalisation
+    Forward: raw obs (B, obs_dim) -> actions (B, A) (actor mean) or values (B, 1) (critic); the obs normalization
     is inside the copied encoder.
     """
 

@@ -12,7 +12,7 @@ import torch.nn as nn
 from rsl_rl.models import MLPModel
 from tensordict import TensorDict
 
-from humam_legged.choices import check_choice
+from envs.choices import check_choice
 
 from .options import DEFAULT_INIT_STD, HEAD_INIT_CHOICES
 
@@ -114,7 +114,7 @@ class HeadModel(DeepcopySafe, MLPModel):
     """An rsl-rl ``MLPModel`` whose head takes its defaults from the class's ``role`` and the reference's init.
 
     Subclasses choose the latent (``_get_latent_dim``/``get_latent``) and call ``_build_head`` as their
-    ``MLPModel.__init__``; the obs normalisation is theirs (rsl-rl's is switched off).
+    ``MLPModel.__init__``; the obs normalization is theirs (rsl-rl's is switched off).
     """
 
     role: ClassVar[Role]

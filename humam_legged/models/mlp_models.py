@@ -10,7 +10,7 @@ from .normalization import make_obs_normalizer, resolve_obs_normalization
 
 
 class NormalizedMLPModel(HeadModel):
-    """MLPModel with the selectable HuMam obs normalisation and head init: normalised obs (B, obs_dim) -> MLP.
+    """MLPModel with the selectable HuMam obs normalization and head init: normalized obs (B, obs_dim) -> MLP.
 
     Args (cfg keys): ``hidden_dims`` (default: the role's, (256, 256)), ``activation`` "relu",
     ``obs_normalization`` "fixed" | "empirical" | "none", ``distribution_cfg`` (actor only; None -> Gaussian,
@@ -54,12 +54,12 @@ class NormalizedMLPModel(HeadModel):
 
 
 class MLPActor(NormalizedMLPModel):
-    """Baseline actor: normalised obs -> 2 x 256 ReLU -> 12 action means, Gaussian std 0.223 fixed."""
+    """Baseline actor: normalized obs -> 2 x 256 ReLU -> 12 action means, Gaussian std 0.223 fixed."""
 
     role = Role(stochastic=True, hidden_dims=(256, 256), output_init_scale=0.01)
 
 
 class MLPCritic(NormalizedMLPModel):
-    """Baseline critic: normalised obs -> 2 x 256 ReLU -> 1 value (no noise)."""
+    """Baseline critic: normalized obs -> 2 x 256 ReLU -> 1 value (no noise)."""
 
     role = Role(stochastic=False, hidden_dims=(256, 256), output_init_scale=1.0)

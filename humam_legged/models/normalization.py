@@ -15,6 +15,7 @@ import torch
 import torch.nn as nn
 from rsl_rl.modules import EmpiricalNormalization
 
+from envs.choices import check_choice
 from envs.observations import (
     EXTERNAL_STATE_DIM,
     NORMALIZATION_MEAN,
@@ -98,8 +99,7 @@ def resolve_obs_normalization(mode: str | bool) -> str:
     """
     if isinstance(mode, bool):
         return "empirical" if mode else "none"
-    if mode not in OBS_NORMALIZATION_CHOICES:
-        raise ValueError(f"obs_normalization={mode!r} is not valid; choose one of {OBS_NORMALIZATION_CHOICES}")
+    check_choice("obs_normalization", mode, OBS_NORMALIZATION_CHOICES)
     return mode
 
 

@@ -12,7 +12,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from humam_legged.choices import check_choice
+from envs.choices import check_choice
 
 from .normalization import OBS_NORMALIZATION_CHOICES, ROBOT_OBS_DIM, resolve_obs_normalization
 

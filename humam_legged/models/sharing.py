@@ -14,7 +14,7 @@ same ``obs``), so plain ``"PPO"`` works with no subclass and the cfg stays plain
 deep-copies it, so passing a module through the cfg would not share it). A critic built any other way raises
 instead of silently creating a second encoder. Consequences:
 
-* ``save``/``load``: the encoder (and its normaliser) travels in ``actor_state_dict``; loading the actor
+* ``save``/``load``: the encoder (and its normalizer) travels in ``actor_state_dict``; loading the actor
   restores what the critic uses. Loading only the critic (``load_cfg={"critic": True}``) restores just its
   head.
 * devices: ``actor.to(device)`` moves the encoder; ``critic.to`` moves the head only (PPO moves both).

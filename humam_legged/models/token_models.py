@@ -76,7 +76,7 @@ class TokenEncoderModel(HeadModel):
         # MLPModel.__init__ calls _get_latent_dim(), so the latent width must be known before it runs.
         self._encoder_latent_dim = 2 * config.d_model
 
-        # The normaliser lives inside the (possibly shared) encoder.
+        # The normalizer lives inside the (possibly shared) encoder.
         self._build_head(
             obs,
             obs_groups,
@@ -131,7 +131,7 @@ class TokenEncoderModel(HeadModel):
             self.encoder.update_normalization(torch.cat([obs[g] for g in self.obs_groups], dim=-1))
 
     def as_onnx(self, verbose: bool = False) -> nn.Module:
-        """Deterministic export module: raw obs (B, obs_dim) -> mean action / value, normalisation baked."""
+        """Deterministic export module: raw obs (B, obs_dim) -> mean action / value, normalization baked."""
         return ExportEncoderModel(self)
 
     def as_jit(self) -> nn.Module:
