@@ -51,14 +51,22 @@ def main() -> None:
     key, scale, label = X_AXES[args.x]
     fig, grid = plt.subplots(2 if args.modes else 1, 3, figsize=(15, 8.4 if args.modes else 4.2), squeeze=False)
     axes = grid[0]
-    for run in args.runs:
+    styles = ("-", "--", ":", "-.")
+    for r, run in enumerate(args.runs):
         data = read(run)
         x = [v * scale for v in data[key]]
         axes[0].plot(x, data["mean_return"], label=run.name)
         axes[1].plot(x, data["mean_episode_length"], label=run.name)
-        # the runner writes one Reward/<term> column per registered term (envs.rewards.TERMS), in registry order
-        for term in [k.removeprefix("Reward/") for k in data if k.startswith("Reward/")]:
-            axes[2].plot(x, data[f"Reward/{term}"], label=f"{term}" if len(args.runs) == 1 else None)
+        # one Reward/<term> column per registered term (envs.rewards.TERMS): a colour per term, a line style per run
+        for t, term in enumerate(k.removeprefix("Reward/") for k in data if k.startswith("Reward/")):
+            axes[2].plot(
+                x,
+                data[f"Reward/{term}"],
+                color=f"C{t}",
+                ls=styles[r % len(styles)],
+                lw=1,
+                label=term if r == 0 else None,
+            )
     for ax, target in ((axes[0], args.target), (axes[1], args.length_target)):
         if target is not None:
             ax.axhline(target, color="k", ls=":", lw=1)

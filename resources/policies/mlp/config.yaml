@@ -6,7 +6,7 @@ device: cpu
 model:
   obs_normalization: fixed
   init_std: 0.223
-  learn_std: false
+  learn_std: true
   head_init: lhw
   activation: relu
   actor_hidden_dims:
@@ -19,8 +19,8 @@ algorithm:
   learning_rate: 0.0003
   schedule: fixed
   desired_kl: 0.01
-  num_learning_epochs: 3
-  num_mini_batches: 8
+  num_learning_epochs: 2
+  num_mini_batches: 12
   clip_param: 0.2
   gamma: 0.99
   lam: 0.95
@@ -32,9 +32,10 @@ algorithm:
   symmetry: 'off'
   mirror_loss_coeff: 0.4
 runner:
-  num_envs: 256
+  num_envs: 128
+  num_ranks: 2
   num_steps_per_env: 24
-  max_iterations: 407
+  max_iterations: 3306
   save_interval: 50
   init_at_random_ep_len: true
   logger: tensorboard
@@ -51,7 +52,7 @@ env:
     standing: 0.05
   episode_length: 400
   action_smoothing: true
-  critic_privileged: false
+  critic_privileged: true
   plans_file: ''
   sim:
     physics_dt: 0.001
