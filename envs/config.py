@@ -199,8 +199,7 @@ TASKS: tuple[str, ...] = tuple(task_configs())
 def get_task_config(task: str) -> EnvConfig:
     """Return a fresh config of ``task`` or raise a ``ValueError`` naming the valid tasks."""
     configs = task_configs()
-    if task not in configs:
-        check_choice("task", task, configs)
+    check_choice("task", task, configs)
     return configs[task]
 
 
@@ -235,6 +234,8 @@ def apply_overrides(cfg: Any, overrides: dict[str, Any], prefix: str = "") -> An
             setattr(cfg, head, apply_overrides(current, {rest: value}, prefix + head + "."))
         elif dataclasses.is_dataclass(current) and isinstance(value, dict):
             setattr(cfg, head, apply_overrides(current, value, prefix + head + "."))
+        elif dataclasses.is_dataclass(current):
+            raise ValueError(f"config key {prefix + head!r} is a section of keys, got {value!r}")
         else:
             setattr(cfg, head, _coerce(value, current, prefix + head))
     return cfg

@@ -1,8 +1,8 @@
 """Rolling windows over the last finished episodes, overall and per walking mode.
 
 The env feeds them with complete episodes only (those cut short by a staggered start would read as a drop in
-performance) and reports their means in ``extras["log"]`` at every step, so rsl-rl's logger sees a curve that
-neither restarts after a resume (the windows travel in the checkpoint) nor hides a mode that lags in a mixture.
+performance); the runner logs their means at the end of each iteration and saves them in its checkpoints, so the
+curve neither restarts after a resume nor hides a mode that lags in a mixture.
 """
 
 from __future__ import annotations
@@ -15,9 +15,17 @@ EPISODE_WINDOW = 100  # finished episodes behind each mean (as rsl-rl's own retu
 MODE_STATS = ("return", "episode_length", "targets_reached")
 
 
+OVERALL_KEYS = ("Episodes/return", "Episodes/length")
+
+
+def mode_keys(mode_names: tuple[str, ...] | list[str]) -> list[str]:
+    """Each mode's statistics, ``Mode/<mode>/<stat>``."""
+    return [f"Mode/{m}/{stat}" for m in mode_names for stat in MODE_STATS]
+
+
 def window_keys(mode_names: tuple[str, ...] | list[str]) -> list[str]:
     """The statistics an env with these modes keeps: overall return and length, then each mode's."""
-    return ["Episodes/return", "Episodes/length"] + [f"Mode/{m}/{stat}" for m in mode_names for stat in MODE_STATS]
+    return [*OVERALL_KEYS, *mode_keys(mode_names)]
 
 
 class EpisodeWindows:

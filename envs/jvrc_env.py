@@ -216,7 +216,6 @@ class JvrcStepEnv(VecEnv):
             self.nan_resets += int(nan.sum())
             extras["log"] = self._episode_log(done_ids, fall, self_collision, time_out, nan)
             self.reset_ids(done_ids)
-        extras["log"].update({k: torch.tensor(v) for k, v in self.episode_windows.means().items()})
         self._compute_observations()
         return (
             self.get_observations(),
@@ -301,8 +300,7 @@ class JvrcStepEnv(VecEnv):
         Raises:
             ValueError: On an unknown sensor, naming the valid ones.
         """
-        if name not in self._sensor:
-            check_choice("sensor", name, self._sensor)
+        check_choice("sensor", name, self._sensor)
         return self._sensordata[:, self._sensor[name]].copy()
 
     def set_state(

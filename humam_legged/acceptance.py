@@ -64,7 +64,7 @@ def run_checks(
     """
     from humam_legged.deploy import OnnxPolicy
 
-    episode_length = int(OnnxPolicy(str(onnx_path)).env_overrides().get("episode_length", 400))
+    episode_length = OnnxPolicy(str(onnx_path)).env().env.episode_length
     if steps < num_envs * episode_length:
         raise ValueError(
             f"the acceptance checks need whole episodes: --steps {steps} over {num_envs} envs is less than one "

@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import os
+from typing import TYPE_CHECKING
 
-import torch
+if TYPE_CHECKING:
+    import torch
 
 CHECKPOINT_KEYS = ("actor_state_dict", "critic_state_dict", "optimizer_state_dict", "iter")
 
 
 def first_line(err: BaseException) -> str:
+    """The first line of an error's message (its type's name if it has none), for one-line errors."""
     text = str(err).strip()
     return text.splitlines()[0] if text else type(err).__name__
 
@@ -21,6 +24,8 @@ def read_checkpoint(path: str | os.PathLike) -> dict:
         FileNotFoundError: No such file.
         ValueError: A damaged or truncated file, or one that is not an rsl-rl checkpoint (one line, naming it).
     """
+    import torch
+
     if not os.path.isfile(path):
         raise FileNotFoundError(f"checkpoint not found: {path}")
     try:
@@ -35,6 +40,8 @@ def read_checkpoint(path: str | os.PathLike) -> dict:
 
 def state_dict_mismatch(model: torch.nn.Module, state: dict) -> str | None:
     """How ``state`` fails to fit ``model`` (missing or extra tensors, shapes), in one line; None if it fits."""
+    import torch
+
     own = model.state_dict()
     if not isinstance(state, dict):
         return f"a {type(state).__name__} instead of a state dict"

@@ -12,10 +12,13 @@ import yaml
 import envs
 from envs.choices import check_choice
 from envs.config import EnvConfig, apply_overrides, to_plain
-from humam_legged.models import MambaPolicyOptions, MLPPolicyOptions, model_cfgs, model_options
+from humam_legged.checkpoints import first_line
+from humam_legged.models import MLPPolicyOptions, model_cfgs, model_options
+from humam_legged.models.options import POLICY_CHOICES
 
 PRESET_DIR = Path(__file__).resolve().parent / "presets"
-POLICIES = ("mamba", "mlp")
+POLICIES = POLICY_CHOICES
+LOG_BACKENDS = ("tensorboard", "csv")  # runner.logger: tensorboard events and progress.csv, or progress.csv only
 
 
 def presets() -> tuple[str, ...]:
@@ -25,7 +28,7 @@ def presets() -> tuple[str, ...]:
 
 @dataclass
 class AlgorithmConfig:
-    """PPO settings (rsl-rl 5.5 ``PPO`` keyword arguments) plus the symmetry extension."""
+    """PPO settings (rsl-rl ``PPO`` keyword arguments) plus the symmetry extension."""
 
     learning_rate: float = 1e-4
     schedule: str = "fixed"  # "fixed" | "adaptive"
@@ -69,10 +72,14 @@ class TrainConfig:
     preset: str = "fast"
     seed: int = 0
     device: str = "cpu"
-    model: MLPPolicyOptions = field(default_factory=MambaPolicyOptions)  # the options of ``policy``
+    model: MLPPolicyOptions | None = None  # the options of ``policy`` (None: its defaults)
     algorithm: AlgorithmConfig = field(default_factory=AlgorithmConfig)
     runner: RunnerConfig = field(default_factory=RunnerConfig)
     env: EnvConfig = field(default_factory=EnvConfig)
+
+    def __post_init__(self) -> None:
+        if self.model is None:
+            self.model = model_options(self.policy)
 
     def to_dict(self) -> dict[str, Any]:
         data = dataclasses.asdict(self)
@@ -80,7 +87,7 @@ class TrainConfig:
         return to_plain(data)
 
     def rsl_rl_cfg(self, log_dir: str | None = None) -> dict[str, Any]:
-        """The rsl-rl 5.5 ``train_cfg`` dict for ``OnPolicyRunner``."""
+        """The rsl-rl ``train_cfg`` dict for ``OnPolicyRunner``."""
         from humam_legged.symmetry import mirror_augmentation
 
         actor, critic = model_cfgs(self.policy, self.model)
@@ -132,8 +139,16 @@ def resolve(
     data = load_preset(preset)
     cfg = apply_overrides(cfg, {k: v for k, v in data.items() if k != "model"})
     cfg = apply_overrides(cfg, {f"model.{k}": v for k, v in (data.get("model", {}) or {}).get(policy, {}).items()})
-    cfg = apply_overrides(cfg, overrides or {})
-    cfg.model.check()  # overrides set fields one by one, so their values are checked here
+    return validate(apply_overrides(cfg, overrides or {}))
+
+
+def validate(cfg: TrainConfig) -> TrainConfig:
+    """Check the values that overrides set one by one (``resolve``, ``from_yaml`` and a resume's ``--set``).
+
+    Raises:
+        ValueError: Naming the bad key and value.
+    """
+    cfg.model.check()
     if cfg.env.critic_privileged and getattr(cfg.model, "shared_encoder", False):
         raise ValueError(
             "env.critic_privileged=true gives the critic 48 inputs and the actor 39, so they cannot share one "
@@ -144,6 +159,7 @@ def resolve(
             raise ValueError(f"runner.{key} must be >= 1, got {getattr(cfg.runner, key)}")
     check_choice("algorithm.schedule", cfg.algorithm.schedule, ("fixed", "adaptive"))
     check_choice("algorithm.symmetry", cfg.algorithm.symmetry, ("off", "augment", "mirror_loss"))
+    check_choice("runner.logger", cfg.runner.logger, LOG_BACKENDS)
     return cfg
 
 
@@ -164,8 +180,7 @@ def from_yaml(path: str | Path) -> TrainConfig:
     try:
         data = yaml.safe_load(path.read_text())
     except (yaml.YAMLError, UnicodeDecodeError) as err:
-        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise ValueError(f"{path}: not a readable run config ({first})") from None
+        raise ValueError(f"{path}: not a readable run config ({first_line(err)})") from None
     if not isinstance(data, dict):
         raise ValueError(f"{path}: not a run config (expected a mapping of {', '.join(REQUIRED_KEYS)})")
     missing = [key for key in REQUIRED_KEYS if key not in data]
@@ -180,9 +195,8 @@ def from_yaml(path: str | Path) -> TrainConfig:
             model=model_options(data["policy"]),
             env=envs.make_config(data["task"]),
         )
-        cfg = apply_overrides(cfg, data)
-        cfg.model.check()
-    except (ValueError, TypeError) as err:
+        cfg = validate(apply_overrides(cfg, data))
+    except (ValueError, TypeError, AttributeError) as err:
         raise ValueError(f"{path}: {err}") from None
     return cfg
 

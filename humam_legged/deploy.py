@@ -32,9 +32,8 @@ from envs.gait import cycle_length, force_clocks
 from envs.observations import NUM_OBS, policy_observation
 from envs.robot import HALF_SITTING, NUM_JOINTS, ROBOT_MASS, load_model
 from envs.task import fallen, read_state, reward_state, sensor_slices
+from humam_legged.checkpoints import first_line
 from humam_legged.policy_io import POLICY_ENV_FIELDS, PolicyEnv, policy_env
-
-OBS_SIZE, ACTION_SIZE = NUM_OBS, NUM_JOINTS
 
 __all__ = ["POLICY_ENV_FIELDS", "OnnxPolicy", "Trace", "rollout"]
 
@@ -55,15 +54,13 @@ class OnnxPolicy:
         try:
             self.session = ort.InferenceSession(self.path, options, providers=["CPUExecutionProvider"])
         except Exception as err:  # onnxruntime raises its own error types (Fail, InvalidProtobuf, ...) for bad files
-            text = str(err).strip()
-            first = text.splitlines()[0] if text else type(err).__name__
-            raise ValueError(f"ONNX file {self.path} is damaged or not an ONNX model ({first})") from None
+            raise ValueError(f"ONNX file {self.path} is damaged or not an ONNX model ({first_line(err)})") from None
         inputs, outputs = self.session.get_inputs(), self.session.get_outputs()
         shapes = [tuple(a.shape) for a in (*inputs, *outputs)]
-        if len(inputs) != 1 or len(outputs) != 1 or [s[-1] if s else None for s in shapes] != [OBS_SIZE, ACTION_SIZE]:
+        if len(inputs) != 1 or len(outputs) != 1 or [s[-1] if s else None for s in shapes] != [NUM_OBS, NUM_JOINTS]:
             raise ValueError(
                 f"ONNX file {self.path} maps {' '.join(map(str, shapes))}: not a JVRC-1 policy "
-                f"(one input (batch, {OBS_SIZE}) -> one output (batch, {ACTION_SIZE}))"
+                f"(one input (batch, {NUM_OBS}) -> one output (batch, {NUM_JOINTS}))"
             )
         self.metadata = dict(self.session.get_modelmeta().custom_metadata_map)
         self.input_name = inputs[0].name
@@ -78,15 +75,6 @@ class OnnxPolicy:
     def sim_config(self) -> SimConfig:
         """Physics and control periods the policy was trained with (from the metadata)."""
         return self.env().env.sim
-
-    def env_overrides(self) -> dict:
-        """Env settings the policy depends on (``POLICY_ENV_FIELDS``), from its metadata."""
-        env = self.env().env
-        return {key: getattr(env, key) for key in POLICY_ENV_FIELDS}
-
-    def trained_modes(self) -> dict[str, float] | None:
-        """The walking modes the policy was trained on (None for files that do not record them)."""
-        return self.env().trained_modes
 
 
 @dataclass

@@ -64,8 +64,11 @@ def policy_env(metadata: Mapping[str, str], task: str | None = None, source: str
         ValueError: Unknown task, or metadata that is not what ``onnx_metadata`` writes (naming ``source``).
     """
     trained_task = metadata.get("task")
+    if task is not None:
+        check_choice("task", task, envs.TASKS)
+    elif trained_task is not None and trained_task not in envs.TASKS:
+        raise ValueError(f"{source}: trained on task {trained_task!r}, which this version does not have; pass a task")
     task = task or trained_task or "jvrc_forward"
-    check_choice("task", task, envs.TASKS)
     try:
         if "env_config" in metadata:
             trained = json.loads(metadata["env_config"])

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import datetime
+import os
 import statistics
 from collections import deque
 from pathlib import Path
@@ -19,35 +20,36 @@ from rsl_rl.utils.log_writer import LogWriter
 
 from envs.choices import check_choice
 from envs.config import WALKING_MODES
-from envs.episode_stats import window_keys
+from envs.episode_stats import mode_keys
 from envs.rewards import TERMS
+from humam_legged.config import LOG_BACKENDS
 
-MODE_KEYS = window_keys(WALKING_MODES)[2:]
-PROGRESS_FIELDS = (
-    ["iteration", "env_samples", "wall_s", "resumed", "mean_return", "mean_episode_length"]
-    + [f"Reward/{t}" for t in TERMS]
-    + ["targets_reached", "fps", "collect_s", "learn_s", "learning_rate", "action_std"]
-    + ["Loss/value", "Loss/surrogate", "Loss/entropy", "nan_resets"]
-    + MODE_KEYS
+MODE_KEYS = mode_keys(WALKING_MODES)
+# progress.csv columns in order, each with the scalar tag (rsl-rl's or the env's) it is read from; None: the
+# writer's own bookkeeping
+COLUMNS: tuple[tuple[str, str | None], ...] = (
+    ("iteration", None),
+    ("env_samples", None),
+    ("wall_s", None),
+    ("resumed", None),
+    ("mean_return", "Episodes/return"),
+    ("mean_episode_length", "Episodes/length"),
+    *((f"Reward/{t}", f"Reward/{t}") for t in TERMS),
+    ("targets_reached", "Episode/targets_reached"),
+    ("fps", None),
+    ("collect_s", "Performance/collection_time"),
+    ("learn_s", "Performance/learning_time"),
+    ("learning_rate", "Optimizer/learning_rate"),
+    ("action_std", "Model/mean_policy_std"),
+    ("Loss/value", "Loss/value"),
+    ("Loss/surrogate", "Loss/surrogate"),
+    ("Loss/entropy", None),  # rsl-rl 6 logs the entropy loss (minus the entropy); the column keeps the entropy
+    ("nan_resets", "Episode/nan_resets"),
+    *((k, k) for k in MODE_KEYS),
 )
-# progress.csv column <- rsl-rl / env scalar tag
-_TAGS = {
-    "mean_return": "Episodes/return",
-    "mean_episode_length": "Episodes/length",
-    **{f"Reward/{t}": f"Reward/{t}" for t in TERMS},
-    "targets_reached": "Episode/targets_reached",
-    "collect_s": "Performance/collection_time",
-    "learn_s": "Performance/learning_time",
-    "learning_rate": "Optimizer/learning_rate",
-    "action_std": "Model/mean_policy_std",
-    "Loss/value": "Loss/value",
-    "Loss/surrogate": "Loss/surrogate",
-    "nan_resets": "Episode/nan_resets",
-    **{k: k for k in MODE_KEYS},
-}
+PROGRESS_FIELDS = [column for column, _ in COLUMNS]
 ETA_WINDOW = 20  # iterations behind the ETA (a moving mean)
 WARMUP_ITERATIONS = 2  # the first iterations of a session compile and allocate: kept out of the ETA
-BACKENDS = ("tensorboard", "csv")
 
 
 def read_progress_rows(path: Path) -> list[dict]:
@@ -59,11 +61,19 @@ def read_progress_rows(path: Path) -> list[dict]:
 
 
 def write_progress_rows(path: Path, rows: list[dict]) -> None:
-    """Write ``rows`` with the current columns: missing ones empty, unknown and ragged ones dropped."""
-    with path.open("w", newline="") as f:
+    """Write ``rows`` with the current columns (missing ones empty, unknown and ragged ones dropped), whole and then
+    renamed into place, so that an interruption never leaves a run without its history."""
+    partial = path.with_name(path.name + ".partial")
+    with partial.open("w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=PROGRESS_FIELDS, extrasaction="ignore")
         writer.writeheader()
         writer.writerows({k: v for k, v in r.items() if k is not None} for r in rows)
+    os.replace(partial, path)
+
+
+def _header(path: Path) -> list[str]:
+    with path.open() as f:
+        return next(csv.reader(f), [])
 
 
 class ProgressWriter(LogWriter):
@@ -86,14 +96,15 @@ class ProgressWriter(LogWriter):
         total_iterations: int = 0,
         backend: str = "tensorboard",
     ) -> None:
-        check_choice("runner.logger", backend, BACKENDS)
+        check_choice("runner.logger", backend, LOG_BACKENDS)
         self.path = Path(log_dir) / "progress.csv"
         self.samples_per_iteration = samples_per_iteration
         self.total_iterations = total_iterations
         self.start_iteration = start_iteration
-        kept = [r for r in read_progress_rows(self.path) if int(r["iteration"]) < start_iteration]
-        if self.path.exists():
-            write_progress_rows(self.path, kept)  # also brings a file of an older version to the current columns
+        rows = read_progress_rows(self.path)
+        kept = [r for r in rows if int(r["iteration"]) < start_iteration]
+        if self.path.exists() and (len(kept) != len(rows) or _header(self.path) != PROGRESS_FIELDS):
+            write_progress_rows(self.path, kept)  # a resume from an older checkpoint, or a file of an older version
         self.samples = int(kept[-1]["env_samples"]) if kept else 0
         self.wall = float(kept[-1]["wall_s"]) if kept else 0.0
         self.resumed = start_iteration > 0
@@ -137,7 +148,7 @@ class ProgressWriter(LogWriter):
         self.wall += iteration_s
         if it - self.start_iteration >= WARMUP_ITERATIONS:
             self._iteration_s.append(iteration_s)
-        row = {col: s.get(tag, float("nan")) for col, tag in _TAGS.items()}
+        row = {col: s.get(tag, float("nan")) for col, tag in COLUMNS if tag is not None}
         row.update(
             iteration=it,
             env_samples=self.samples,
@@ -146,10 +157,9 @@ class ProgressWriter(LogWriter):
             fps=round(self.samples_per_iteration / max(iteration_s, 1e-9), 1),
             collect_s=round(row["collect_s"], 4),
             learn_s=round(row["learn_s"], 4),
-            # rsl-rl 6 logs the entropy loss (minus the entropy); the column keeps the entropy, as in older files
+            nan_resets=s.get("Episode/nan_resets", 0.0),
             **{"Loss/entropy": -s.get("Loss/entropy", float("nan"))},
         )
-        row["nan_resets"] = s.get("Episode/nan_resets", 0.0)
         new = not self.path.exists()
         with self.path.open("a", newline="") as f:
             writer = csv.DictWriter(f, fieldnames=PROGRESS_FIELDS)

@@ -1,7 +1,9 @@
 """``HumamRunner``: rsl-rl's ``OnPolicyRunner`` with what this project adds to it, and nothing else.
 
-- Ctrl-C checkpoints: a SIGINT finishes the current iteration, writes ``model_<it>.pt`` and returns; the ranks of
-  a multi-process run agree to stop at the same iteration, so none is left waiting in a collective.
+- Ctrl-C checkpoints: a SIGINT finishes the current iteration (rollout and update: 2 s with the ``fast`` preset
+  on two cores), writes ``model_<it>.pt`` and returns; the ranks of a multi-process run agree to stop at the same
+  iteration, so none is left waiting in a collective. torchrun kills its ranks 30 s after forwarding the signal
+  (``--shutdown_timeout``), ample for our presets.
 - Multi-process training on CPU (gloo) as well as GPU (NCCL); rsl-rl's own set-up is NCCL on CUDA only.
 - Checkpoints written whole and then renamed into place, carrying the env's episode windows, so a resumed run's
   curve continues where it stopped.
@@ -23,6 +25,7 @@ import torch
 from rsl_rl.runners import OnPolicyRunner
 from rsl_rl.utils.logger import Logger
 
+from envs.episode_stats import EpisodeWindows
 from humam_legged.checkpoints import first_line, read_checkpoint, state_dict_mismatch
 from humam_legged.progress import ProgressWriter
 
@@ -78,7 +81,7 @@ class HumamRunner(OnPolicyRunner):
         )
         # rsl-rl stores the git diff of its own install; ours is what reproduces a run (none outside a checkout)
         self.logger.git_status_repos = [str(PROJECT_ROOT)] if (PROJECT_ROOT / ".git").exists() else []
-        self.iteration_callbacks.append(_stop_on_request)
+        self.iteration_callbacks += [self._log_episode_windows, self._stop_on_request]
         self.interrupted = False
         self._stop_requested = False
         self._stop_time = 0.0
@@ -86,6 +89,7 @@ class HumamRunner(OnPolicyRunner):
 
     @property
     def next_iteration(self) -> int:
+        """The iteration ``learn()`` starts at: 0 for a new run, the loaded checkpoint's plus one."""
         return 0 if self.current_learning_iteration is None else self.current_learning_iteration + 1
 
     @property
@@ -94,7 +98,8 @@ class HumamRunner(OnPolicyRunner):
         return self.logger.timings
 
     @property
-    def episode_windows(self):
+    def episode_windows(self) -> EpisodeWindows:
+        """The env's windows of the last complete episodes (saved in and restored from checkpoints)."""
         return self.env.unwrapped.episode_windows
 
     # ------------------------------------------------------------------ checkpoints
@@ -156,6 +161,23 @@ class HumamRunner(OnPolicyRunner):
         finally:
             signal.signal(signal.SIGINT, previous)
             self.cfg["save_interval"] = save_interval
+            self._stopping = self._stop_requested = False
+
+    def _log_episode_windows(self, runner: HumamRunner, it: int, loss_dict: dict, stats_dict: dict) -> None:
+        """Iteration callback: the env's episode-window means as they stand at the end of the iteration."""
+        if self.logger.writer is not None:
+            for key, value in self.episode_windows.means().items():
+                self.logger.writer.add_scalar(key, value, it)
+
+    def _stop_on_request(self, runner: HumamRunner, it: int, loss_dict: dict, stats_dict: dict) -> None:
+        """Iteration callback (after the update, before rsl-rl logs and saves): once a stop is agreed, make rsl-rl
+        save this iteration's checkpoint, whose ``save()`` then ends the loop."""
+        if not self._stop_agreed():
+            return
+        if self.logger.writer is None:  # a rank that neither logs nor saves leaves at once
+            raise _StopRequested
+        self._stopping = True
+        self.cfg["save_interval"] = 1
 
     def _stop_agreed(self) -> bool:
         """Whether any rank was asked to stop (a MAX all-reduce of the flag in a distributed run)."""
@@ -201,14 +223,3 @@ class HumamRunner(OnPolicyRunner):
             )
         if cuda:
             torch.cuda.set_device(self.gpu_local_rank)
-
-
-def _stop_on_request(runner: HumamRunner, it: int, loss_dict: dict, stats_dict: dict) -> None:
-    """Iteration callback (after the update, before rsl-rl logs and saves): once a stop is agreed, make rsl-rl save
-    this iteration's checkpoint, whose ``save()`` then ends the loop."""
-    if not runner._stop_agreed():
-        return
-    if runner.logger.writer is None:  # a rank that neither logs nor saves leaves at once
-        raise _StopRequested
-    runner._stopping = True
-    runner.cfg["save_interval"] = 1

@@ -83,7 +83,7 @@ def spawn_ranks(argv: list[str], ranks: int, envs_per_rank: int | None) -> int:
     """Run this command as ``ranks`` processes of one gloo group on this machine (what ``torchrun --standalone``
     does, without its agent); returns the exit code, 130 after a Ctrl-C.
 
-    A terminal's Ctrl-C reaches every process: the ranks finish their rollout, agree to stop, save and exit, while
+    A terminal's Ctrl-C reaches every process: the ranks finish the iteration, agree to stop, save and exit, while
     this process waits for them (a SIGINT sent to this process alone is passed on). When a rank fails, the others
     are stopped instead of waiting in a collective for it.
     """

@@ -106,6 +106,9 @@ CONFIGS = {
     "unknown_key": (lambda cfg: cfg["model"].update(attention_heads=4), "unknown config key 'model.attention_heads'"),
     "missing_key": (lambda cfg: cfg.pop("env"), "missing key(s) env"),
     "bad_value": (lambda cfg: cfg["model"].update(head_init="xavier"), "unknown head_init 'xavier'"),
+    "section_not_a_mapping": (lambda cfg: cfg.update(runner="x"), "config key 'runner' is a section of keys"),
+    "model_not_a_mapping": (lambda cfg: cfg.update(model=None), "config key 'model' is a section of keys"),
+    "unknown_backend": (lambda cfg: cfg["runner"].update(logger="wandb"), "unknown runner.logger 'wandb'"),
 }
 
 

@@ -74,27 +74,26 @@ def test_text_plans_round_trip_and_arcs_turn_as_asked(tmp_path):
     assert loaded[0][0, 1] < 0 < loaded[1][0, 1]  # right, then left stance foot
 
 
-def test_episode_windows_keep_per_mode_returns_lengths_and_targets_and_log_their_means():
+def test_episode_windows_keep_per_mode_returns_lengths_and_targets():
     env = envs.make("jvrc_mixed", 24, seed=1, episode_length=6, **CLEAN)
     for _ in range(5):
         env.step(torch.zeros(24, 12))
     modes, sums = env.mode.copy(), env.term_sums.sum(axis=1)  # the last step adds the 6th reward
     _, reward, done, extras = env.step(torch.zeros(24, 12))
     assert done.all()
-    log, windows = extras["log"], env.episode_windows.windows
+    windows = env.episode_windows.windows
     np.testing.assert_allclose(list(windows["Episodes/return"]), sums + reward.numpy(), rtol=1e-5)
     for name, mode_id in MODE_IDS.items():
         sel = modes == mode_id
         if not sel.any():
-            assert f"Mode/{name}/return" not in log
+            assert not windows[f"Mode/{name}/return"]
             continue
         np.testing.assert_allclose(list(windows[f"Mode/{name}/return"]), (sums + reward.numpy())[sel], rtol=1e-5)
         np.testing.assert_array_equal(list(windows[f"Mode/{name}/episode_length"]), 6.0)
         assert len(windows[f"Mode/{name}/targets_reached"]) == int(sel.sum())
-        assert float(log[f"Mode/{name}/return"]) == pytest.approx(float(np.mean((sums + reward.numpy())[sel])))
-    # the means go out at every step, also when no episode ends, so rsl-rl's per-iteration average is the window's
-    _, _, done, extras = env.step(torch.zeros(24, 12))
-    assert not done.any() and float(extras["log"]["Episodes/return"]) == pytest.approx(np.mean(sums + reward.numpy()))
+        assert env.episode_windows.means()[f"Mode/{name}/return"] == pytest.approx(
+            np.mean((sums + reward.numpy())[sel])
+        )
 
 
 def test_training_on_the_mixture_logs_every_mode_in_progress_csv(tmp_path):

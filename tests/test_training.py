@@ -291,6 +291,5 @@ def test_resume_restores_the_episode_statistics_instead_of_dipping(tmp_path):
     assert restored[: len(saved["Episodes/return"])] == saved["Episodes/return"]
     rows = list(csv.DictReader((tmp_path / "progress.csv").open()))
     assert [r["resumed"] for r in rows] == ["0", "0", "0", "1"]
-    # no dip: the row averages the window over the iteration's steps, and the window is the stored one
-    assert float(rows[3]["mean_return"]) == pytest.approx(float(rows[2]["mean_return"]), rel=0.05)
+    assert float(rows[3]["mean_return"]) == pytest.approx(float(rows[2]["mean_return"]))
     assert float(rows[3]["mean_return"]) == pytest.approx(sum(saved["Episodes/return"]) / len(saved["Episodes/return"]))

@@ -47,13 +47,9 @@ from .options import (
 )
 from .token_models import MambaActor, MambaCritic
 
-ENCODER_DEFAULTS: dict = EncoderConfig().to_dict()
-"""HuMam encoder options and their defaults (``EncoderConfig``), as a dict."""
-
 __all__ = [
     "CRITIC_MODEL_CHOICES",
     "DEFAULT_INIT_STD",
-    "ENCODER_DEFAULTS",
     "EXTERNAL_OBS_DIM",
     "EncoderConfig",
     "HALF_SITTING_POSE",
