@@ -17,8 +17,9 @@ import numpy as np
 import torch
 import yaml
 
+from envs.config import apply_overrides
 from envs.jvrc_env import JvrcStepEnv
-from humam_legged.config import TrainConfig, from_yaml, resolve, save_yaml
+from humam_legged.config import TrainConfig, from_yaml, resolve, save_yaml, validate
 from humam_legged.runner import HumamRunner
 
 
@@ -139,9 +140,7 @@ def train(
             raise TrainingError(
                 f"run {run_dir} was trained with --task {saved.task} --policy {saved.policy}, not {task}/{policy}"
             )
-        from envs.config import apply_overrides
-
-        cfg = apply_overrides(saved, overrides)
+        cfg = validate(apply_overrides(saved, overrides))
     else:
         cfg = resolve(task, policy, preset, {"seed": seed, "device": device, **overrides})
     cfg.runner.num_ranks = int(os.getenv("WORLD_SIZE", "1"))

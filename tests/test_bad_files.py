@@ -201,3 +201,10 @@ def test_every_reader_restores_the_same_env_from_one_file(tmp_path):
     assert policy_env(metadata).task == "jvrc_mixed" and policy_env(metadata).trained_modes == {
         m: w for m, w in cfg.env.modes.items()
     }
+
+
+def test_a_resume_checks_the_values_it_overrides(tmp_path):
+    run_dir = make_run(tmp_path)
+    shutil.copy(MLP_CHECKPOINT, run_dir / MLP_CHECKPOINT.name)
+    args = ["--task", "jvrc_mixed", "--policy", "mlp", "--resume", "--load-run", run_dir, "--ranks", "1"]
+    one_error_line(run("train.py", *args, "--set", "algorithm.schedule=bogus"), "unknown algorithm.schedule 'bogus'")
