@@ -23,7 +23,7 @@ from envs.episode_stats import EpisodeWindows, window_keys
 from envs.episodes import EpisodeSampler
 from envs.footsteps import MODE_IDS, scored_spots, to_world, update_window
 from envs.gait import force_clocks
-from envs.observations import NOISE_STD, NUM_OBS, policy_observation, quat_to_mat
+from envs.observations import NOISE_STD, NUM_OBS, in_table_order, policy_observation, quat_to_mat
 from envs.robot import (
     HALF_SITTING,
     NUM_JOINTS,
@@ -408,8 +408,14 @@ class JvrcStepEnv(VecEnv):
             lin_vel = np.einsum("nji,nj->ni", rot, self._qvel[:, QVEL_PELVIS_LIN])
             height = st["pelvis_pos"][:, 2:3] - st["sole"][:, :, 2].min(axis=1, keepdims=True)
             friction = self._friction[:, None] if self._friction is not None else np.ones((self.num_envs, 1))
-            extra = [lin_vel, height, st["grf"] / (self.mass * rewards.GRAVITY), friction, self._push_force / 100.0]
-            self._critic_obs = np.concatenate([clean, *extra], axis=1)
+            extra = {
+                "lin_vel": lin_vel,
+                "pelvis_height": height,
+                "grf": st["grf"] / (self.mass * rewards.GRAVITY),
+                "friction": friction,
+                "push": self._push_force / 100.0,
+            }
+            self._critic_obs = np.concatenate([clean, in_table_order(extra, ("privileged",))], axis=1)
         else:
             self._critic_obs = clean
 

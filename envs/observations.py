@@ -20,13 +20,19 @@ import numpy as np
 
 from envs.config import GaitConfig, SimConfig
 from envs.gait import cycle_length
-from envs.robot import HALF_SITTING, LEG_JOINTS, NUM_JOINTS
+from envs.robot import (
+    HALF_SITTING,
+    LEG_JOINTS,
+    NUM_JOINTS,
+    QPOS_JOINTS,
+    QPOS_PELVIS_POS,
+    QPOS_PELVIS_QUAT,
+    QVEL_JOINTS,
+    QVEL_PELVIS_ANG,
+)
 
 Token = Literal["robot", "external", "privileged"]
 TOKENS: tuple[Token, ...] = ("robot", "external", "privileged")
-
-# MuJoCo's free joint comes first: qpos = (pos 3, quat 4, joints), qvel = (lin vel 3, ang vel 3, joints).
-FREE_QPOS, FREE_QVEL = 7, 6
 
 
 @dataclass(frozen=True)
@@ -362,18 +368,23 @@ def policy_observation(
     Returns:
         (n, 39) in the order of ``OBS_NAMES``.
     """
-    quat = qpos[:, 3:FREE_QPOS]
-    rel = targets_in_frame(qpos[:, :3], quat_to_mat(quat), targets)
+    quat = qpos[:, QPOS_PELVIS_QUAT]
+    rel = targets_in_frame(qpos[:, QPOS_PELVIS_POS], quat_to_mat(quat), targets)
     rel[standing] = 0.0  # the paper's degenerate standing plan
     angle = 2.0 * np.pi * phase / cycle
     parts = {
         "orientation": roll_pitch(quat),
-        "ang_vel": qvel[:, 3:FREE_QVEL],
-        "joint_pos": qpos[:, FREE_QPOS : FREE_QPOS + NUM_JOINTS],
-        "joint_vel": qvel[:, FREE_QVEL : FREE_QVEL + NUM_JOINTS],
+        "ang_vel": qvel[:, QVEL_PELVIS_ANG],
+        "joint_pos": qpos[:, QPOS_JOINTS],
+        "joint_vel": qvel[:, QVEL_JOINTS],
         "target_1": rel[:, 0],
         "target_2": rel[:, 1],
         "clock": np.stack([np.sin(angle), np.cos(angle)], axis=1),
     }
-    # the table fixes the order, so env, deployment and the normalization constants cannot disagree
-    return np.concatenate([parts[b.key] for b in OBS_TABLE if b.token != "privileged"], axis=1)
+    return in_table_order(parts, ("robot", "external"))
+
+
+def in_table_order(parts: dict[str, np.ndarray], tokens: tuple[Token, ...]) -> np.ndarray:
+    """Concatenate per-block values ``{block key: (n, size)}`` of ``tokens`` in ``OBS_TABLE`` order: the table fixes
+    the order, so env, deployment and the normalization constants cannot disagree."""
+    return np.concatenate([parts[b.key] for b in OBS_TABLE if b.token in tokens], axis=1)

@@ -30,6 +30,7 @@ QPOS_PELVIS_POS = slice(0, 3)
 QPOS_PELVIS_QUAT = slice(3, 7)
 QPOS_JOINTS = slice(7, 7 + NUM_JOINTS)
 QVEL_PELVIS_LIN = slice(0, 3)
+QVEL_PELVIS_ANG = slice(3, 6)  # in the pelvis frame (MuJoCo free joint)
 QVEL_JOINTS = slice(6, 6 + NUM_JOINTS)
 
 
