@@ -24,6 +24,7 @@ from envs.episodes import EpisodeSampler
 from envs.footsteps import MODE_IDS, scored_spots, to_world, update_window
 from envs.gait import force_clocks
 from envs.observations import NOISE_STD, NUM_OBS, in_table_order, policy_observation, quat_to_mat
+from envs.randomization import ModelRandomizer, update_pushes
 from envs.robot import (
     HALF_SITTING,
     NUM_JOINTS,
@@ -139,7 +140,8 @@ class JvrcStepEnv(VecEnv):
         self.nan_resets = 0  # total over the env's life
         self.episode_windows = EpisodeWindows(window_keys(self.mode_names))
         self._arange = np.arange(n)
-        self._setup_randomization()
+        # per-env physics parameters, drawn at every reset (None: randomization off)
+        self._randomizer = ModelRandomizer(self.model, self.batch, self._pelvis_id) if cfg.domain_rand.enabled else None
         self._obs = np.zeros((n, NUM_OBS))
         self._critic_obs = self._obs
         self.reset_ids(self._arange)
@@ -189,7 +191,10 @@ class JvrcStepEnv(VecEnv):
         applied = 0.5 * action + 0.5 * self.prev_action if self.cfg.action_smoothing else action
         self.prev_action = action.copy()
         self._ctrl[:] = HALF_SITTING + applied
-        self._apply_pushes()
+        dr = self.cfg.domain_rand
+        if dr.enabled and dr.push_force > 0:
+            update_pushes(self._push_force, self._push_left, dr, self.step_dt, self.rng)
+            self._xfrc[:, self._pelvis_id, :2] = self._push_force
 
         failed = self._step_physics()
         warn = self.batch.warning[:, _BAD_STATE_WARNINGS, _WARNING_COUNT].sum(axis=1)
@@ -407,7 +412,7 @@ class JvrcStepEnv(VecEnv):
             rot = quat_to_mat(st["pelvis_quat"])
             lin_vel = np.einsum("nji,nj->ni", rot, self._qvel[:, QVEL_PELVIS_LIN])
             height = st["pelvis_pos"][:, 2:3] - st["sole"][:, :, 2].min(axis=1, keepdims=True)
-            friction = self._friction[:, None] if self._friction is not None else np.ones((self.num_envs, 1))
+            friction = self._randomizer.friction[:, None] if self._randomizer else np.ones((self.num_envs, 1))
             extra = {
                 "lin_vel": lin_vel,
                 "pelvis_height": height,
@@ -420,58 +425,6 @@ class JvrcStepEnv(VecEnv):
             self._critic_obs = clean
 
     # ------------------------------------------------------------------ resets and randomization
-    def _setup_randomization(self) -> None:
-        self._friction = None
-        if not self.cfg.domain_rand.enabled:
-            return
-        m = self.model
-        self._robot_bodies = np.arange(self._pelvis_id, m.nbody)
-        self._friction_geoms = np.array([m.geom("floor").id, m.geom("R_FOOT").id, m.geom("L_FOOT").id])
-        self._nominal = {
-            "body_mass": m.body_mass.copy(),
-            "body_inertia": m.body_inertia.copy(),
-            "actuator_gainprm": m.actuator_gainprm.copy(),
-            "actuator_biasprm": m.actuator_biasprm.copy(),
-        }
-        self._dr = {name: self.batch.expand(name) for name in (*self._nominal, "geom_friction", "dof_damping")}
-        self._friction = np.ones(self.num_envs)
-
-    def _randomize(self, ids: np.ndarray) -> None:
-        dr, rng, n = self.cfg.domain_rand, self.rng, len(ids)
-        nom = self._nominal
-        friction = rng.uniform(*dr.friction, size=n)
-        self._friction[ids] = friction
-        fr = self._dr["geom_friction"]
-        for g in self._friction_geoms:
-            fr[ids, g, 0] = friction
-        scale = rng.uniform(*dr.mass_scale, size=(n, len(self._robot_bodies)))
-        self._dr["body_mass"][np.ix_(ids, self._robot_bodies)] = nom["body_mass"][self._robot_bodies] * scale
-        self._dr["body_inertia"][np.ix_(ids, self._robot_bodies)] = (
-            nom["body_inertia"][self._robot_bodies] * scale[..., None]
-        )
-        kp = rng.uniform(*dr.kp_scale, size=(n, NUM_JOINTS))
-        kd = rng.uniform(*dr.kd_scale, size=(n, NUM_JOINTS))
-        self._dr["actuator_gainprm"][ids, :, 0] = nom["actuator_gainprm"][:, 0] * kp
-        self._dr["actuator_biasprm"][ids, :, 1] = nom["actuator_biasprm"][:, 1] * kp
-        self._dr["actuator_biasprm"][ids, :, 2] = nom["actuator_biasprm"][:, 2] * kd
-        self._dr["dof_damping"][ids, QVEL_JOINTS] = rng.uniform(*dr.joint_damping, size=(n, NUM_JOINTS))
-        self.batch.set_const(ids)
-
-    def _apply_pushes(self) -> None:
-        dr = self.cfg.domain_rand
-        if not dr.enabled or dr.push_force <= 0:
-            return
-        self._push_left = np.maximum(self._push_left - 1, 0)
-        start = (self._push_left == 0) & (self.rng.random(self.num_envs) < self.step_dt / dr.push_interval)
-        ids = np.flatnonzero(start)
-        if len(ids):
-            angle = self.rng.uniform(0, 2 * np.pi, size=len(ids))
-            magnitude = self.rng.uniform(0, dr.push_force, size=len(ids))
-            self._push_force[ids] = np.stack([np.cos(angle), np.sin(angle)], axis=1) * magnitude[:, None]
-            self._push_left[ids] = max(1, int(round(dr.push_duration / self.step_dt)))
-        self._push_force[self._push_left == 0] = 0.0
-        self._xfrc[:, self._pelvis_id, :2] = self._push_force
-
     def reset_ids(self, ids: np.ndarray) -> None:
         """Reset the given envs: half-sitting pose, new randomization, gait phase and footstep plan."""
         ids = np.asarray(ids, dtype=np.int64)
@@ -481,7 +434,7 @@ class JvrcStepEnv(VecEnv):
         dr = self.cfg.domain_rand
         self.batch.reset(ids, keyframe=self._key, stage=mujoco.mjtStage.mjSTAGE_NONE)
         if dr.enabled:
-            self._randomize(ids)
+            self._randomizer.draw(ids, self.cfg.domain_rand, self.rng)
             noise = self.rng.uniform(-dr.init_joint_noise, dr.init_joint_noise, size=(n, NUM_JOINTS))
             self._qpos[ids, QPOS_JOINTS] += noise
         self.batch.forward(ids)

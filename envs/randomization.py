@@ -1,0 +1,74 @@
+"""Domain randomization of a batch of JVRC-1 models: per-env physics parameters drawn at reset, pelvis pushes.
+
+Every draw comes from the env's generator in a fixed order, so the same seed gives the same robots and pushes.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from mujoco import batch as mj_batch
+
+from envs.config import DomainRandConfig
+from envs.robot import NUM_JOINTS, QVEL_JOINTS
+
+PARAMETERS = ("body_mass", "body_inertia", "actuator_gainprm", "actuator_biasprm")  # scaled from their nominal
+
+
+class ModelRandomizer:
+    """Per-env friction, link masses and inertias, PD gains and joint damping of one ``mujoco.batch.Batch``.
+
+    Args:
+        model: The nominal model (its values are the reference the scales apply to).
+        batch: The batch whose per-env copies are written.
+        first_robot_body: Index of the pelvis; it and every body after it are the robot's links.
+    """
+
+    def __init__(self, model: mujoco.MjModel, batch: mj_batch.Batch, first_robot_body: int) -> None:
+        self.batch = batch
+        self.robot_bodies = np.arange(first_robot_body, model.nbody)
+        self.friction_geoms = np.array([model.geom("floor").id, model.geom("R_FOOT").id, model.geom("L_FOOT").id])
+        self.nominal = {name: getattr(model, name).copy() for name in PARAMETERS}
+        self.per_env = {name: batch.expand(name) for name in (*PARAMETERS, "geom_friction", "dof_damping")}
+        self.friction = np.ones(batch.nsim)  # (n,) per-env ground friction, for the privileged critic
+
+    def draw(self, ids: np.ndarray, cfg: DomainRandConfig, rng: np.random.Generator) -> None:
+        """New parameters for envs ``ids`` (k,), drawn from ``cfg``'s ranges, written to the batch."""
+        n, nom, out = len(ids), self.nominal, self.per_env
+        friction = rng.uniform(*cfg.friction, size=n)
+        self.friction[ids] = friction
+        for g in self.friction_geoms:
+            out["geom_friction"][ids, g, 0] = friction
+        scale = rng.uniform(*cfg.mass_scale, size=(n, len(self.robot_bodies)))
+        out["body_mass"][np.ix_(ids, self.robot_bodies)] = nom["body_mass"][self.robot_bodies] * scale
+        out["body_inertia"][np.ix_(ids, self.robot_bodies)] = nom["body_inertia"][self.robot_bodies] * scale[..., None]
+        kp = rng.uniform(*cfg.kp_scale, size=(n, NUM_JOINTS))
+        kd = rng.uniform(*cfg.kd_scale, size=(n, NUM_JOINTS))
+        out["actuator_gainprm"][ids, :, 0] = nom["actuator_gainprm"][:, 0] * kp
+        out["actuator_biasprm"][ids, :, 1] = nom["actuator_biasprm"][:, 1] * kp
+        out["actuator_biasprm"][ids, :, 2] = nom["actuator_biasprm"][:, 2] * kd
+        out["dof_damping"][ids, QVEL_JOINTS] = rng.uniform(*cfg.joint_damping, size=(n, NUM_JOINTS))
+        self.batch.set_const(ids)
+
+
+def update_pushes(
+    push_force: np.ndarray, push_left: np.ndarray, cfg: DomainRandConfig, step_dt: float, rng: np.random.Generator
+) -> None:
+    """Advance the pelvis pushes by one control step, in place.
+
+    Each env without a push starts one with probability ``step_dt / cfg.push_interval``: a horizontal force of
+    uniform direction and magnitude in [0, ``cfg.push_force``] N, held for ``cfg.push_duration`` s.
+
+    Args:
+        push_force: (n, 2) current push (N, world x and y).
+        push_left: (n,) control steps the current push still lasts.
+    """
+    np.maximum(push_left - 1, 0, out=push_left)
+    start = (push_left == 0) & (rng.random(len(push_left)) < step_dt / cfg.push_interval)
+    ids = np.flatnonzero(start)
+    if len(ids):
+        angle = rng.uniform(0, 2 * np.pi, size=len(ids))
+        magnitude = rng.uniform(0, cfg.push_force, size=len(ids))
+        push_force[ids] = np.stack([np.cos(angle), np.sin(angle)], axis=1) * magnitude[:, None]
+        push_left[ids] = max(1, int(round(cfg.push_duration / step_dt)))
+    push_force[push_left == 0] = 0.0
