@@ -3,12 +3,20 @@
 from __future__ import annotations
 
 import os
+import re
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     import torch
 
 CHECKPOINT_KEYS = ("actor_state_dict", "critic_state_dict", "optimizer_state_dict", "iter")
+
+
+def checkpoint_iteration(path: str | os.PathLike) -> int:
+    """The iteration of a ``model_<it>.pt`` file name; -1 for any other name."""
+    match = re.fullmatch(r"model_(-?\d+)\.pt", Path(path).name)
+    return int(match.group(1)) if match else -1
 
 
 def first_line(err: BaseException) -> str:

@@ -56,6 +56,7 @@ class RunnerConfig:
     num_steps_per_env: int = 50
     max_iterations: int = 3000
     save_interval: int = 50
+    keep_checkpoints: int = 0  # 0: keep every model_<it>.pt; N: only the newest N (a study commits its latest)
     init_at_random_ep_len: bool = True
     logger: str = "tensorboard"
     check_for_nan: bool = True
@@ -104,6 +105,7 @@ class TrainConfig:
         return {
             "num_steps_per_env": self.runner.num_steps_per_env,
             "save_interval": self.runner.save_interval,
+            "keep_checkpoints": self.runner.keep_checkpoints,
             # the critic sees the policy's observation (the paper's shared representation) unless it is privileged
             "obs_groups": {"actor": ["policy"], "critic": ["critic" if self.env.critic_privileged else "policy"]},
             "algorithm": alg,
@@ -157,6 +159,8 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     for key in ("num_envs", "num_steps_per_env", "max_iterations", "save_interval"):
         if getattr(cfg.runner, key) < 1:
             raise ValueError(f"runner.{key} must be >= 1, got {getattr(cfg.runner, key)}")
+    if cfg.runner.keep_checkpoints < 0:
+        raise ValueError(f"runner.keep_checkpoints must be >= 0 (0 keeps all), got {cfg.runner.keep_checkpoints}")
     check_choice("algorithm.schedule", cfg.algorithm.schedule, ("fixed", "adaptive"))
     check_choice("algorithm.symmetry", cfg.algorithm.symmetry, ("off", "augment", "mirror_loss"))
     check_choice("runner.logger", cfg.runner.logger, LOG_BACKENDS)

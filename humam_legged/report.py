@@ -169,10 +169,38 @@ def paper_table(groups: dict[str, list[dict]], tasks: list[str]) -> str:
     return "\n".join(lines)
 
 
-def learning_table(learning: dict[str, dict]) -> str:
+def _learning_cell(stats: dict, key: str, scale: float, fmt: str) -> str:
+    """``mean ± std [CI]``; a threshold some seeds never reached is a lower bound (``≥``) and says how many."""
+    n, censored = len(stats["values"]), stats.get("censored", 0)
+    mean = stats["mean"] * scale
+    if not np.isfinite(mean):
+        return "–"
+    if censored == n:
+        return f"not reached by {fmt.format(mean)} ({n} of {n} seeds)"
+    cell = f"{fmt.format(mean)} ± {fmt.format(stats['std'] * scale)}"
+    if np.isfinite(stats["ci_low"]):
+        cell += f" [{fmt.format(stats['ci_low'] * scale)}, {fmt.format(stats['ci_high'] * scale)}]"
+    if censored:
+        cell = f"≥ {cell} ({censored} of {n} not reached, counted at their last sample)"
+    elif stats["count"] < n:
+        cell += f" ({stats['count']} of {n} seeds)"
+    return cell
+
+
+def _improvement(a: float, b: float, lower_better: bool) -> str:
+    """How much better ``a`` is than ``b`` in percent of ``b`` (positive: better)."""
+    if not (np.isfinite(a) and np.isfinite(b) and b != 0):
+        return "–"
+    return f"{(b - a) / abs(b) * 100 if lower_better else (a - b) / abs(b) * 100:+.1f}%"
+
+
+def learning_table(learning: dict[str, dict], with_paper: bool = False) -> str:
+    """Table 3: one row per metric, one column per group (mean ± std [95 % bootstrap CI]), the first group's
+    improvement over the second when there are two, and the paper's HuMam and baseline with ``with_paper``."""
     names = list(learning)
     compare = len(names) == 2
     header = ["Metric", *names] + ([f"improvement ({names[0]} vs {names[1]})"] if compare else [])
+    header += ["paper HuMam", "paper MLP", "paper improvement"] if with_paper else []
     lines = ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
     for key, label, lower_better, scale, fmt in LEARNING_ROWS:
         if key not in learning[names[0]]:
@@ -185,22 +213,15 @@ def learning_table(learning: dict[str, dict]) -> str:
                 row.append(fmt.format(mean) if np.isfinite(mean) else "–")
             else:
                 mean = stats["mean"] * scale
-                if not np.isfinite(mean):
-                    row.append(f"not reached (0 of {len(stats['values'])})" if key.startswith("samples_to") else "–")
-                else:
-                    cell = f"{fmt.format(mean)} ± {fmt.format(stats['std'] * scale)}"
-                    if np.isfinite(stats["ci_low"]):
-                        cell += f" [{fmt.format(stats['ci_low'] * scale)}, {fmt.format(stats['ci_high'] * scale)}]"
-                    if stats["count"] < len(stats["values"]):
-                        cell += f" ({stats['count']} of {len(stats['values'])} seeds)"
-                    row.append(cell)
+                row.append(_learning_cell(stats, key, scale, fmt))
             means.append(mean)
+
         if compare:
-            a, b = means
-            if np.isfinite(a) and np.isfinite(b) and b != 0:
-                row.append(f"{(b - a) / abs(b) * 100 if lower_better else (a - b) / abs(b) * 100:+.1f}%")
-            else:
-                row.append("–")
+            censored = any(learning[g][key].get("censored", 0) for g in names)
+            row.append("– (censored)" if censored else _improvement(*means, lower_better))
+        if with_paper:
+            ours, theirs = paper.LEARNING[key]
+            row += [fmt.format(ours * scale), fmt.format(theirs * scale), _improvement(ours, theirs, lower_better)]
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
 
@@ -254,20 +275,41 @@ def _plt():
     return plt
 
 
-def plot_learning_curves(path: Path, curves: dict[str, list[dict[str, np.ndarray]]]) -> Path:
-    """Mean training return across seeds against env samples, ± one std shaded, one line per group."""
+def mean_and_band(values: np.ndarray, resamples: int = 2000, seed: int = 0) -> tuple[np.ndarray, ...]:
+    """Mean over seeds of ``values`` (seeds, points) and its 95 % percentile-bootstrap band (the seeds resampled
+    with replacement, one draw for all points); the band is the mean itself with one seed. NaNs are ignored."""
+    with warnings.catch_warnings():  # points before any finished episode are NaN in every seed
+        warnings.simplefilter("ignore", RuntimeWarning)
+        mean = np.nanmean(values, axis=0)
+        if len(values) < 2:
+            return mean, mean, mean
+        picks = np.random.default_rng(seed).integers(len(values), size=(resamples, len(values)))
+        means = np.nanmean(values[picks], axis=1)
+        return mean, np.nanpercentile(means, 2.5, axis=0), np.nanpercentile(means, 97.5, axis=0)
+
+
+def plot_learning_curves(
+    path: Path, curves: dict[str, list[dict[str, np.ndarray]]], x: str = "env_samples", points: int = 400
+) -> Path:
+    """Mean training return across seeds with its 95 % bootstrap band, one line per group, against env samples
+    (``x="env_samples"``, the iterations in common) or training wall-clock (``x="wall_s"``, each seed
+    interpolated onto ``points`` times up to the shortest seed's end)."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for g, runs in curves.items():
-        length = min(len(r["mean_return"]) for r in runs)
-        samples = runs[0]["env_samples"][:length] / 1e6
-        ret = np.stack([r["mean_return"][:length] for r in runs])
-        with warnings.catch_warnings():  # iterations before any finished episode are NaN in every seed
-            warnings.simplefilter("ignore", RuntimeWarning)
-            mean, std = np.nanmean(ret, axis=0), np.nanstd(ret, axis=0, ddof=1 if len(runs) > 1 else 0)
-        (line,) = ax.plot(samples, mean, lw=1.5, label=f"{g} ({len(runs)} seeds)")
-        ax.fill_between(samples, mean - std, mean + std, color=line.get_color(), alpha=0.25, lw=0)
-    ax.set_xlabel("env samples (M)")
+        if x == "wall_s":
+            end = min(float(r["wall_s"][-1]) for r in runs)
+            grid = np.linspace(0.0, end, points)
+            ret = np.stack([np.interp(grid, r["wall_s"], r["mean_return"], left=np.nan) for r in runs])
+            axis = grid / 60.0
+        else:
+            length = min(len(r["mean_return"]) for r in runs)
+            ret = np.stack([r["mean_return"][:length] for r in runs])
+            axis = runs[0]["env_samples"][:length] / 1e6
+        mean, low, high = mean_and_band(ret)
+        (line,) = ax.plot(axis, mean, lw=1.5, label=f"{g} ({len(runs)} seed{'s' if len(runs) > 1 else ''})")
+        ax.fill_between(axis, low, high, color=line.get_color(), alpha=0.25, lw=0)
+    ax.set_xlabel("training wall-clock (min)" if x == "wall_s" else "env samples (M)")
     ax.set_ylabel("mean training return")
     ax.grid(alpha=0.3)
     ax.legend()
@@ -338,23 +380,28 @@ def write_report(
     preamble: str = "",
     learning: dict[str, dict] | None = None,
     curves: dict[str, list[dict[str, np.ndarray]]] | None = None,
+    with_paper: bool = False,
+    after_learning: str = "",
 ) -> Path:
     """Write ``report.md`` with every table, the CSVs and the PNGs into ``out_dir``; returns the report path.
 
     Args:
-        groups: ``{group: [member metrics {task: evaluation.trace_metrics(...)}]}``.
+        groups: ``{group: [member metrics {task: evaluation.trace_metrics(...)}]}``; empty for a report of the
+            training curves only (Tables 4–6 and the evaluation figures are then left out).
         labels: ``{group: [member label]}`` (e.g. run names), same order as ``groups``.
         traces: ``{group: {task: EvalTrace}}`` of one member per group, for the figures.
         learning: ``{group: metrics.learning_statistics(...)}`` for Table 3, if training curves exist.
-        curves: ``{group: [progress columns]}`` for the learning-curve figure.
+        curves: ``{group: [progress columns]}`` for the learning-curve figures (against samples and wall-clock).
+        with_paper: Put the paper's Table 3 figures beside ours.
+        after_learning: Markdown placed after Table 3 and the curves.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    write_csvs(out_dir, groups, labels, tasks)
     parts = [f"# {title}", ""]
     if preamble:
         parts += [preamble.strip(), ""]
-    parts += ["Policies: " + "; ".join(f"**{g}**: {', '.join(labels[g])}" for g in groups), ""]
+    if groups:
+        parts += ["Policies: " + "; ".join(f"**{g}**: {', '.join(labels[g])}" for g in groups), ""]
     if learning:
         write_learning_csv(out_dir, learning)
         parts += _section(
@@ -362,11 +409,20 @@ def write_report(
             "Mean ± std across seeds [95% bootstrap CI of the mean]; returns are rsl-rl's training means. "
             "Improvement is positive where the first policy is better (fewer samples, less deviation or variance, "
             "higher return).",
-            learning_table(learning),
+            learning_table(learning, with_paper),
         )
         if curves:
             plot_learning_curves(out_dir / "learning_curves.png", curves)
+            plot_learning_curves(out_dir / "learning_curves_wallclock.png", curves, x="wall_s")
             parts += ["![learning curves](learning_curves.png)", ""]
+            parts += ["![learning curves against wall-clock](learning_curves_wallclock.png)", ""]
+    if after_learning:
+        parts += [after_learning.strip(), ""]
+    if not groups:
+        path = out_dir / "report.md"
+        path.write_text("\n".join(parts) + "\n")
+        return path
+    write_csvs(out_dir, groups, labels, tasks)
     parts += _section(
         "Reward decomposition (Table 4)",
         "Mean weighted reward per control step of each term (total in [0, 0.9]).",

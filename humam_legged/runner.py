@@ -26,7 +26,7 @@ from rsl_rl.runners import OnPolicyRunner
 from rsl_rl.utils.logger import Logger
 
 from envs.episode_stats import EpisodeWindows
-from humam_legged.checkpoints import first_line, read_checkpoint, state_dict_mismatch
+from humam_legged.checkpoints import checkpoint_iteration, first_line, read_checkpoint, state_dict_mismatch
 from humam_legged.progress import ProgressWriter
 
 SECOND_SIGINT_S = 1.0  # a Ctrl-C this long after the first aborts at once
@@ -110,9 +110,20 @@ class HumamRunner(OnPolicyRunner):
         partial = f"{path}.partial"  # a save cut short never leaves a torn checkpoint
         torch.save(saved, partial)
         os.replace(partial, path)
+        self._drop_old_checkpoints(Path(path))
         self.logger.save_model(path, self.current_learning_iteration)
         if self._stopping:
             raise _StopRequested
+
+    def _drop_old_checkpoints(self, newest: Path) -> None:
+        """With ``keep_checkpoints`` N > 0, delete all but the newest N ``model_<it>.pt`` next to ``newest``."""
+        keep = int(self.cfg.get("keep_checkpoints", 0))
+        if keep <= 0:
+            return
+        models = sorted(newest.parent.glob("model_*.pt"), key=checkpoint_iteration)
+        for old in models[:-keep]:
+            if old != newest:
+                old.unlink(missing_ok=True)
 
     def load(self, path: str, load_cfg: dict | None = None, strict: bool = True, map_location: str | None = None):
         """rsl-rl's ``load`` after checking the file: a damaged file or one of another policy or observation size

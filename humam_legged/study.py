@@ -9,6 +9,11 @@ A study lives in one directory::
 
 Rerunning the same command skips finished runs and resumes an interrupted one from its newest checkpoint.
 Each run trains in its own spawned process, so ``jobs`` runs can go side by side with the cores split.
+
+A study is meant to be carried across stops in git: each run keeps only its newest checkpoint and writes no
+tensorboard events (``RUN_SETTINGS``), and ``<out>/.gitignore`` leaves out the logs, so committing ``<out>``
+commits exactly the resumable state. ``train_all(..., stop_after_s=...)`` stops every running run at a time
+limit, each with a checkpoint of its last iteration.
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ import math
 import multiprocessing
 import os
 import shutil
+import signal
 import sys
 import time
 from dataclasses import dataclass, field
@@ -29,8 +35,15 @@ import yaml
 
 import envs
 from humam_legged import metrics, paper
+from humam_legged.checkpoints import checkpoint_iteration
 from humam_legged.config import POLICIES, check_choice, presets, resolve
-from humam_legged.training import TrainingError, checkpoint_iteration
+from humam_legged.training import TrainingError
+
+RUN_SETTINGS: dict[str, Any] = {"runner.keep_checkpoints": 1, "runner.logger": "csv"}
+"""Set by the study for every run: the newest checkpoint only and no event files, so ``<out>`` can be committed."""
+STUDY_GITIGNORE = "# written by the study: logs stay local, the resumable state is committed\n" + "\n".join(
+    ("train.log", "*.partial", "git/", "events.out.tfevents.*", "policies/.*")
+)
 
 
 @dataclass
@@ -54,7 +67,7 @@ class StudySpec:
             raise ValueError(f"policies and seeds must not repeat, got {self.policies} and {self.seeds}")
         if not self.seeds:
             raise ValueError("a study needs at least one seed")
-        fixed = sorted({"seed", "runner.max_iterations"} & set(self.overrides))
+        fixed = sorted({"seed", "runner.max_iterations", *RUN_SETTINGS} & set(self.overrides))
         if fixed:
             raise ValueError(f"--set {fixed[0]} is set by the study itself (use --seeds / --budget-samples)")
         check_choice("preset", self.preset, presets())
@@ -65,11 +78,12 @@ class StudySpec:
                 f"with preset {self.preset!r})"
             )
 
-    def config(self, policy: str, seed: int):
-        return resolve(self.task, policy, self.preset, {"seed": seed, **self.overrides})
+    def run_overrides(self, seed: int) -> dict[str, Any]:
+        """The config overrides of one run, as the study trains it."""
+        return {"seed": seed, **self.overrides, **RUN_SETTINGS, "runner.max_iterations": self.iterations()}
 
     def samples_per_iteration(self) -> int:
-        cfg = self.config(self.policies[0], self.seeds[0])
+        cfg = resolve(self.task, self.policies[0], self.preset, {"seed": self.seeds[0], **self.overrides})
         return cfg.runner.num_envs * cfg.runner.num_steps_per_env
 
     def iterations(self) -> int:
@@ -77,7 +91,8 @@ class StudySpec:
         return math.ceil(self.budget_samples / self.samples_per_iteration())
 
     def members(self) -> list[tuple[str, int]]:
-        return [(p, s) for p in self.policies for s in self.seeds]
+        """Every (policy, seed), seed by seed, so a study stopped part-way has trained the policies alike."""
+        return [(p, s) for s in self.seeds for p in self.policies]
 
 
 def member_name(policy: str, seed: int) -> str:
@@ -106,6 +121,7 @@ def prepare(out: Path, spec: StudySpec) -> None:
                 )
     out.mkdir(parents=True, exist_ok=True)
     path.write_text(yaml.safe_dump(settings, sort_keys=False))
+    (out / ".gitignore").write_text(STUDY_GITIGNORE + "\n")
 
 
 def _train_member(run_dir: str, spec: StudySpec, policy: str, seed: int, resume: str | None, threads: int) -> None:
@@ -115,30 +131,62 @@ def _train_member(run_dir: str, spec: StudySpec, policy: str, seed: int, resume:
     log = open(Path(run_dir) / "train.log", "a", buffering=1)  # noqa: SIM115 (lives as long as the process)
     os.dup2(log.fileno(), sys.stdout.fileno())
     os.dup2(log.fileno(), sys.stderr.fileno())
-    overrides = {"seed": seed, **spec.overrides, "runner.max_iterations": spec.iterations()}
+    overrides = spec.run_overrides(seed)
     if threads > 0:
         overrides.update({"runner.torch_threads": threads, "env.sim.nthread": threads})
     train(spec.task, policy, spec.preset, overrides=overrides, run_dir=run_dir, resume_from=resume)
 
 
-def _progress_line(name: str, run_dir: Path, iterations: int) -> str:
+def _progress_rows(run_dir: Path) -> dict[str, np.ndarray] | None:
     path = run_dir / "progress.csv"
     if not path.exists():
-        return f"{name}: starting"
+        return None
     cols = metrics.read_progress(path)
-    if not len(cols["iteration"]):
+    return cols if len(cols["iteration"]) else None
+
+
+def _progress_line(name: str, run_dir: Path, iterations: int, budget_samples: int) -> str:
+    """``name: it 812/3256, 4.99 M of 20.00 M samples, return 231.4, 3,850 samples/s, ETA 1:06:20``."""
+    cols = _progress_rows(run_dir)
+    if cols is None:
         return f"{name}: starting"
+    samples, wall = cols["env_samples"], cols["wall_s"]
+    recent = slice(max(0, len(samples) - 21), len(samples))  # the rate of the last 20 iterations
+    elapsed = wall[recent][-1] - wall[recent][0]
+    rate = (samples[recent][-1] - samples[recent][0]) / elapsed if elapsed > 0 else float("nan")
+    left = max(0.0, budget_samples - samples[-1])
+    eta = time.strftime("%H:%M:%S", time.gmtime(left / rate)) if np.isfinite(rate) and rate > 0 else "–"
     return (
-        f"{name}: it {int(cols['iteration'][-1]) + 1}/{iterations} return {cols['mean_return'][-1]:.1f} "
-        f"samples {cols['env_samples'][-1] / 1e6:.2f}M wall {cols['wall_s'][-1] / 60:.1f} min"
+        f"{name}: it {int(cols['iteration'][-1]) + 1}/{iterations}, {samples[-1] / 1e6:.2f} M of "
+        f"{budget_samples / 1e6:.2f} M samples, return {cols['mean_return'][-1]:.1f}, "
+        f"{rate:,.0f} samples/s, ETA {eta}"
     )
 
 
-def train_all(out: Path, spec: StudySpec, jobs: int = 1, poll_s: float = 30.0, log=print) -> None:
-    """Train every unfinished run, ``jobs`` at a time, printing progress every ``poll_s`` seconds.
+def _logged_since(run_dir: Path, since: float) -> bool:
+    """Whether the run has written ``progress.csv`` since the wall-clock time ``since`` (it is in its loop)."""
+    path = run_dir / "progress.csv"
+    return path.exists() and path.stat().st_mtime > since
 
-    A Ctrl-C reaches the children too: each saves a checkpoint; rerun to resume.
+
+def train_all(
+    out: Path,
+    spec: StudySpec,
+    jobs: int = 1,
+    poll_s: float = 30.0,
+    log=print,
+    stop_after_s: float | None = None,
+) -> bool:
+    """Train every unfinished run, ``jobs`` at a time, printing one progress line per run every ``poll_s`` s.
+
+    With ``stop_after_s``, once that much time has passed, no further run starts and every running run is
+    stopped as a Ctrl-C stops it (it finishes its iteration and saves a checkpoint; a run still setting up is
+    stopped at its first iteration). A Ctrl-C reaches the children too. Either way, rerunning resumes.
+
+    Returns:
+        True when every run has reached the budget, False when the time limit stopped the study first.
     """
+    started = time.monotonic()
     iterations = spec.iterations()
     pending = []
     for policy, seed in spec.members():
@@ -153,60 +201,94 @@ def train_all(out: Path, spec: StudySpec, jobs: int = 1, poll_s: float = 30.0, l
         pending.append((policy, seed, run_dir, str(checkpoint) if checkpoint else None))
     threads = max(1, (os.cpu_count() or 1) // jobs) if jobs > 1 else 0
     ctx = multiprocessing.get_context("spawn")
-    active: list[tuple[str, Path, Any]] = []
+    active: list[tuple[str, Path, Any, float]] = []  # name, run dir, process, its start (wall-clock time)
+    stopping = False
+    stop_sent: set[str] = set()
     try:
         while pending or active:
-            while pending and len(active) < jobs:
+            if stop_after_s is not None and time.monotonic() - started >= stop_after_s and not stopping:
+                stopping = True
+                log(f"time limit ({stop_after_s / 60:.1f} min): stopping the running runs at their next checkpoint")
+            while pending and len(active) < jobs and not stopping:
                 policy, seed, run_dir, resume = pending.pop(0)
                 name = member_name(policy, seed)
                 log(f"{name}: {'resuming ' + Path(resume).name if resume else 'training'} to {iterations} iterations")
                 proc = ctx.Process(target=_train_member, args=(str(run_dir), spec, policy, seed, resume, threads))
+                active.append((name, run_dir, proc, time.time()))
                 proc.start()
-                active.append((name, run_dir, proc))
-            deadline = time.time() + poll_s
-            while time.time() < deadline and all(p.is_alive() for _, _, p in active):
+            if stopping:
+                pending.clear()
+                for name, run_dir, proc, since in active:
+                    # SIGINT is the runner's stop request once it is in its loop (it logs each iteration); one that
+                    # comes before costs nothing either: the run has done nothing since its last checkpoint
+                    if proc.is_alive() and name not in stop_sent and _logged_since(run_dir, since):
+                        os.kill(proc.pid, signal.SIGINT)
+                        stop_sent.add(name)
+            deadline = time.monotonic() + (1.0 if stopping else poll_s)
+            while time.monotonic() < deadline and all(p.is_alive() for _, _, p, _ in active):
+                if stop_after_s is not None and not stopping and time.monotonic() - started >= stop_after_s:
+                    break
                 time.sleep(0.5)
-            for name, run_dir, proc in list(active):
+            for entry in list(active):
+                name, run_dir, proc, _ = entry
                 if proc.is_alive():
-                    log(_progress_line(name, run_dir, iterations))
+                    if not stopping:
+                        log(_progress_line(name, run_dir, iterations, spec.budget_samples))
                     continue
-                active.remove((name, run_dir, proc))
-                if proc.exitcode != 0 or run_state(run_dir, iterations)[0] != "done":
+                active.remove(entry)
+                state = run_state(run_dir, iterations)[0]
+                line = _progress_line(name, run_dir, iterations, spec.budget_samples)
+                if state == "done":  # a stop that came after the last iteration changes nothing
+                    log(line + " (finished)")
+                elif name in stop_sent:
+                    log(line + " (stopped at the time limit; rerun to resume)")
+                else:
                     raise RuntimeError(f"training {name} failed (exit code {proc.exitcode}); see {run_dir}/train.log")
-                log(_progress_line(name, run_dir, iterations) + " (finished)")
     except KeyboardInterrupt:
-        for _, _, proc in active:
+        for _, _, proc, _ in active:
             proc.join()
         raise KeyboardInterrupt("study interrupted: every running run saved a checkpoint; rerun to resume") from None
+    return all(run_state(out / "runs" / member_name(p, s), iterations)[0] == "done" for p, s in spec.members())
 
 
-def evaluate_all(
+def report_study(
     out: Path, spec: StudySpec, tasks: tuple[str, ...], total_steps: int, num_envs: int, log=print
 ) -> Path:
-    """Export every finished run, evaluate it, and write the report with Tables 3–6; returns ``report.md``."""
+    """Write ``<out>/report.md`` from what the study holds now; returns its path.
+
+    Table 3, the claims and the curves cover every run that has logged an iteration (a run short of the budget is
+    marked as such, and its threshold figures are censored at its current samples). Tables 4–6 evaluate the final
+    checkpoint of every finished run (exported to ``policies/<run>.onnx`` once), deterministic, randomization off.
+    """
     from humam_legged.evaluation import evaluate_policy, resolve_policy
     from humam_legged.report import write_report
 
     iterations = spec.iterations()
-    groups: dict[str, list[dict]] = {}
-    labels: dict[str, list[str]] = {}
     curves: dict[str, list[dict[str, np.ndarray]]] = {}
-    best: dict[str, tuple[float, str]] = {}
-    per_run: dict[str, tuple[dict[str, np.ndarray], dict]] = {}  # name -> (progress, its learning statistics)
+    per_run: dict[str, tuple[dict[str, np.ndarray], dict, str]] = {}  # name -> (progress, statistics, state)
+    finished: list[tuple[str, str]] = []
     for policy, seed in spec.members():
         name = member_name(policy, seed)
         run_dir = out / "runs" / name
-        if run_state(run_dir, iterations)[0] != "done":
-            raise TrainingError(f"run {name} is not finished; train the study first")
-        progress = metrics.read_progress(run_dir / "progress.csv")
+        progress = _progress_rows(run_dir)
+        if progress is None:
+            continue
+        state = run_state(run_dir, iterations)[0]
         curves.setdefault(policy, []).append(progress)
-        per_run[name] = (progress, metrics.learning_statistics([progress]))
+        per_run[name] = (progress, metrics.learning_statistics([progress]), state)
+        if state == "done":
+            finished.append((policy, name))
+    if not per_run:
+        raise TrainingError(f"no run of {out} has logged an iteration yet; train the study first")
+    best: dict[str, tuple[float, str]] = {}
+    for policy, name in finished:
         final = per_run[name][1]["final"]["mean"]
         if policy not in best or final > best[policy][0]:
             best[policy] = (final, name)
+    groups: dict[str, list[dict]] = {}
+    labels: dict[str, list[str]] = {}
     traces: dict[str, dict] = {}
-    for policy, seed in spec.members():
-        name = member_name(policy, seed)
+    for policy, name in finished:
         onnx_path = out / "policies" / f"{name}.onnx"
         checkpoint = run_state(out / "runs" / name, iterations)[1]
         if not onnx_path.exists() or onnx_path.stat().st_mtime < checkpoint.stat().st_mtime:
@@ -220,86 +302,154 @@ def evaluate_all(
         if best[policy][1] == name:
             traces[policy] = task_traces
     learning = {policy: metrics.learning_statistics(runs) for policy, runs in curves.items()}
-    preamble = study_preamble(spec, total_steps, num_envs, best, per_run) + "\n\n" + paper_table(learning, groups)
-    title = f"Study: {' vs '.join(spec.policies)} on {spec.task}, {len(spec.seeds)} seeds"
-    return write_report(out, groups, labels, traces, list(tasks), title, preamble, learning, curves)
+    done = sum(state == "done" for _, _, state in per_run.values())
+    seeds = f"{len(spec.seeds)} seed{'s' if len(spec.seeds) > 1 else ''}"
+    title = f"Study: {' vs '.join(spec.policies)} on {spec.task}, {seeds}"
+    if done < len(spec.members()):
+        title += f" (in progress: {done} of {len(spec.members())} runs finished)"
+    preamble = study_preamble(out, spec, total_steps, num_envs, best, per_run)
+    claims = claims_section(learning, groups)
+    return write_report(out, groups, labels, traces, list(tasks), title, preamble, learning, curves, True, claims)
 
 
 def study_preamble(
+    out: Path,
     spec: StudySpec,
     total_steps: int,
     num_envs: int,
     best: dict[str, tuple[float, str]],
-    per_run: dict[str, tuple[dict[str, np.ndarray], dict]],
+    per_run: dict[str, tuple[dict[str, np.ndarray], dict, str]],
 ) -> str:
-    """Command, settings and one row per run (iterations, samples, wall time, final and peak return)."""
-    rows = ["| run | iterations | env samples | wall (min) | final return | peak return |", "|---|---|---|---|---|---|"]
-    for name, (p, stats) in per_run.items():
+    """Command, settings, and one row per run: status, samples, what it cost, final and peak return."""
+    rows = [
+        "| run | status | iterations | env samples | training wall-clock (min) | samples/s | final return "
+        "| peak return |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for name in (member_name(p, s) for p, s in spec.members()):
+        if name not in per_run:
+            rows.append(f"| {name} | not started | 0 | 0 | – | – | – | – |")
+            continue
+        p, stats, state = per_run[name]
+        samples, wall = p["env_samples"][-1], p["wall_s"][-1]
+        status = "finished" if state == "done" else f"in progress ({samples / spec.budget_samples:.0%} of budget)"
         rows.append(
-            f"| {name} | {len(p['iteration'])} | {p['env_samples'][-1] / 1e6:.2f} M | {p['wall_s'][-1] / 60:.1f} | "
-            f"{stats['final']['mean']:.1f} | {stats['peak']['mean']:.1f} |"
+            f"| {name} | {status} | {len(p['iteration'])} | {samples / 1e6:.2f} M | {wall / 60:.1f} | "
+            f"{samples / wall:,.0f} | {stats['final']['mean']:.1f} | {stats['peak']['mean']:.1f} |"
         )
     command = (
-        f"python scripts/study.py --task {spec.task} --policies {' '.join(spec.policies)} --seeds "
+        f"python scripts/study.py --out {out} --task {spec.task} --policies {' '.join(spec.policies)} --seeds "
         f"{' '.join(map(str, spec.seeds))} --budget-samples {spec.budget_samples} --preset {spec.preset}"
         + "".join(f" --set {k}={v}" for k, v in spec.overrides.items())
     )
+    evaluated = (
+        f"the seed with the best final return ({', '.join(n for _, n in best.values())})"
+        if best
+        else "no run has finished yet, so Tables 4–6 are not in this report"
+    )
     return "\n".join(
         [
-            f"Command: `{command}`",
+            f"Command: `{command}` (the same command resumes it; `--report-only` rewrites this report).",
             "",
             f"Every run: task `{spec.task}`, preset `{spec.preset}`, {spec.iterations()} PPO iterations "
             f"({spec.budget_samples / 1e6:.2f} M env samples budget). Evaluation: {total_steps} control steps per "
             f"task and policy over {num_envs} envs, seed 0, domain randomization off, the final checkpoint of "
-            f"every seed; figures show the seed with the best final return "
-            f"({', '.join(n for _, n in best.values())}).",
+            f"every finished run; figures show {evaluated}. Wall-clock is training time (iterations only, "
+            "not set-up), summed over the stops and resumes.",
             "",
             *rows,
         ]
     )
 
 
-def paper_table(learning: dict[str, dict], groups: dict[str, list[dict]]) -> str:
-    """Our headline numbers next to the paper's (HuMam vs baseline)."""
+CLAIMS = (  # metric, what the paper claims of HuMam against the MLP, lower is better
+    ("samples_to_240", "reaches a return of 240 with fewer samples", True),
+    ("samples_to_260", "reaches 260 with fewer samples", True),
+    ("late_variance", "varies less late in training", True),
+    ("peak", "peaks higher", False),
+    ("final", "ends higher (last 10 % of training)", False),
+)
 
-    def ours(policy: str, key: str, scale: float = 1.0) -> str:
-        if policy not in learning:
-            return "–"
-        s = learning[policy][key]
-        if not np.isfinite(s["mean"]):
-            return "not reached" if key.startswith("samples_to") else "–"
-        return f"{s['mean'] * scale:.2f}"
 
-    def number(value: float, fmt: str) -> str:
-        return fmt.format(value) if np.isfinite(value) else "–"
+def _verdict(low: float, high: float, lower_better: bool) -> str:
+    if not (np.isfinite(low) and np.isfinite(high)):
+        return "not testable (fewer than 2 seeds per policy)"
+    if (high < 0) if lower_better else (low > 0):
+        return "holds"
+    if (low > 0) if lower_better else (high < 0):
+        return "contradicted"
+    return "not resolved (the interval contains 0)"
 
-    def forward(policy: str, key: str) -> float:
-        if policy not in groups or "jvrc_forward" not in groups[policy][0]:
-            return float("nan")
-        return float(np.mean([m["jvrc_forward"]["energy"][key] for m in groups[policy]]))
 
-    def torque(policy: str) -> float:
-        if policy not in groups or "jvrc_forward" not in groups[policy][0]:
-            return float("nan")
-        return float(np.mean([m["jvrc_forward"]["torque"]["total"]["mean"] for m in groups[policy]]))
-
-    def pub(key: str, scale: float = 1.0) -> str:
-        return " | ".join(f"{v * scale:.2f}" if scale == 1.0 else f"{v * scale:.1f}" for v in paper.LEARNING[key])
-
-    change = metrics.percent_change(torque("mamba"), torque("mlp"))
-    lines = [
-        "## Against the paper",
-        "",
-        "| metric | paper HuMam | paper baseline | ours mamba | ours mlp |",
-        "|---|---|---|---|---|",
-        f"| peak return | {pub('peak')} | {ours('mamba', 'peak')} | {ours('mlp', 'peak')} |",
-        f"| final return (last 10%) | {pub('final')} | {ours('mamba', 'final')} | {ours('mlp', 'final')} |",
-        f"| samples to 240 (M) | {pub('samples_to_240', 1e-6)} | {ours('mamba', 'samples_to_240', 1e-6)} | "
-        f"{ours('mlp', 'samples_to_240', 1e-6)} |",
-        f"| forward mean torque change | −9.6% | | {number(change, '{:+.1f}%')} (mamba vs mlp) | |",
-        f"| forward J/m | {' | '.join(f'{v:.0f}' for v in paper.ENERGY['jvrc_forward']['j_per_m'])} | "
-        f"{number(forward('mamba', 'j_per_m'), '{:.0f}')} | {number(forward('mlp', 'j_per_m'), '{:.0f}')} |",
-        f"| forward power (W) | {' | '.join(f'{v:.1f}' for v in paper.ENERGY['jvrc_forward']['power_w'])} | "
-        f"{number(forward('mamba', 'power_w'), '{:.1f}')} | {number(forward('mlp', 'power_w'), '{:.1f}')} |",
+def claims_section(learning: dict[str, dict], groups: dict[str, list[dict]]) -> str:
+    """The paper's claims, each with our Mamba − MLP difference, its 95 % bootstrap CI and a verdict."""
+    if not {"mamba", "mlp"} <= set(learning):
+        return ""
+    rows = [
+        "| the paper: HuMam ... | paper Mamba − MLP | ours Mamba − MLP [95 % CI] | here |",
+        "|---|---|---|---|",
     ]
-    return "\n".join(lines)
+    for key, claim, lower_better in CLAIMS:
+        a, b = (np.asarray(learning[g][key]["values"], dtype=np.float64) for g in ("mamba", "mlp"))
+        scale = 1e-6 if key.startswith("samples_to") else 1.0
+        low, high = metrics.bootstrap_difference_ci(a * scale, b * scale)
+        theirs = (paper.LEARNING[key][0] - paper.LEARNING[key][1]) * scale
+        verdict = _verdict(low, high, lower_better)
+        censored = learning["mamba"][key].get("censored", 0) + learning["mlp"][key].get("censored", 0)
+        if censored and verdict != "not testable (fewer than 2 seeds per policy)":
+            verdict += f"; {censored} seed(s) never reached it, entered at their last sample"
+        unit = " M" if scale != 1.0 else ""
+        with np.errstate(all="ignore"):
+            ours = (
+                np.nanmean(a * scale) - np.nanmean(b * scale)
+                if np.isfinite(a).any() and np.isfinite(b).any()
+                else np.nan
+            )
+        interval = f" [{low:+.2f}, {high:+.2f}]" if np.isfinite(low) else ""
+        ours_text = f"{ours:+.2f}{unit}{interval}" if np.isfinite(ours) else "–"
+        rows.append(f"| {claim} | {theirs:+.2f}{unit} | {ours_text} | {verdict} |")
+    deviation = [learning[g]["curve_deviation"]["value"] for g in ("mamba", "mlp")]
+    paper_dev = paper.LEARNING["curve_deviation"]
+    gap = deviation[0] - deviation[1]
+    ours_gap, verdict = (
+        (f"{gap:+.2f} (one value per policy: no interval)", f"{'lower' if gap < 0 else 'higher'} for Mamba")
+        if np.isfinite(gap)
+        else ("–", "not testable (fewer than 2 seeds per policy)")
+    )
+    rows.append(
+        f"| deviates less across seeds (learning-curve deviation) | {paper_dev[0] - paper_dev[1]:+.2f} | "
+        f"{ours_gap} | {verdict} |"
+    )
+    if {"mamba", "mlp"} <= set(groups) and "jvrc_forward" in groups["mamba"][0]:
+        paper_j_per_m = paper.ENERGY["jvrc_forward"]["j_per_m"]
+        forward = (  # claim, the paper's difference, the per-run value
+            (
+                "uses less torque walking forward (mean abs torque, N·m)",
+                "−9.6 %",
+                lambda m: m["torque"]["total"]["mean"],
+            ),
+            (
+                "uses less energy walking forward (J/m)",
+                f"{paper_j_per_m[0] - paper_j_per_m[1]:+.0f}",
+                lambda m: m["energy"]["j_per_m"],
+            ),
+        )
+        for claim, theirs, value in forward:
+            a, b = (np.array([value(m["jvrc_forward"]) for m in groups[g]]) for g in ("mamba", "mlp"))
+            low, high = metrics.bootstrap_difference_ci(a, b)
+            interval = f" [{low:+.2f}, {high:+.2f}]" if np.isfinite(low) else ""
+            rows.append(
+                f"| {claim} | {theirs} | {np.mean(a) - np.mean(b):+.2f}{interval} | {_verdict(low, high, True)} |"
+            )
+    return "\n".join(
+        [
+            "## The paper's claims, tested",
+            "",
+            "Each row: the difference of the means over seeds (Mamba − MLP), with a 95 % percentile-bootstrap "
+            "interval that resamples each policy's seeds on its own. *Holds* and *contradicted* mean the interval "
+            "excludes 0; with three seeds per policy a bootstrap interval is coarse and tends to be too narrow, so "
+            "read a verdict as a strong hint, not a test at the 5 % level.",
+            "",
+            *rows,
+        ]
+    )

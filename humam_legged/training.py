@@ -7,7 +7,6 @@ import copy
 import io
 import os
 import random
-import re
 import shutil
 import socket
 from pathlib import Path
@@ -19,6 +18,7 @@ import yaml
 
 from envs.config import apply_overrides
 from envs.jvrc_env import JvrcStepEnv
+from humam_legged.checkpoints import checkpoint_iteration
 from humam_legged.config import TrainConfig, from_yaml, resolve, save_yaml, validate
 from humam_legged.runner import HumamRunner
 
@@ -50,11 +50,6 @@ def find_run(task_dir: Path, load_run: str | None) -> Path:
     if not runs:
         raise TrainingError(f"no run with checkpoints under {task_dir}")
     return runs[-1]
-
-
-def checkpoint_iteration(path: Path) -> int:
-    match = re.fullmatch(r"model_(-?\d+)\.pt", path.name)
-    return int(match.group(1)) if match else -1
 
 
 def find_checkpoint(run_dir: Path, checkpoint: str | None) -> Path:

@@ -1,12 +1,16 @@
 """The multi-seed Mamba-vs-MLP experiment: train every (policy, seed) pair, evaluate, write the report.
 
 Every run gets identical settings and the same env-sample budget. Rerunning the same command skips finished
-runs and resumes an interrupted one; Ctrl-C leaves a checkpoint in every running run.
+runs and resumes an interrupted one; Ctrl-C, or the time limit of ``--stop-after``, leaves a checkpoint in every
+running run and a report of how far the study got. Each run keeps only its newest checkpoint, so the study
+directory can be committed and resumed from a fresh clone.
 
 Examples:
     python scripts/study.py --task jvrc_mixed --policies mamba mlp --seeds 0 1 2 --budget-samples 2000000
     python scripts/study.py --out studies/forward --task jvrc_forward --seeds 0 1 --budget-samples 5e6 --jobs 2
-    python scripts/study.py --out studies/forward --report-only        # re-evaluate finished runs
+    python scripts/study.py --out docs/results/study-mixed --task jvrc_mixed --seeds 0 1 2 --budget-samples 20e6 \
+        --stop-after 150                                                 # then commit the directory, rerun
+    python scripts/study.py --out studies/forward --report-only        # the report of what is there now
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ from pathlib import Path
 import envs
 from humam_legged.config import POLICIES, presets
 from humam_legged.evaluation import EVAL_TASKS, check_tasks
-from humam_legged.study import StudySpec, evaluate_all, prepare, train_all
+from humam_legged.study import StudySpec, prepare, report_study, train_all
 from humam_legged.training import TrainingError, parse_set
 
 
@@ -46,7 +50,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--eval-tasks", nargs="+", default=list(EVAL_TASKS), help="tasks of the evaluation")
     p.add_argument("--eval-steps", type=int, default=10_000, help="control steps per task and policy")
     p.add_argument("--eval-envs", type=int, default=25)
-    p.add_argument("--report-only", action="store_true", help="skip training; evaluate the study's finished runs")
+    p.add_argument(
+        "--stop-after", type=float, metavar="MINUTES", help="stop every running run (with a checkpoint) after this long"
+    )
+    p.add_argument("--report-only", action="store_true", help="skip training; report on what the study holds now")
     args = p.parse_args(argv)
     try:
         return run(args)
@@ -61,6 +68,8 @@ def run(args: argparse.Namespace) -> int:
     if args.jobs < 1:
         raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
     check_tasks(args.eval_tasks)
+    if args.stop_after is not None and not (math.isfinite(args.stop_after) and args.stop_after > 0):
+        raise ValueError(f"--stop-after must be a positive number of minutes, got {args.stop_after}")
     if args.eval_steps < 1 or args.eval_envs < 1:
         raise ValueError(f"--eval-steps and --eval-envs must be >= 1, got {args.eval_steps} and {args.eval_envs}")
     if args.report_only:
@@ -79,8 +88,11 @@ def run(args: argparse.Namespace) -> int:
             f"({spec.budget_samples / 1e6:.2f} M samples each), {args.jobs} at a time",
             flush=True,
         )
-        train_all(out, spec, jobs=args.jobs, log=lambda m: print(m, flush=True))
-    report = evaluate_all(
+        stop_after_s = None if args.stop_after is None else args.stop_after * 60.0
+        finished = train_all(out, spec, jobs=args.jobs, log=lambda m: print(m, flush=True), stop_after_s=stop_after_s)
+        if not finished:
+            print(f"study {out} stopped at its time limit; rerun the same command to resume", flush=True)
+    report = report_study(
         out, spec, tuple(args.eval_tasks), args.eval_steps, args.eval_envs, log=lambda m: print(m, flush=True)
     )
     print(f"report: {report}")

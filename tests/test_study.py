@@ -1,4 +1,5 @@
-"""The multi-seed study end to end on a tiny budget: training, resume, evaluation, report, bad input."""
+"""The multi-seed study end to end on a tiny budget: training, resume, evaluation, report, a time limit and
+its resume from a fresh git clone, bad input."""
 
 import importlib.util
 import subprocess
@@ -6,6 +7,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
 from tiny import TINY
 
 from humam_legged.metrics import read_progress
@@ -26,26 +28,65 @@ def test_study_trains_resumes_and_reports(tmp_path):
     assert first.returncode == 0, first.stdout + first.stderr
     assert "mamba_seed0: training to 2 iterations" in first.stdout
     report = (tmp_path / "report.md").read_text()
-    for heading in ("Against the paper", "Learning efficiency and stability (Table 3)", "Reward decomposition",
-                    "Joint torques", "Energy (Table 6)", "Task success"):  # fmt: skip
+    for heading in ("The paper's claims, tested", "Learning efficiency and stability (Table 3)",
+                    "Reward decomposition", "Joint torques", "Energy (Table 6)", "Task success"):  # fmt: skip
         assert f"## {heading}" in report
-    assert "| mamba_seed0 | 2 | " in report and "| mlp_seed0 | 2 | " in report
+    assert "| mamba_seed0 | finished | 2 | " in report and "| mlp_seed0 | finished | 2 | " in report
+    assert "paper HuMam" in report and "in progress" not in report
     assert (tmp_path / "learning_curves.png").stat().st_size > 0
+    assert (tmp_path / "learning_curves_wallclock.png").stat().st_size > 0
     assert (tmp_path / "policies" / "mlp_seed0.onnx").is_file()
+    # the newest checkpoint only, and no event files: the directory is what gets committed
+    assert sorted(p.name for p in (tmp_path / "runs" / "mlp_seed0").glob("model_*.pt")) == ["model_1.pt"]
+    assert not list((tmp_path / "runs").rglob("events.out.tfevents.*"))
 
-    # an interrupted run: only its first checkpoint is left
-    (tmp_path / "runs" / "mlp_seed0" / "model_1.pt").unlink()
-    second = study(tmp_path)
-    assert second.returncode == 0, second.stdout + second.stderr
-    assert "mamba_seed0: finished, skipped" in second.stdout
-    assert "mlp_seed0: resuming model_0.pt" in second.stdout
-    assert "mlp_seed0: exporting model_1.pt" in second.stdout  # the retrained run is evaluated anew
-    assert "mamba_seed0: exporting" not in second.stdout
-    progress = read_progress(tmp_path / "runs" / "mlp_seed0" / "progress.csv")
-    assert progress["iteration"].tolist() == [0.0, 1.0]  # iteration 1 re-run once, numbering continued
+    again = study(tmp_path)  # the same command again: nothing to train, the same policies evaluated
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert "mamba_seed0: finished, skipped" in again.stdout and "exporting" not in again.stdout
 
     changed = study(tmp_path, budget="256")
     assert changed.returncode == 2 and "budget_samples=128" in changed.stderr
+
+
+def git(cwd: Path, *args: str) -> str:
+    command = ["git", "-c", "user.name=t", "-c", "user.email=t@t", *args]
+    return subprocess.run(command, cwd=cwd, check=True, capture_output=True, text=True).stdout
+
+
+def test_a_study_stopped_at_its_time_limit_resumes_from_a_fresh_clone(tmp_path):
+    origin = tmp_path / "origin"
+    out = origin / "study"
+    stopped = study(out, "--stop-after", "0.01", budget=str(64 * 12))  # 12 iterations: stopped long before
+    assert stopped.returncode == 0, stopped.stdout + stopped.stderr
+    assert "time limit" in stopped.stdout and "rerun the same command to resume" in stopped.stdout
+    assert "mamba_seed0: it " in stopped.stdout and "(stopped at the time limit" in stopped.stdout
+    assert "mlp_seed0" not in stopped.stdout  # no run starts after the limit
+    report = (out / "report.md").read_text()
+    assert "in progress: 0 of 2 runs finished" in report and "| mamba_seed0 | in progress (" in report
+    [checkpoint] = (out / "runs" / "mamba_seed0").glob("model_*.pt")
+    stopped_at = int(checkpoint.stem.removeprefix("model_"))
+    assert stopped_at < 11
+    config = (out / "runs" / "mamba_seed0" / "config.yaml").read_text()
+
+    # commit what the study leaves (its .gitignore keeps the logs out) and resume in a fresh clone
+    git(origin, "init", "-q")
+    git(origin, "add", ".")
+    git(origin, "commit", "-qm", "study state")
+    tracked = git(origin, "ls-files").split()
+    assert "study/runs/mamba_seed0/train.log" not in tracked and f"study/{checkpoint.relative_to(out)}" in tracked
+    clone = tmp_path / "clone"
+    git(tmp_path, "clone", "-q", str(origin), str(clone))
+    resumed = study(clone / "study", budget=str(64 * 12))
+    assert resumed.returncode == 0, resumed.stdout + resumed.stderr
+    assert f"mamba_seed0: resuming model_{stopped_at}.pt to 12 iterations" in resumed.stdout
+    progress = read_progress(clone / "study" / "runs" / "mamba_seed0" / "progress.csv")
+    assert progress["iteration"].tolist() == [float(i) for i in range(12)]  # every iteration once, in order
+    assert progress["env_samples"][-1] == 64 * 12
+    assert (clone / "study" / "runs" / "mamba_seed0" / "config.yaml").read_text() == config  # same settings
+    assert [p.name for p in (clone / "study" / "runs" / "mamba_seed0").glob("model_*.pt")] == ["model_11.pt"]
+    assert "in progress" not in (clone / "study" / "report.md").read_text()
+    saved = yaml.safe_load(config)
+    assert saved["runner"]["keep_checkpoints"] == 1 and saved["runner"]["max_iterations"] == 12
 
 
 def load_script(name: str):
@@ -66,6 +107,8 @@ def test_study_rejects_bad_arguments(tmp_path, capsys):
         (["--budget-samples", "1e6", "--set", "runner.bogus=1"], "bogus"),
         (["--budget-samples", "1e6", "--set", "seed=3"], "--set seed is set by the study itself"),
         (["--budget-samples", "1e6", "--jobs", "0"], "--jobs must be >= 1"),
+        (["--budget-samples", "1e6", "--stop-after", "-5"], "--stop-after must be a positive number of minutes"),
+        (["--budget-samples", "1e6", "--set", "runner.keep_checkpoints=3"], "is set by the study itself"),
         ([], "--budget-samples is required"),
         (["--report-only"], "no study in"),
     ]

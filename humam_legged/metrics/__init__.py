@@ -10,6 +10,7 @@
 from humam_legged.metrics.energy import energy_statistics, mechanical_power, pelvis_distance
 from humam_legged.metrics.learning import (
     bootstrap_ci,
+    bootstrap_difference_ci,
     learning_statistics,
     read_progress,
     samples_to_threshold,
@@ -22,6 +23,7 @@ from humam_legged.metrics.torque import percent_change, torque_statistics
 __all__ = [
     "StepPace",
     "bootstrap_ci",
+    "bootstrap_difference_ci",
     "energy_statistics",
     "episode_statistics",
     "learning_statistics",

@@ -1,6 +1,8 @@
 """Learning efficiency and stability across seeds, from the ``progress.csv`` of each training run.
 
-Per seed: env samples to reach a return threshold, peak return, final return (mean over the last 10 % of
+Per seed: env samples to reach a return threshold (censored at the run's last sample count when it never gets
+there: such a seed enters the mean at that count, so the mean is a lower bound, and is counted in ``censored``),
+peak return, final return (mean over the last 10 % of
 iterations) and late-training variance (variance of the return over those iterations). Across seeds: the
 learning-curve deviation, the mean over iterations of the cross-seed standard deviation of the return. The
 return is the ``mean_return`` column (rsl-rl's mean over the last 100 finished training episodes); iterations
@@ -50,6 +52,23 @@ def bootstrap_ci(
     return float(np.percentile(means, tail)), float(np.percentile(means, 100 - tail))
 
 
+def bootstrap_difference_ci(
+    a: np.ndarray, b: np.ndarray, level: float = 0.95, resamples: int = 10_000, seed: int = 0
+) -> tuple[float, float]:
+    """Percentile bootstrap CI of ``mean(a) - mean(b)``, each group resampled on its own (its seeds with
+    replacement); NaNs dropped, NaNs if either group has fewer than 2 values. With 3 seeds a group has only
+    10 distinct resampled means, so the interval is coarse and, if anything, too narrow."""
+    a, b = (np.asarray(v, dtype=np.float64) for v in (a, b))
+    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
+    if len(a) < 2 or len(b) < 2:
+        return float("nan"), float("nan")
+    rng = np.random.default_rng(seed)
+    diff = a[rng.integers(len(a), size=(resamples, len(a)))].mean(axis=1)
+    diff -= b[rng.integers(len(b), size=(resamples, len(b)))].mean(axis=1)
+    tail = 100 * (1 - level) / 2
+    return float(np.percentile(diff, tail)), float(np.percentile(diff, 100 - tail))
+
+
 def seed_statistics(values: list[float] | np.ndarray) -> dict[str, float | list[float] | int]:
     """Mean, std, 95 % bootstrap CI and count of the finite per-seed ``values`` (which are kept as a list)."""
     values = np.asarray(values, dtype=np.float64)
@@ -77,8 +96,9 @@ def learning_statistics(
 
     Returns:
         ``{"samples_to_<thr>": stats, "peak": stats, "final": stats, "late_variance": stats,
-        "curve_deviation": {"value": float}}`` with ``stats`` from ``seed_statistics``; the curves are aligned
-        on iteration index and cut to the shortest for the cross-seed deviation.
+        "curve_deviation": {"value": float}}`` with ``stats`` from ``seed_statistics``; ``samples_to_<thr>``
+        also has ``censored``, the number of seeds that never reached it (entered at their last sample count).
+        The curves are aligned on iteration index and cut to the shortest for the cross-seed deviation.
     """
     if not curves:
         raise ValueError("learning_statistics needs at least one curve")
@@ -86,9 +106,10 @@ def learning_statistics(
         raise ValueError(f"late_fraction must be in (0, 1], got {late_fraction}")
     out: dict[str, dict] = {}
     for thr in thresholds:
-        out[f"samples_to_{thr:g}"] = seed_statistics(
-            [samples_to_threshold(c["env_samples"], c["mean_return"], thr) for c in curves]
-        )
+        reached = np.array([samples_to_threshold(c["env_samples"], c["mean_return"], thr) for c in curves])
+        limits = np.array([float(np.asarray(c["env_samples"])[-1]) for c in curves])
+        stats = seed_statistics(np.where(np.isfinite(reached), reached, limits))
+        out[f"samples_to_{thr:g}"] = {**stats, "censored": int((~np.isfinite(reached)).sum())}
     peaks, finals, late_vars = [], [], []
     for c in curves:
         ret = np.asarray(c["mean_return"], dtype=np.float64)
