@@ -26,6 +26,9 @@ class SimConfig:
         nthread: Threads of the ``mujoco.batch.Batch`` pool; 0 uses every core.
         solver_iterations: Newton iteration cap (Newton converges in ~1.2 iterations here, see docs).
         ls_iterations: Line-search iteration cap.
+        model_file: Another MJCF of JVRC-1 to simulate instead of ours ("": ours), adapted by
+            ``envs.model_adapter``; its own solver settings are kept (the two caps above apply to ours only).
+        keep_actuators: With ``model_file``, keep its own leg servos instead of the policy's PD gains.
     """
 
     physics_dt: float = 0.001
@@ -33,6 +36,8 @@ class SimConfig:
     nthread: int = 0
     solver_iterations: int = 5
     ls_iterations: int = 10
+    model_file: str = ""
+    keep_actuators: bool = False
 
     @property
     def substeps(self) -> int:

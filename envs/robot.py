@@ -35,19 +35,32 @@ QVEL_JOINTS = slice(6, 6 + NUM_JOINTS)
 
 
 def load_model(sim: SimConfig | None = None, path: Path | str = MJCF_PATH) -> mujoco.MjModel:
-    """Compile the JVRC-1 MJCF with the rates and solver caps of ``sim``.
+    """Compile the JVRC-1 MJCF with the rates and solver caps of ``sim``, or ``sim.model_file`` adapted.
 
     Returns:
         An ``MjModel`` with ``opt.timestep = sim.physics_dt``; raises ``ValueError`` if the control period is
-        not an integer multiple of it.
+        not an integer multiple of it, ``envs.model_adapter.ModelFileError`` for a model file it cannot adapt.
     """
     sim = sim or SimConfig()
     sim.substeps  # noqa: B018 - validates the rate ratio before compiling
+    if sim.model_file:
+        from envs.model_adapter import adapt_spec
+
+        return adapt_spec(sim.model_file, KP, KD, sim.physics_dt, sim.keep_actuators, log=_note_once).compile()
     model = mujoco.MjModel.from_xml_path(str(path))
     model.opt.timestep = sim.physics_dt
     model.opt.iterations = sim.solver_iterations
     model.opt.ls_iterations = sim.ls_iterations
     return model
+
+
+_NOTES: set[str] = set()
+
+
+def _note_once(message: str) -> None:
+    if message not in _NOTES:  # an env, an evaluation and a replay may load one file many times
+        _NOTES.add(message)
+        print(message, flush=True)
 
 
 def robot_mass(model: mujoco.MjModel) -> float:

@@ -16,6 +16,7 @@ import envs
 from envs.choices import check_choice
 from envs.config import EnvConfig, apply_overrides
 from envs.gait import swing_steps
+from envs.observations import roll_pitch
 from envs.rewards import TERMS
 from envs.robot import NUM_JOINTS
 from humam_legged import metrics
@@ -33,7 +34,8 @@ class EvalTrace:
         rad/s per physics step. start_xy, end_xy: (T, N, 2) pelvis before and after each control step
         (m, world). sole: (T, N, 2, 3) right/left sole centres after each step. target: (T, N, 4) target 1
         (x, y, z, yaw) seen at each step. plan_len: (T, N) targets in the plan of the episode running at each
-        step. pace: the footstep pace of the gait clock (``metrics.StepPace``). physics_dt: s. mass: kg.
+        step. pelvis_pitch: (T, N) rad after each step (positive: leaning forward). pace: the footstep pace of
+        the gait clock (``metrics.StepPace``). physics_dt: s. mass: kg.
     """
 
     task: str
@@ -48,6 +50,7 @@ class EvalTrace:
     sole: np.ndarray
     target: np.ndarray
     plan_len: np.ndarray
+    pelvis_pitch: np.ndarray
     pace: metrics.StepPace
     physics_dt: float
     mass: float
@@ -104,12 +107,21 @@ def check_tasks(tasks) -> None:
 
 
 def task_config(
-    task: str, actor: OnnxActor, domain_rand: bool = False, plans_file: str = "", episode_length: int | None = None
+    task: str,
+    actor: OnnxActor,
+    domain_rand: bool = False,
+    plans_file: str = "",
+    episode_length: int | None = None,
+    model_file: str = "",
+    keep_actuators: bool = False,
 ) -> EnvConfig:
     """The evaluation env of ``task`` for ``actor``: its rates, randomization on or off, optional plans and
-    episode length (e.g. 1,200 steps, past the end of a 20-step plan, to see the robot stand at its end)."""
+    episode length (e.g. 1,200 steps, past the end of a 20-step plan, to see the robot stand at its end), and
+    optionally another MJCF of the robot (``envs.model_adapter``)."""
     cfg = actor.env_config(task)
     changes: dict = {"domain_rand.enabled": domain_rand}
+    if model_file:
+        changes.update({"sim.model_file": str(model_file), "sim.keep_actuators": keep_actuators})
     if plans_file and task == "jvrc_curved":
         changes["plans_file"] = plans_file
     if episode_length is not None:
@@ -142,6 +154,7 @@ def rollout_batch(actor, cfg: EnvConfig, num_envs: int, steps: int, seed: int = 
         "sole": np.zeros((steps, n, 2, 3)),
         "target": np.zeros((steps, n, 4)),
         "plan_len": np.zeros((steps, n), dtype=np.int64),
+        "pelvis_pitch": np.zeros((steps, n)),
     }
     obs = env.get_observations()["policy"].numpy()
     for t in range(steps):
@@ -158,6 +171,7 @@ def rollout_batch(actor, cfg: EnvConfig, num_envs: int, steps: int, seed: int = 
         out["joint_vel"][t * s : (t + 1) * s] = env.substep_joint_vel
         out["end_xy"][t] = env.last_pelvis_xy
         out["sole"][t] = env.last_sole
+        out["pelvis_pitch"][t] = roll_pitch(env.pelvis_quat)[:, 1]  # after a reset: the new episode's start
         obs = observations["policy"].numpy()
     pace = metrics.StepPace(
         swing=swing_steps(cfg.gait, cfg.sim.control_dt), half=env.cycle // 2, hold=cfg.footsteps.hold_steps
@@ -174,6 +188,10 @@ def trace_metrics(trace: EvalTrace) -> dict[str, dict]:
         "torque": metrics.torque_statistics(trace.torque),
         "energy": metrics.energy_statistics(trace.torque, trace.joint_vel, trace.physics_dt, trace.mass, distance),
         "success": metrics.episode_statistics(trace.done, trace.terminated, trace.reached, trace.plan_len, trace.pace),
+        "posture": {
+            "pitch_mean_deg": float(np.degrees(trace.pelvis_pitch.mean())),
+            "pitch_abs_max_deg": float(np.degrees(np.abs(trace.pelvis_pitch).max())),
+        },
     }
 
 
@@ -186,8 +204,11 @@ def evaluate_policy(
     domain_rand: bool = False,
     plans_file: str = "",
     episode_length: int | None = None,
+    model_file: str = "",
+    keep_actuators: bool = False,
 ) -> tuple[dict[str, dict], dict[str, EvalTrace]]:
-    """Evaluate one ONNX policy on each task over ``total_steps`` control steps (split across ``num_envs``).
+    """Evaluate one ONNX policy on each task over ``total_steps`` control steps (split across ``num_envs``),
+    on our model or on ``model_file`` adapted (``envs.model_adapter``).
 
     Returns:
         ``({task: trace_metrics}, {task: EvalTrace})``.
@@ -202,7 +223,7 @@ def evaluate_policy(
     steps = -(-total_steps // num_envs)
     results, traces = {}, {}
     for task in tasks:
-        cfg = task_config(task, actor, domain_rand, plans_file, episode_length)
+        cfg = task_config(task, actor, domain_rand, plans_file, episode_length, model_file, keep_actuators)
         trace = rollout_batch(actor, cfg, num_envs, steps, seed=seed)
         results[task] = trace_metrics(trace)
         traces[task] = trace

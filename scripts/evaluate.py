@@ -8,6 +8,7 @@ Examples:
     python scripts/evaluate.py logs/jvrc_forward/<run> --output eval/forward
     python scripts/evaluate.py mamba.onnx mlp.onnx --labels mamba mlp --tasks jvrc_forward jvrc_standing
     python scripts/evaluate.py policy.onnx --tasks jvrc_curved --plans-file my_plans.txt
+    python scripts/evaluate.py policy.onnx --model other_jvrc1.xml        # on another MJCF of the robot
 """
 
 from __future__ import annotations
@@ -37,6 +38,8 @@ def main(argv: list[str] | None = None) -> int:
         "--episode-length", type=int, help="control steps per episode (default: the policy's, 400); e.g. 1200 "
         "walks past the end of the 20-step plans and shows whether the robot then stands"
     )  # fmt: skip
+    p.add_argument("--model", default="", metavar="PATH.xml", help="another MJCF of JVRC-1 to evaluate on (adapted)")
+    p.add_argument("--keep-actuators", action="store_true", help="with --model: keep its own leg servos")
     p.add_argument(
         "--acceptance", action="store_true", help="also run the acceptance checks (randomization, unseen plans, "
         "plan end; humam_legged/acceptance.py) and write acceptance_<label>.md"
@@ -58,6 +61,10 @@ def run(args: argparse.Namespace, command: str) -> int:
         raise ValueError(f"--steps and --num-envs must be >= 1, got {args.steps} and {args.num_envs}")
     if args.plans_file and "jvrc_curved" not in args.tasks:
         raise ValueError("--plans-file applies to jvrc_curved, which is not in --tasks")
+    if args.keep_actuators and not args.model:
+        raise ValueError("--keep-actuators applies to --model")
+    if args.acceptance and args.model:
+        raise ValueError("--acceptance runs on our own model; drop --model")
     if args.plans_file and not Path(args.plans_file).is_file():
         raise FileNotFoundError(f"plans file not found: {args.plans_file}")
     labels = args.labels or [default_label(s) for s in args.policies]
@@ -70,7 +77,7 @@ def run(args: argparse.Namespace, command: str) -> int:
         print(f"evaluating {label} ({onnx_path}) on {', '.join(args.tasks)}", flush=True)
         results, task_traces = evaluate_policy(
             onnx_path, tuple(args.tasks), args.steps, args.num_envs, args.seed, args.domain_rand, args.plans_file,
-            args.episode_length,
+            args.episode_length, args.model, args.keep_actuators,
         )  # fmt: skip
         for task, r in results.items():
             print(
@@ -86,6 +93,7 @@ def run(args: argparse.Namespace, command: str) -> int:
         f"seed {args.seed}, domain randomization {'on' if args.domain_rand else 'off'}"
         + (f", curved plans from `{args.plans_file}`" if args.plans_file else "")
         + (f", {args.episode_length}-step episodes" if args.episode_length else "")
+        + (f", model `{args.model}` (adapted{', its own servos' if args.keep_actuators else ''})" if args.model else "")
         + f". Command: `{command}`"
     )
     path = write_report(out, groups, {g: [g] for g in groups}, traces, list(args.tasks), "Policy evaluation", preamble)

@@ -6,6 +6,7 @@ Examples:
     python scripts/play.py --task jvrc_forward                          # newest run of the task
     python scripts/play.py --task jvrc_forward --load-run <run> --checkpoint 500 --episodes 3
     python scripts/play.py --onnx policy.onnx --video walk.mp4           # exported policy, torch-free loop
+    python scripts/play.py --pretrained --task jvrc_curved --model other_jvrc1.xml   # on another MJCF
     python scripts/play.py --task jvrc_forward --viewer                  # interactive viewer (needs a display)
 
 Writes ``trace_<episode>.npz`` (time, pelvis pose, soles, targets, contact forces, joint positions, velocities,
@@ -87,6 +88,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--video", help="write an mp4 of the first episode (offscreen rendering)")
     p.add_argument("--contact-sheet", help="write a PNG of the first episode, one frame per second")
     p.add_argument("--viewer", action="store_true", help="open MuJoCo's interactive viewer")
+    p.add_argument("--model", metavar="PATH.xml", help="another MJCF of JVRC-1 to run on (adapted, see README)")
+    p.add_argument("--keep-actuators", action="store_true", help="with --model: keep its own leg servos")
     p.add_argument("--out-dir", help="where traces and plots go")
     args = p.parse_args(argv)
     try:
@@ -124,6 +127,15 @@ def replay(args: argparse.Namespace) -> int:
             spec = dataclasses.replace(spec, env=cfg.env)
         out_root = Path("play") / f"pretrained_{args.pretrained}" if args.pretrained else run_dir / "play"
     env_cfg, trained_modes = spec.env, spec.trained_modes
+    if args.keep_actuators and not args.model:
+        raise ValueError("--keep-actuators applies to --model")
+    if args.model:
+        from envs.config import apply_overrides
+        from envs.robot import load_model
+
+        env_cfg = apply_overrides(env_cfg, {"sim.model_file": args.model, "sim.keep_actuators": args.keep_actuators})
+        load_model(env_cfg.sim)  # a file it cannot adapt fails here, before any output
+        print(f"model: {args.model} (adapted{', its own leg servos' if args.keep_actuators else ''})")
     sampler = EpisodeSampler(env_cfg)
     playing = {m for m, w in sampler.modes.items() if w > 0}
     trained = {m for m, w in trained_modes.items() if w > 0} if trained_modes is not None else playing
