@@ -44,7 +44,7 @@ runner:
   num_envs: 128
   num_ranks: 2
   num_steps_per_env: 24
-  max_iterations: 4000
+  max_iterations: 3306
   save_interval: 50
   init_at_random_ep_len: true
   logger: tensorboard
