@@ -74,7 +74,8 @@ class JvrcStepEnv(VecEnv):
       sums of the current episodes, in ``rewards.TERMS`` order.
 
     ``set_state(ids, qpos=..., qvel=..., plans=...)`` puts envs in a given state (for tests and probes) and
-    refreshes the sensors and observations.
+    refreshes the sensors and observations; ``set_pelvis_force(force)`` holds a push on the pelvis (robustness
+    sweeps).
     """
 
     def __init__(
@@ -307,6 +308,11 @@ class JvrcStepEnv(VecEnv):
         """
         check_choice("sensor", name, self._sensor)
         return self._sensordata[:, self._sensor[name]].copy()
+
+    def set_pelvis_force(self, force: np.ndarray) -> None:
+        """Hold a horizontal force on the pelvis: ``force`` (num_envs, 2) N in the world x and y, applied at every
+        physics step until changed (a reset clears it). With randomization's pushes on, they overwrite it."""
+        self._xfrc[:, self._pelvis_id, :2] = np.asarray(force, dtype=np.float64).reshape(self.num_envs, 2)
 
     def set_state(
         self,

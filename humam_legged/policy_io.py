@@ -123,6 +123,15 @@ def rollout_observations(cfg: TrainConfig, actor: torch.nn.Module, count: int, s
     return np.concatenate(rows)
 
 
+def trained_env(cfg: TrainConfig) -> dict:
+    """The run's env config as its ONNX file records it; the robot description is left out while it is our own
+    (where a policy runs is the user's choice, ``--model``), so files exported before the option match."""
+    env = to_plain(dataclasses.asdict(cfg.env))
+    if not cfg.env.sim.model_file:
+        del env["sim"]["model_file"], env["sim"]["keep_actuators"]
+    return env
+
+
 def onnx_metadata(cfg: TrainConfig, run_dir: Path, iteration: int) -> dict[str, str]:
     """The metadata a run's ONNX file carries: its interface, the env it was trained in, and its origin."""
     return {
@@ -131,7 +140,7 @@ def onnx_metadata(cfg: TrainConfig, run_dir: Path, iteration: int) -> dict[str, 
         "action_smoothing": json.dumps(cfg.env.action_smoothing),
         "nominal_pose": json.dumps(dict(zip(LEG_JOINTS, HALF_SITTING.round(6).tolist(), strict=True))),
         "rates": json.dumps({"control_dt": cfg.env.sim.control_dt, "physics_dt": cfg.env.sim.physics_dt}),
-        "env_config": json.dumps(to_plain(dataclasses.asdict(cfg.env))),
+        "env_config": json.dumps(trained_env(cfg)),
         "pd_gains": json.dumps({"kp": KP.tolist(), "kd": KD.tolist()}),
         "task": cfg.task,
         "policy": cfg.policy,

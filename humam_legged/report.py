@@ -266,7 +266,7 @@ def write_learning_csv(out_dir: Path, learning: dict[str, dict]) -> None:
                     w.writerow([g, key, *(f"{s[k]:.6g}" for k in ("mean", "std", "ci_low", "ci_high")), per_seed])
 
 
-def _plt():
+def pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
@@ -294,7 +294,7 @@ def plot_learning_curves(
     """Mean training return across seeds with its 95 % bootstrap band, one line per group, against env samples
     (``x="env_samples"``, the iterations in common) or training wall-clock (``x="wall_s"``, each seed
     interpolated onto ``points`` times up to the shortest seed's end)."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for g, runs in curves.items():
         if x == "wall_s":
@@ -321,7 +321,7 @@ def plot_learning_curves(
 
 def plot_torque_profiles(path: Path, traces: dict[str, object], seconds: float = 2.0) -> Path:
     """Torque of each of the 12 joints over the first ``seconds`` of env 0, one line per group."""
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(4, 3, figsize=(11, 9), sharex=True)
     for g, trace in traces.items():
         count = min(len(trace.torque), int(round(seconds / trace.physics_dt)))
@@ -344,7 +344,7 @@ def plot_torque_profiles(path: Path, traces: dict[str, object], seconds: float =
 
 def plot_foot_trajectories(path: Path, traces: dict[str, object], title: str) -> Path:
     """Top view of both soles over env 0's first episode against its targets, one panel per group."""
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(traces), figsize=(5.5 * len(traces), 4.5), squeeze=False)
     for ax, (g, trace) in zip(axes[0], traces.items(), strict=True):
         ends = np.flatnonzero(trace.done[:, 0])

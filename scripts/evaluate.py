@@ -9,6 +9,7 @@ Examples:
     python scripts/evaluate.py mamba.onnx mlp.onnx --labels mamba mlp --tasks jvrc_forward jvrc_standing
     python scripts/evaluate.py policy.onnx --tasks jvrc_curved --plans-file my_plans.txt
     python scripts/evaluate.py policy.onnx --model other_jvrc1.xml        # on another MJCF of the robot
+    python scripts/evaluate.py mamba.onnx mlp.onnx --sweep push_side friction --output eval/robustness
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from pathlib import Path
 import envs
 from humam_legged.evaluation import EVAL_TASKS, check_tasks, evaluate_policy, resolve_policy
 from humam_legged.report import write_report
+from humam_legged.robustness import SWEEPS
 from humam_legged.training import TrainingError
 
 
@@ -44,6 +46,12 @@ def main(argv: list[str] | None = None) -> int:
         "--acceptance", action="store_true", help="also run the acceptance checks (randomization, unseen plans, "
         "plan end; humam_legged/acceptance.py) and write acceptance_<label>.md"
     )  # fmt: skip
+    p.add_argument(
+        "--sweep", nargs="*", metavar="DISTURBANCE", help="instead: the robustness report, each disturbance on its "
+        f"own (default all of: {', '.join(SWEEPS)}); humam_legged/robustness.py"
+    )  # fmt: skip
+    p.add_argument("--sweep-task", default="jvrc_forward", help="task of the sweep (default jvrc_forward)")
+    p.add_argument("--sweep-episodes", type=int, default=20, help="episodes per sweep point (default 20)")
     p.add_argument("--output", default="eval", help="report directory (default: eval)")
     args = p.parse_args(argv)
     command = "python scripts/evaluate.py " + " ".join(sys.argv[1:] if argv is None else argv)
@@ -54,6 +62,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def run(args: argparse.Namespace, command: str) -> int:
+    if args.sweep is not None:
+        return run_sweep(args, command)
     check_tasks(args.tasks)  # before any export
     if args.labels and len(args.labels) != len(args.policies):
         raise ValueError(f"--labels has {len(args.labels)} names for {len(args.policies)} policies")
@@ -111,6 +121,30 @@ def run(args: argparse.Namespace, command: str) -> int:
             for c in checks:
                 if not c.passed:
                     print(f"  not met: {c.group} {c.task} {c.criterion} = {c.value:.3f} (bound {c.bound})")
+    return 0
+
+
+def run_sweep(args: argparse.Namespace, command: str) -> int:
+    from humam_legged.robustness import sweep
+    from humam_legged.robustness import write_report as write_robustness
+
+    names = args.sweep or list(SWEEPS)
+    for name in names:
+        if name not in SWEEPS:
+            raise ValueError(f"unknown disturbance {name!r}; valid choices: {', '.join(SWEEPS)}")
+    check_tasks([args.sweep_task])
+    if args.sweep_episodes < 1:
+        raise ValueError(f"--sweep-episodes must be >= 1, got {args.sweep_episodes}")
+    labels = args.labels or [default_label(s) for s in args.policies]
+    if len(labels) != len(args.policies) or len(set(labels)) != len(labels):
+        raise ValueError(f"need one unique label per policy, got {labels}; pass --labels")
+    out = Path(args.output)
+    policies = {
+        label: str(resolve_policy(source, out / "policies", label, args.checkpoint))
+        for label, source in zip(labels, args.policies, strict=True)
+    }
+    rows = sweep(policies, args.sweep_task, names, args.sweep_episodes, args.seed, log=lambda m: print(m, flush=True))
+    print(f"report: {write_robustness(out, rows, args.sweep_task, args.sweep_episodes, command)}")
     return 0
 
 

@@ -1,0 +1,275 @@
+"""Robustness sweeps: how much of one disturbance a policy survives, each disturbance on its own.
+
+Every point of a sweep runs ``episodes`` envs through one full episode each (deterministic policy, fixed seeds,
+randomization off except the swept quantity) and scores each episode a *success* when it ends without a fall
+and with at least 90 % of the targets the gait clock's pace allows reached, in whole targets (rounded down: an
+episode of 9 reachable targets may miss one; standing: without a fall).
+
+Disturbances (``SWEEPS``):
+
+* ``push_side`` / ``push_front``: one impulse (N·s) on the pelvis per episode, at a random step in
+  ``PUSH_WINDOW`` (so at a random gait phase), along the pelvis's lateral / forward axis with a random sign,
+  spread over ``PUSH_DURATION``;
+* ``friction``: the sliding friction of the floor and both feet;
+* ``mass_scale``: the mass and inertia of every link; ``payload_kg``: a mass on the torso, 0.3 m above the pelvis;
+* ``gain_scale``: the PD gains (kp and kd) the servos really have, against those the policy was trained with;
+* ``action_delay``: control steps between an observation and its action reaching the servos;
+* ``noise_scale``: observation noise, in multiples of the training noise (``envs.observations.NOISE_STD``).
+
+The model-side disturbances are edits of our MJCF with ``MjSpec``, run through ``envs.model_adapter`` (so the
+nominal point of every sweep is the same adapted model).
+"""
+
+from __future__ import annotations
+
+import csv
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from envs.config import EnvConfig, apply_overrides
+from envs.gait import swing_steps
+from envs.observations import NOISE_STD
+from envs.robot import MJCF_PATH, NUM_JOINTS
+from humam_legged import metrics
+
+PUSH_WINDOW = (80, 280)  # control steps: 2–7 s into the 10 s episode
+PUSH_DURATION = 4  # control steps (0.1 s at 40 Hz)
+SUCCESS_REACHED = 0.9  # of the reachable targets
+SURVIVAL = 0.9  # "survives" a disturbance: at least this share of episodes succeed
+PAYLOAD_HEIGHT = 0.3  # m above the pelvis origin: the torso
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """One disturbance: its axis label, the values swept, the nominal value, and which way is harder."""
+
+    label: str
+    values: tuple[float, ...]
+    nominal: float
+    harder: str  # "up" or "down": the direction in which the disturbance grows
+
+
+SWEEPS: dict[str, Sweep] = {
+    "push_side": Sweep("impulse on the pelvis from the side (N·s)", (0, 10, 20, 30, 40, 50, 60), 0, "up"),
+    "push_front": Sweep("impulse on the pelvis from the front or back (N·s)", (0, 10, 20, 30, 40, 50, 60), 0, "up"),
+    "friction": Sweep("ground and foot friction", (0.1, 0.2, 0.3, 0.4, 0.6, 1.0), 1.0, "down"),
+    "mass_scale": Sweep("link mass and inertia scale", (0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3), 1.0, "up"),
+    "payload_kg": Sweep("payload on the torso (kg)", (0, 5, 10, 15, 20, 30), 0, "up"),
+    "gain_scale": Sweep("PD gain scale (kp and kd)", (0.5, 0.7, 0.85, 1.0, 1.15, 1.3, 1.5), 1.0, "down"),
+    "action_delay": Sweep("action delay (control steps of 25 ms)", (0, 1, 2), 0, "up"),
+    "noise_scale": Sweep("observation noise (x training noise)", (0, 1, 2, 4, 8), 0, "up"),
+}
+
+
+def _edit_friction(spec: mujoco.MjSpec, value: float) -> None:
+    for name in ("floor", "R_FOOT", "L_FOOT"):  # contact friction is the larger of the two geoms'
+        geom = spec.geom(name)
+        geom.friction = [value, *list(geom.friction)[1:]]
+
+
+def _edit_mass(spec: mujoco.MjSpec, value: float) -> None:
+    for body in spec.bodies[1:]:
+        body.mass = body.mass * value
+        body.inertia = np.asarray(body.inertia) * value
+
+
+def _edit_payload(spec: mujoco.MjSpec, value: float) -> None:
+    if value > 0:
+        side = 0.2  # m, a 20 cm cube of uniform density
+        spec.body("PELVIS_S").add_body(
+            name="payload", pos=[0, 0, PAYLOAD_HEIGHT], mass=value, inertia=[value * side**2 / 6] * 3,
+            explicitinertial=True,
+        )  # fmt: skip
+
+
+def _edit_gains(spec: mujoco.MjSpec, value: float) -> None:
+    for actuator in spec.actuators:
+        kp, kd = actuator.gainprm[0], -actuator.biasprm[2]
+        actuator.set_to_position(kp=kp * value, kv=kd * value)
+
+
+MODEL_EDITS: dict[str, Callable[[mujoco.MjSpec, float], None]] = {
+    "friction": _edit_friction,
+    "mass_scale": _edit_mass,
+    "payload_kg": _edit_payload,
+    "gain_scale": _edit_gains,
+}
+
+
+def model_file(name: str, value: float, out_dir: Path) -> tuple[str, bool]:
+    """Our model with disturbance ``name`` at ``value`` written to ``out_dir``: (path, keep its actuators)."""
+    spec = mujoco.MjSpec.from_file(str(MJCF_PATH))
+    if name in MODEL_EDITS:
+        MODEL_EDITS[name](spec, value)
+    path = out_dir / f"{name}_{value:g}.xml"
+    path.write_text(spec.to_xml())
+    return str(path), name == "gain_scale"  # the gain error lives in the servos the policy does not know
+
+
+def run_point(
+    actor, cfg: EnvConfig, name: str, value: float, episodes: int, seed: int, model_dir: Path
+) -> dict[str, float]:
+    """One sweep point: ``episodes`` envs, one episode each. Returns success rate, falls, targets and reach."""
+    import torch
+
+    from envs.jvrc_env import JvrcStepEnv
+
+    path, keep = model_file(name, value, model_dir)
+    cfg = apply_overrides(cfg, {"domain_rand.enabled": False, "sim.model_file": path, "sim.keep_actuators": keep})
+    env = JvrcStepEnv(cfg, num_envs=episodes, seed=seed)
+    rng = np.random.default_rng(seed + 7919)
+    n, steps = episodes, cfg.episode_length
+    push_at = rng.integers(*PUSH_WINDOW, size=n)
+    push_sign = rng.choice([-1.0, 1.0], size=n)
+    delay = int(value) if name == "action_delay" else 0
+    queue = [np.zeros((n, NUM_JOINTS), dtype=np.float32) for _ in range(delay)]
+    plan_len = env.plan_len.copy()  # of each env's first episode
+    active, fell = np.ones(n, dtype=bool), np.zeros(n, dtype=bool)
+    reached, length = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    obs = env.get_observations()["policy"].numpy()
+    for t in range(steps):
+        if name == "noise_scale" and value > 0:
+            obs = obs + rng.normal(size=obs.shape) * NOISE_STD * value
+        action = np.asarray(actor(obs.astype(np.float32)), dtype=np.float32)
+        if delay:
+            queue.append(action)
+            action = queue.pop(0)
+        if name in ("push_side", "push_front"):
+            pushing = active & (t >= push_at) & (t < push_at + PUSH_DURATION)
+            w, x, y, z = env.pelvis_quat.T
+            yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+            heading = yaw + (np.pi / 2 if name == "push_side" else 0.0)
+            force = value / (PUSH_DURATION * cfg.sim.control_dt) * push_sign[:, None]
+            env.set_pelvis_force(np.where(pushing[:, None], force * np.stack([np.cos(heading), np.sin(heading)], 1), 0))
+        observations, _, done, extras = env.step(torch.from_numpy(action))
+        done = done.numpy()
+        reached += env.last_reached & active
+        fell |= done & ~extras["time_outs"].numpy() & active
+        length += active
+        active &= ~done
+        obs = observations["policy"].numpy()
+        if delay:  # an env that reset starts its new episode without the old episode's actions
+            for queued in queue:
+                queued[done] = 0.0
+    pace = metrics.StepPace(swing=swing_steps(cfg.gait, cfg.sim.control_dt), half=env.cycle // 2,
+                            hold=cfg.footsteps.hold_steps)  # fmt: skip
+    reachable = pace.reachable(length, plan_len)
+    success = ~fell & (reached >= np.floor(SUCCESS_REACHED * reachable + 1e-9))
+    return {
+        "episodes": float(n),
+        "success_rate": float(success.mean()),
+        "fall_rate": float(fell.mean()),
+        "targets_per_episode": float(reached.mean()),
+        "reached_fraction": float(reached.sum() / reachable.sum()) if reachable.sum() else float("nan"),
+    }
+
+
+def sweep(policies: dict[str, str], task: str, names: list[str], episodes: int, seed: int = 0, log=print) -> list[dict]:
+    """Every point of every sweep in ``names`` for every ONNX policy ``{label: path}``; one row per point."""
+    from humam_legged.evaluation import OnnxActor
+
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for label, path in policies.items():
+            actor = OnnxActor(path)
+            cfg = actor.env_config(task)
+            for name in names:
+                for value in SWEEPS[name].values:
+                    row = {"policy": label, "disturbance": name, "value": float(value)}
+                    row.update(run_point(actor, cfg, name, float(value), episodes, seed, Path(tmp)))
+                    log(
+                        f"{label} {name}={value:g}: success {row['success_rate']:.2f}, falls {row['fall_rate']:.2f}, "
+                        f"targets {row['targets_per_episode']:.1f}"
+                    )
+                    rows.append(row)
+    return rows
+
+
+def limits(rows: list[dict]) -> dict[tuple[str, str], float]:
+    """Per (policy, disturbance) the hardest value survived: every value from the nominal one up to it (in the
+    direction the disturbance grows) has a success rate >= ``SURVIVAL``. NaN if the nominal point already fails."""
+    out = {}
+    for policy in dict.fromkeys(r["policy"] for r in rows):
+        for name, spec in SWEEPS.items():
+            points = sorted(
+                ((r["value"], r["success_rate"]) for r in rows if r["policy"] == policy and r["disturbance"] == name),
+                reverse=spec.harder == "down",
+            )
+            if not points:
+                continue
+            survived = float("nan")
+            for value, rate in points:
+                if (value < spec.nominal) if spec.harder == "up" else (value > spec.nominal):
+                    continue  # the easier side of the nominal value
+                if rate < SURVIVAL:
+                    break
+                survived = value
+            out[(policy, name)] = survived
+    return out
+
+
+def write_report(out_dir: Path, rows: list[dict], task: str, episodes: int, command: str) -> Path:
+    """``robustness.md``, ``robustness.csv`` and one ``robustness_<disturbance>.png`` per disturbance."""
+    from humam_legged.report import pyplot
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    keys = ["policy", "disturbance", "value", "episodes", "success_rate", "fall_rate", "targets_per_episode",
+            "reached_fraction"]  # fmt: skip
+    with (out_dir / "robustness.csv").open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=keys)
+        writer.writeheader()
+        for r in rows:
+            writer.writerow({k: f"{r[k]:.6g}" if isinstance(r[k], float) else r[k] for k in keys})
+    policies = list(dict.fromkeys(r["policy"] for r in rows))
+    survived = limits(rows)
+    lines = [
+        f"# Robustness: {', '.join(policies)} on {task}",
+        "",
+        f"Command: `{command}`",
+        "",
+        f"Each point: {episodes} envs, one 400-step episode each, deterministic policy, seed fixed, randomization "
+        f"off except the swept disturbance (`humam_legged/robustness.py`). Success: no fall and at least "
+        f"{SUCCESS_REACHED:.0%} of the targets the gait clock allows (whole targets, rounded down). *Survives*: "
+        f"the hardest value up to which every point has at least {SURVIVAL:.0%} success.",
+        "",
+        "| disturbance | " + " | ".join(f"{p} survives" for p in policies) + " |",
+        "|---" * (1 + len(policies)) + "|",
+    ]
+    names = list(dict.fromkeys(r["disturbance"] for r in rows))
+    point = {(r["policy"], r["disturbance"], r["value"]): r for r in rows}
+    for name in names:
+        cells = [f"{survived[(p, name)]:g}" if np.isfinite(survived[(p, name)]) else "none" for p in policies]
+        lines.append(f"| {SWEEPS[name].label} | " + " | ".join(cells) + " |")
+    plt = pyplot()
+    for name in names:
+        lines += ["", f"## {SWEEPS[name].label}", ""]
+        lines += ["| value | " + " | ".join(f"{p}: success, falls, targets" for p in policies) + " |"]
+        lines += ["|---" * (1 + len(policies)) + "|"]
+        fig, ax = plt.subplots(figsize=(5.5, 3.4))
+        values = [float(v) for v in SWEEPS[name].values]
+        for p in policies:
+            ax.plot(values, [point[(p, name, v)]["success_rate"] for v in values], marker="o", label=p)
+        for v in values:
+            cells = [
+                f"{r['success_rate']:.0%}, {r['fall_rate']:.0%}, {r['targets_per_episode']:.1f}"
+                for r in (point[(p, name, v)] for p in policies)
+            ]
+            lines.append(f"| {v:g} | " + " | ".join(cells) + " |")
+        ax.axhline(SURVIVAL, color="0.5", ls="--", lw=1)
+        ax.set_xlabel(SWEEPS[name].label)
+        ax.set_ylabel("success rate")
+        ax.set_ylim(-0.05, 1.05)
+        ax.grid(alpha=0.3)
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(out_dir / f"robustness_{name}.png", dpi=110)
+        plt.close(fig)
+        lines += ["", f"![{name}](robustness_{name}.png)"]
+    path = out_dir / "robustness.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path

@@ -1,0 +1,73 @@
+"""Robustness sweeps: the disturbances reach the physics, a push makes the shipped policy fall, the limits and
+the report are read off the points, and bad arguments get one-line errors."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from envs.config import SimConfig
+from envs.robot import KP, load_model
+from humam_legged.evaluation import OnnxActor
+from humam_legged.robustness import SWEEPS, limits, model_file, run_point, write_report
+
+ROOT = Path(__file__).resolve().parent.parent
+MAMBA = ROOT / "resources" / "policies" / "mamba" / "policy.onnx"
+
+
+def compiled(name: str, value: float, tmp_path: Path) -> mujoco.MjModel:
+    path, keep = model_file(name, value, tmp_path)
+    return load_model(SimConfig(model_file=path, keep_actuators=keep))
+
+
+def test_model_side_disturbances_reach_the_compiled_model(tmp_path):
+    nominal = compiled("friction", 1.0, tmp_path)
+    slippery = compiled("friction", 0.2, tmp_path)
+    for geom in ("floor", "R_FOOT", "L_FOOT"):
+        assert slippery.geom(geom).friction[0] == pytest.approx(0.2)
+        assert nominal.geom(geom).friction[0] == pytest.approx(1.0)
+    assert compiled("payload_kg", 20, tmp_path).body_subtreemass[1] == pytest.approx(62.4 + 20)
+    assert compiled("mass_scale", 1.2, tmp_path).body_subtreemass[1] == pytest.approx(62.4 * 1.2)
+    np.testing.assert_allclose(compiled("gain_scale", 0.5, tmp_path).actuator_gainprm[:, 0], 0.5 * KP)
+
+
+def test_a_hard_push_makes_the_shipped_policy_fall_where_none_does_not(tmp_path):
+    actor = OnnxActor(MAMBA)
+    cfg = actor.env_config("jvrc_forward")
+    calm = run_point(actor, cfg, "push_side", 0.0, 4, 0, tmp_path)
+    shoved = run_point(actor, cfg, "push_side", 60.0, 4, 0, tmp_path)
+    assert calm["fall_rate"] == 0.0 and calm["success_rate"] >= 0.75
+    assert shoved["fall_rate"] >= 0.75 and shoved["success_rate"] <= 0.25
+    late = run_point(actor, cfg, "action_delay", 2.0, 4, 0, tmp_path)
+    assert late["targets_per_episode"] != calm["targets_per_episode"] or late["fall_rate"] != calm["fall_rate"]
+
+
+def test_limits_and_report_are_read_off_the_points(tmp_path):
+    rows = []
+    for value, rate in zip(SWEEPS["push_side"].values, (1, 1, 0.95, 0.9, 0.5, 1.0, 0), strict=True):
+        rows.append({"policy": "a", "disturbance": "push_side", "value": float(value), "episodes": 20.0,
+                     "success_rate": rate, "fall_rate": 1 - rate, "targets_per_episode": 8.0,
+                     "reached_fraction": 1.0})  # fmt: skip
+    for value in SWEEPS["friction"].values:  # harder downwards; 0.3 and below fail
+        rows.append({"policy": "a", "disturbance": "friction", "value": float(value), "episodes": 20.0,
+                     "success_rate": 1.0 if value > 0.3 else 0.2, "fall_rate": 0.0, "targets_per_episode": 8.0,
+                     "reached_fraction": 1.0})  # fmt: skip
+    survived = limits(rows)
+    assert survived[("a", "push_side")] == 30.0  # 40 fails; the 1.0 at 50 after it does not count
+    assert survived[("a", "friction")] == 0.4
+    report = write_report(tmp_path, rows, "jvrc_forward", 20, "python scripts/evaluate.py ... --sweep").read_text()
+    assert "| impulse on the pelvis from the side (N·s) | 30 |" in report
+    assert (tmp_path / "robustness_friction.png").stat().st_size > 0 and (tmp_path / "robustness.csv").is_file()
+
+
+def test_bad_sweep_arguments_get_one_line_errors(tmp_path):
+    command = [sys.executable, str(ROOT / "scripts" / "evaluate.py"), str(MAMBA), "--output", str(tmp_path)]
+    for extra, message in ((["--sweep", "earthquake"], "unknown disturbance 'earthquake'"),
+                           (["--sweep", "--sweep-episodes", "0"], "--sweep-episodes must be >= 1"),
+                           (["--sweep", "--sweep-task", "jvrc_moon"], "unknown task 'jvrc_moon'")):  # fmt: skip
+        result = subprocess.run([*command, *extra], capture_output=True, text=True, timeout=300)
+        assert result.returncode == 2 and message in result.stderr, result.stderr
+        assert len(result.stderr.strip().splitlines()) == 1
