@@ -147,3 +147,20 @@ def test_a_missing_floor_is_added_with_a_note(tmp_path):
     model = adapt_spec(write_variant("no_floor", tmp_path), KP, KD, 0.001, log=notes.append).compile()
     assert model.geom("floor").type == mujoco.mjtGeom.mjGEOM_PLANE
     assert len(notes) == 1 and "no ground plane" in notes[0]
+
+
+def test_sim2sim_report_and_evaluate_on_a_user_model(tmp_path):
+    variant = write_variant("mass_plus_10", tmp_path / "user")
+    command = [sys.executable, str(ROOT / "scripts" / "sim2sim.py"), "--policies", str(MAMBA), "--variants", "pgs_50"]
+    command += ["--extra-model", str(variant), "--tasks", "jvrc_forward", "--steps", "40", "--num-envs", "2"]
+    result = subprocess.run([*command, "--output", str(tmp_path / "s2s")], capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stdout + result.stderr
+    report = (tmp_path / "s2s" / "report.md").read_text()
+    for model in ("ours", "pgs_50", "mass_plus_10"):
+        assert f"| {model} | mamba | jvrc_forward |" in report
+    assert (tmp_path / "s2s" / "models" / "pgs_50.xml").is_file()
+    command = [sys.executable, str(ROOT / "scripts" / "evaluate.py"), str(MAMBA), "--tasks", "jvrc_forward"]
+    command += ["--steps", "40", "--num-envs", "2", "--model", str(variant), "--output", str(tmp_path / "eval")]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert f"model `{variant}` (adapted)" in (tmp_path / "eval" / "report.md").read_text()
