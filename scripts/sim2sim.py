@@ -107,6 +107,20 @@ def _number(value: float, fmt: str) -> str:
     return fmt.format(value) if value == value else "–"  # NaN (e.g. the speed of standing) as a dash
 
 
+def summary(rows: list[dict]) -> list[str]:
+    """One table row per model: each policy's falls over all tasks and mean reached fraction over walking tasks."""
+    lines = []
+    for model in dict.fromkeys(r["model"] for r in rows):
+        cells = []
+        for policy in dict.fromkeys(r["policy"] for r in rows):
+            mine = [r for r in rows if r["model"] == model and r["policy"] == policy]
+            reach = [r["reached_fraction"] for r in mine if r["reached_fraction"] == r["reached_fraction"]]
+            falls, episodes = sum(r["falls"] for r in mine), sum(r["episodes"] for r in mine)
+            cells.append(f"{falls:.0f} of {episodes:.0f}, {sum(reach) / len(reach):.2f}" if reach else "–")
+        lines.append(f"| {model} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def report(rows: list[dict], models: dict[str, tuple[str, str]], args: argparse.Namespace, command: str) -> str:
     per_env = -(-args.steps // args.num_envs)
     lines = [
@@ -124,6 +138,12 @@ def report(rows: list[dict], models: dict[str, tuple[str, str]], args: argparse.
         "| model | what differs |",
         "|---|---|",
         *(f"| {name} | {what} |" for name, (_, what) in models.items()),
+        "",
+        "In short (falls over every task's episodes; reached: the mean over the walking tasks):",
+        "",
+        "| model | " + " | ".join(f"{p}: falls, reached" for p in dict.fromkeys(r["policy"] for r in rows)) + " |",
+        "|---" * (1 + len(dict.fromkeys(r["policy"] for r in rows))) + "|",
+        *summary(rows),
         "",
         "| model | policy | task | falls | targets / episode | reached | speed (m/s) | pitch mean (deg) "
         "| pitch max abs (deg) |",
