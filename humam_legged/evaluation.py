@@ -114,10 +114,12 @@ def task_config(
     episode_length: int | None = None,
     model_file: str = "",
     keep_actuators: bool = False,
+    overrides: dict | None = None,
 ) -> EnvConfig:
     """The evaluation env of ``task`` for ``actor``: its rates, randomization on or off, optional plans and
     episode length (e.g. 1,200 steps, past the end of a 20-step plan, to see the robot stand at its end), and
-    optionally another MJCF of the robot (``envs.model_adapter``)."""
+    optionally another MJCF of the robot (``envs.model_adapter``) and env-config ``overrides`` (e.g.
+    ``{"domain_rand.push_force": 0}``), applied last."""
     cfg = actor.env_config(task)
     changes: dict = {"domain_rand.enabled": domain_rand}
     if model_file:
@@ -128,7 +130,7 @@ def task_config(
         if episode_length < 1:
             raise ValueError(f"episode_length must be >= 1, got {episode_length}")
         changes["episode_length"] = episode_length
-    return apply_overrides(cfg, changes)
+    return apply_overrides(cfg, {**changes, **(overrides or {})})
 
 
 def rollout_batch(actor, cfg: EnvConfig, num_envs: int, steps: int, seed: int = 0) -> EvalTrace:
@@ -206,6 +208,7 @@ def evaluate_policy(
     episode_length: int | None = None,
     model_file: str = "",
     keep_actuators: bool = False,
+    overrides: dict | None = None,
 ) -> tuple[dict[str, dict], dict[str, EvalTrace]]:
     """Evaluate one ONNX policy on each task over ``total_steps`` control steps (split across ``num_envs``),
     on our model or on ``model_file`` adapted (``envs.model_adapter``).
@@ -223,7 +226,7 @@ def evaluate_policy(
     steps = -(-total_steps // num_envs)
     results, traces = {}, {}
     for task in tasks:
-        cfg = task_config(task, actor, domain_rand, plans_file, episode_length, model_file, keep_actuators)
+        cfg = task_config(task, actor, domain_rand, plans_file, episode_length, model_file, keep_actuators, overrides)
         trace = rollout_batch(actor, cfg, num_envs, steps, seed=seed)
         results[task] = trace_metrics(trace)
         traces[task] = trace

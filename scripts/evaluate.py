@@ -22,7 +22,7 @@ import envs
 from humam_legged.evaluation import EVAL_TASKS, check_tasks, evaluate_policy, resolve_policy
 from humam_legged.report import write_report
 from humam_legged.robustness import SWEEPS
-from humam_legged.training import TrainingError
+from humam_legged.training import TrainingError, parse_set
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -39,6 +39,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--episode-length", type=int, help="control steps per episode (default: the policy's, 400); e.g. 1200 "
         "walks past the end of the 20-step plans and shows whether the robot then stands"
+    )  # fmt: skip
+    p.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE",
+        help="env config override for every task, e.g. domain_rand.push_force=0 (with --domain-rand)",
     )  # fmt: skip
     p.add_argument("--model", default="", metavar="PATH.xml", help="another MJCF of JVRC-1 to evaluate on (adapted)")
     p.add_argument("--keep-actuators", action="store_true", help="with --model: keep its own leg servos")
@@ -80,6 +84,9 @@ def run(args: argparse.Namespace, command: str) -> int:
     labels = args.labels or [default_label(s) for s in args.policies]
     if len(set(labels)) != len(labels):
         raise ValueError(f"policy labels must be unique, got {labels}; pass --labels")
+    overrides = parse_set(args.set)
+    if args.set and args.acceptance:
+        raise ValueError("--acceptance uses its own env settings; drop --set")
     out = Path(args.output)
     groups, traces = {}, {}
     for label, source in zip(labels, args.policies, strict=True):
@@ -87,7 +94,7 @@ def run(args: argparse.Namespace, command: str) -> int:
         print(f"evaluating {label} ({onnx_path}) on {', '.join(args.tasks)}", flush=True)
         results, task_traces = evaluate_policy(
             onnx_path, tuple(args.tasks), args.steps, args.num_envs, args.seed, args.domain_rand, args.plans_file,
-            args.episode_length, args.model, args.keep_actuators,
+            args.episode_length, args.model, args.keep_actuators, overrides,
         )  # fmt: skip
         for task, r in results.items():
             print(
@@ -103,6 +110,7 @@ def run(args: argparse.Namespace, command: str) -> int:
         f"seed {args.seed}, domain randomization {'on' if args.domain_rand else 'off'}"
         + (f", curved plans from `{args.plans_file}`" if args.plans_file else "")
         + (f", {args.episode_length}-step episodes" if args.episode_length else "")
+        + (f", env overrides {', '.join(args.set)}" if args.set else "")
         + (f", model `{args.model}` (adapted{', its own servos' if args.keep_actuators else ''})" if args.model else "")
         + f". Command: `{command}`"
     )

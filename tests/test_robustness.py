@@ -67,7 +67,9 @@ def test_bad_sweep_arguments_get_one_line_errors(tmp_path):
     command = [sys.executable, str(ROOT / "scripts" / "evaluate.py"), str(MAMBA), "--output", str(tmp_path)]
     for extra, message in ((["--sweep", "earthquake"], "unknown disturbance 'earthquake'"),
                            (["--sweep", "--sweep-episodes", "0"], "--sweep-episodes must be >= 1"),
-                           (["--sweep", "--sweep-task", "jvrc_moon"], "unknown task 'jvrc_moon'")):  # fmt: skip
+                           (["--sweep", "--sweep-task", "jvrc_moon"], "unknown task 'jvrc_moon'"),
+                           (["--tasks", "jvrc_forward", "--steps", "8", "--num-envs", "1", "--set",
+                             "domain_rand.gusts=3"], "gusts")):  # fmt: skip
         result = subprocess.run([*command, *extra], capture_output=True, text=True, timeout=300)
         assert result.returncode == 2 and message in result.stderr, result.stderr
         assert len(result.stderr.strip().splitlines()) == 1
