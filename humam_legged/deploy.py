@@ -15,6 +15,10 @@ Usage (episodes drawn as the training env draws them, ``envs.episodes.EpisodeSam
     policy = OnnxPolicy("policy.onnx")
     episode = EpisodeSampler(cfg).draw(np.random.default_rng(0), 1)
     trace = rollout(policy, episode.plans[0, : episode.lengths[0]], phase=int(episode.phase[0]), steps=400)
+
+On another MJCF of the robot, adapted by ``envs.model_adapter``:
+    sim = dataclasses.replace(policy.sim_config(), model_file="other_jvrc1.xml")
+    trace = rollout(policy, plan, steps=400, sim=sim)
 """
 
 from __future__ import annotations
