@@ -203,15 +203,11 @@ def evaluate_policy(
     total_steps: int = 10_000,
     num_envs: int = 25,
     seed: int = 0,
-    domain_rand: bool = False,
-    plans_file: str = "",
-    episode_length: int | None = None,
-    model_file: str = "",
-    keep_actuators: bool = False,
-    overrides: dict | None = None,
+    **env_options,
 ) -> tuple[dict[str, dict], dict[str, EvalTrace]]:
-    """Evaluate one ONNX policy on each task over ``total_steps`` control steps (split across ``num_envs``),
-    on our model or on ``model_file`` adapted (``envs.model_adapter``).
+    """Evaluate one ONNX policy on each task over ``total_steps`` control steps (split across ``num_envs``), in the
+    env ``task_config(task, actor, **env_options)`` builds (randomization, plans, episode length, another MJCF of
+    the robot, config overrides).
 
     Returns:
         ``({task: trace_metrics}, {task: EvalTrace})``.
@@ -226,7 +222,7 @@ def evaluate_policy(
     steps = -(-total_steps // num_envs)
     results, traces = {}, {}
     for task in tasks:
-        cfg = task_config(task, actor, domain_rand, plans_file, episode_length, model_file, keep_actuators, overrides)
+        cfg = task_config(task, actor, **env_options)
         trace = rollout_batch(actor, cfg, num_envs, steps, seed=seed)
         results[task] = trace_metrics(trace)
         traces[task] = trace

@@ -93,8 +93,9 @@ def run(args: argparse.Namespace, command: str) -> int:
         onnx_path = resolve_policy(source, out / "policies", label, args.checkpoint)
         print(f"evaluating {label} ({onnx_path}) on {', '.join(args.tasks)}", flush=True)
         results, task_traces = evaluate_policy(
-            onnx_path, tuple(args.tasks), args.steps, args.num_envs, args.seed, args.domain_rand, args.plans_file,
-            args.episode_length, args.model, args.keep_actuators, overrides,
+            onnx_path, tuple(args.tasks), args.steps, args.num_envs, args.seed, domain_rand=args.domain_rand,
+            plans_file=args.plans_file, episode_length=args.episode_length, model_file=args.model,
+            keep_actuators=args.keep_actuators, overrides=overrides,
         )  # fmt: skip
         for task, r in results.items():
             print(
