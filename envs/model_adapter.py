@@ -74,6 +74,7 @@ def _body_quat(spec: mujoco.MjSpec, body: mujoco.MjsBody) -> np.ndarray:
         compiler = spec.compiler
         quat = np.asarray(spec.resolve_orientation(compiler.degree, compiler.eulerseq, body.alt), dtype=np.float64)
         body.alt.type = mujoco.mjtOrientation.mjORIENTATION_QUAT  # from now on ``quat`` is the orientation
+        body.quat = quat
     else:
         quat = np.asarray(body.quat, dtype=np.float64)
     return quat / np.linalg.norm(quat)
@@ -83,7 +84,8 @@ def _lock_joint(spec: mujoco.MjSpec, body: mujoco.MjsBody, joint: mujoco.MjsJoin
     """Fold ``joint`` at ``value`` into ``body``'s frame: x_child = x_parent * T(pos, quat) * T(anchor) R T(-anchor)."""
     quat = _body_quat(spec, body)
     anchor, axis = np.asarray(joint.pos, dtype=np.float64), np.asarray(joint.axis, dtype=np.float64)
-    value -= joint.ref  # the body frame is the pose at the joint's reference value
+    ref = np.deg2rad(joint.ref) if joint.type == mujoco.mjtJoint.mjJNT_HINGE and spec.compiler.degree else joint.ref
+    value -= ref  # the body frame is the pose at the joint's reference value (read in the file's angle unit)
     if joint.type == mujoco.mjtJoint.mjJNT_HINGE:
         turn = _quat_about(axis, value)
         body.pos = np.asarray(body.pos) + _rotate(quat, anchor - _rotate(turn, anchor))
@@ -142,7 +144,7 @@ def _servo_params(actuator: mujoco.MjsActuator) -> tuple[float, float] | None:
 
 def _actuators(path: Path, spec: mujoco.MjSpec, kp: np.ndarray, kd: np.ndarray, keep: bool) -> None:
     """Replace every actuator by the 12 leg servos, in ``LEG_JOINTS`` order (the policy's action order)."""
-    kept: dict[str, tuple[float, float, np.ndarray, bool]] = {}
+    kept: dict[str, tuple[float, float, np.ndarray, mujoco.mjtLimited]] = {}  # kp, kd, force range, its limit flag
     if keep:
         for actuator in spec.actuators:
             if actuator.target in LEG_JOINTS:
@@ -156,7 +158,7 @@ def _actuators(path: Path, spec: mujoco.MjSpec, kp: np.ndarray, kd: np.ndarray, 
                 if actuator.target in kept:
                     raise ModelFileError(f"model file {path}: leg joint {actuator.target} has more than one actuator")
                 force = np.asarray(actuator.forcerange, dtype=np.float64).copy()
-                kept[actuator.target] = (*servo, force, bool(actuator.forcelimited == mujoco.mjtLimited.mjLIMITED_TRUE))
+                kept[actuator.target] = (*servo, force, actuator.forcelimited)
         missing = [j for j in LEG_JOINTS if j not in kept]
         if missing:
             raise ModelFileError(f"model file {path}: no actuator to keep on leg joint(s) {', '.join(missing)}")
@@ -166,9 +168,8 @@ def _actuators(path: Path, spec: mujoco.MjSpec, kp: np.ndarray, kd: np.ndarray, 
         servo = spec.add_actuator(name=joint, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         gain, damping = kept[joint][:2] if keep else (float(kp[i]), float(kd[i]))
         servo.set_to_position(kp=gain, kv=damping)
-        if keep and kept[joint][3]:
-            servo.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
-            servo.forcerange = kept[joint][2]
+        if keep:  # the file's torque limit as it wrote it (autolimits resolve "auto" as for the original)
+            servo.forcelimited, servo.forcerange = kept[joint][3], kept[joint][2]
 
 
 def _foot_geoms(model: mujoco.MjModel, foot_body: int) -> np.ndarray:

@@ -200,7 +200,7 @@ def learning_table(learning: dict[str, dict], with_paper: bool = False) -> str:
     names = list(learning)
     compare = len(names) == 2
     header = ["Metric", *names] + ([f"improvement ({names[0]} vs {names[1]})"] if compare else [])
-    header += ["paper HuMam", "paper MLP", "paper improvement"] if with_paper else []
+    header += ["paper HuMam", "paper MLP", "paper improvement (HuMam vs MLP)"] if with_paper else []
     lines = ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
     for key, label, lower_better, scale, fmt in LEARNING_ROWS:
         if key not in learning[names[0]]:
@@ -292,20 +292,21 @@ def plot_learning_curves(
     path: Path, curves: dict[str, list[dict[str, np.ndarray]]], x: str = "env_samples", points: int = 400
 ) -> Path:
     """Mean training return across seeds with its 95 % bootstrap band, one line per group, against env samples
-    (``x="env_samples"``, the iterations in common) or training wall-clock (``x="wall_s"``, each seed
-    interpolated onto ``points`` times up to the shortest seed's end)."""
+    (``x="env_samples"``) or training wall-clock (``x="wall_s"``, each seed interpolated onto ``points`` times);
+    where seeds differ in length, each point averages the seeds that got there."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for g, runs in curves.items():
         if x == "wall_s":
-            end = min(float(r["wall_s"][-1]) for r in runs)
-            grid = np.linspace(0.0, end, points)
-            ret = np.stack([np.interp(grid, r["wall_s"], r["mean_return"], left=np.nan) for r in runs])
+            grid = np.linspace(0.0, max(float(r["wall_s"][-1]) for r in runs), points)
+            ret = np.stack([np.interp(grid, r["wall_s"], r["mean_return"], left=np.nan, right=np.nan) for r in runs])
             axis = grid / 60.0
-        else:
-            length = min(len(r["mean_return"]) for r in runs)
-            ret = np.stack([r["mean_return"][:length] for r in runs])
-            axis = runs[0]["env_samples"][:length] / 1e6
+        else:  # seeds of unequal length (a study in progress): each point averages the seeds that reached it
+            longest = max(runs, key=lambda r: len(r["mean_return"]))
+            ret = np.full((len(runs), len(longest["mean_return"])), np.nan)
+            for i, r in enumerate(runs):
+                ret[i, : len(r["mean_return"])] = r["mean_return"]
+            axis = longest["env_samples"] / 1e6
         mean, low, high = mean_and_band(ret)
         (line,) = ax.plot(axis, mean, lw=1.5, label=f"{g} ({len(runs)} seed{'s' if len(runs) > 1 else ''})")
         ax.fill_between(axis, low, high, color=line.get_color(), alpha=0.25, lw=0)

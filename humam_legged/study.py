@@ -302,13 +302,17 @@ def report_study(
         if best[policy][1] == name:
             traces[policy] = task_traces
     learning = {policy: metrics.learning_statistics(runs) for policy, runs in curves.items()}
+    finished_curves: dict[str, list[dict[str, np.ndarray]]] = {}
+    for policy, name in finished:
+        finished_curves.setdefault(policy, []).append(per_run[name][0])
+    finished_learning = {policy: metrics.learning_statistics(runs) for policy, runs in finished_curves.items()}
     done = sum(state == "done" for _, _, state in per_run.values())
     seeds = f"{len(spec.seeds)} seed{'s' if len(spec.seeds) > 1 else ''}"
     title = f"Study: {' vs '.join(spec.policies)} on {spec.task}, {seeds}"
     if done < len(spec.members()):
         title += f" (in progress: {done} of {len(spec.members())} runs finished)"
     preamble = study_preamble(out, spec, total_steps, num_envs, best, per_run)
-    claims = claims_section(learning, groups)
+    claims = claims_section(finished_learning, groups)
     return write_report(out, groups, labels, traces, list(tasks), title, preamble, learning, curves, True, claims)
 
 
@@ -371,20 +375,26 @@ CLAIMS = (  # metric, what the paper claims of HuMam against the MLP, lower is b
 )
 
 
-def _verdict(low: float, high: float, lower_better: bool) -> str:
+def _verdict(low: float, high: float, lower_better: bool, censored: tuple[int, int] = (0, 0)) -> str:
+    """``holds`` / ``contradicted`` when the interval of Mamba − MLP excludes 0 in the claim's / the other direction.
+
+    ``censored``: (Mamba, MLP) seeds that never reached a threshold (entered at their budget, a lower bound). Those
+    of the side the verdict favours make it unsafe: Mamba's for *holds*, the MLP's for *contradicted*.
+    """
     if not (np.isfinite(low) and np.isfinite(high)):
-        return "not testable (fewer than 2 seeds per policy)"
+        return "not testable (fewer than 2 finished seeds per policy)"
     if (high < 0) if lower_better else (low > 0):
-        return "holds"
+        return "holds" if not censored[0] else "not resolved (Mamba seeds censored at the budget)"
     if (low > 0) if lower_better else (high < 0):
-        return "contradicted"
+        return "contradicted" if not censored[1] else "not resolved (MLP seeds censored at the budget)"
     return "not resolved (the interval contains 0)"
 
 
 def claims_section(learning: dict[str, dict], groups: dict[str, list[dict]]) -> str:
-    """The paper's claims, each with our Mamba − MLP difference, its 95 % bootstrap CI and a verdict."""
+    """The paper's claims, each with our Mamba − MLP difference, its 95 % bootstrap CI and a verdict (``learning``
+    of the finished runs only; until both policies have one, the section says so)."""
     if not {"mamba", "mlp"} <= set(learning):
-        return ""
+        return "## The paper's claims, tested\n\nNot yet: the claims are tested on finished runs of both policies."
     rows = [
         "| the paper: HuMam ... | paper Mamba − MLP | ours Mamba − MLP [95 % CI] | here |",
         "|---|---|---|---|",
@@ -394,10 +404,10 @@ def claims_section(learning: dict[str, dict], groups: dict[str, list[dict]]) -> 
         scale = 1e-6 if key.startswith("samples_to") else 1.0
         low, high = metrics.bootstrap_difference_ci(a * scale, b * scale)
         theirs = (paper.LEARNING[key][0] - paper.LEARNING[key][1]) * scale
-        verdict = _verdict(low, high, lower_better)
-        censored = learning["mamba"][key].get("censored", 0) + learning["mlp"][key].get("censored", 0)
-        if censored and verdict != "not testable (fewer than 2 seeds per policy)":
-            verdict += f"; {censored} seed(s) never reached it, entered at their last sample"
+        censored = (learning["mamba"][key].get("censored", 0), learning["mlp"][key].get("censored", 0))
+        verdict = _verdict(low, high, lower_better, censored)
+        if sum(censored) and not verdict.startswith("not testable"):
+            verdict += f"; {sum(censored)} seed(s) never reached it, entered at the budget"
         unit = " M" if scale != 1.0 else ""
         with np.errstate(all="ignore"):
             ours = (
@@ -438,17 +448,19 @@ def claims_section(learning: dict[str, dict], groups: dict[str, list[dict]]) -> 
             a, b = (np.array([value(m["jvrc_forward"]) for m in groups[g]]) for g in ("mamba", "mlp"))
             low, high = metrics.bootstrap_difference_ci(a, b)
             interval = f" [{low:+.2f}, {high:+.2f}]" if np.isfinite(low) else ""
+            relative = metrics.percent_change(float(np.mean(a)), float(np.mean(b)))
             rows.append(
-                f"| {claim} | {theirs} | {np.mean(a) - np.mean(b):+.2f}{interval} | {_verdict(low, high, True)} |"
+                f"| {claim} | {theirs} | {np.mean(a) - np.mean(b):+.2f}{interval} ({relative:+.1f} %) | "
+                f"{_verdict(low, high, True)} |"
             )
     return "\n".join(
         [
             "## The paper's claims, tested",
             "",
-            "Each row: the difference of the means over seeds (Mamba − MLP), with a 95 % percentile-bootstrap "
-            "interval that resamples each policy's seeds on its own. *Holds* and *contradicted* mean the interval "
-            "excludes 0; with three seeds per policy a bootstrap interval is coarse and tends to be too narrow, so "
-            "read a verdict as a strong hint, not a test at the 5 % level.",
+            "Finished runs only. Each row: the difference of the means over seeds (Mamba − MLP), with a 95 % "
+            "percentile-bootstrap interval that resamples each policy's seeds on its own. *Holds* and "
+            "*contradicted* mean the interval excludes 0; with three seeds per policy a bootstrap interval is "
+            "coarse and tends to be too narrow, so read a verdict as a strong hint, not a test at the 5 % level.",
             "",
             *rows,
         ]

@@ -164,3 +164,19 @@ def test_sim2sim_report_and_evaluate_on_a_user_model(tmp_path):
     result = subprocess.run(command, capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stdout + result.stderr
     assert f"model `{variant}` (adapted)" in (tmp_path / "eval" / "report.md").read_text()
+
+
+def test_slide_joints_keep_the_body_frame_and_kept_servos_keep_their_torque_limit(tmp_path):
+    # edited as text, so the arm body keeps its euler orientation and the servos their "auto" force limit
+    text = MJCF_PATH.read_text()
+    body = '<body name="R_SHOULDER_R_S" euler="-0.17 0 0">'
+    assert body in text
+    text = text.replace(body, body + '<joint name="R_SHOULDER_SLIDE" type="slide" axis="0 0 1" range="-0.1 0.1"/>')
+    text = text.replace('kv="20"/>', 'kv="20" forcerange="-150 150"/>')
+    path = tmp_path / "slide.xml"
+    path.write_text(text)
+    ours, locked = load_model(), adapted(path, keep_actuators=True)
+    np.testing.assert_allclose(locked.body_ipos, ours.body_ipos, atol=1e-6)  # the rotated arm stays rotated
+    np.testing.assert_allclose(locked.body_inertia, ours.body_inertia, rtol=1e-5, atol=1e-7)
+    hips = [LEG_JOINTS.index(j) for j in ("R_HIP_P", "R_HIP_R", "R_HIP_Y", "L_HIP_P", "L_HIP_R", "L_HIP_Y")]
+    assert locked.actuator_forcelimited[hips].all() and np.allclose(locked.actuator_forcerange[hips], [-150, 150])
