@@ -50,6 +50,12 @@ class ModelFileError(ValueError):
     """A model file that cannot be adapted; the message is one line naming the file and the problem."""
 
 
+def _first_line(err: BaseException) -> str:
+    """MuJoCo's message in one line, without its ``Error:`` prefix."""
+    text = str(err).strip()
+    return text.splitlines()[0].removeprefix("Error: ") if text else type(err).__name__
+
+
 def _quat_about(axis: np.ndarray, angle: float) -> np.ndarray:
     axis = np.asarray(axis, dtype=np.float64)
     axis = axis / np.linalg.norm(axis)
@@ -229,8 +235,7 @@ def adapt_spec(
     try:
         spec = mujoco.MjSpec.from_file(str(path))
     except Exception as err:  # mujoco raises ValueError with the parser's message for any bad file
-        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise ModelFileError(f"model file {path} is not a valid MJCF model ({first})") from None
+        raise ModelFileError(f"model file {path} is not a valid MJCF model ({_first_line(err)})") from None
     _check_leg_joints(path, spec)
     pelvis = _pelvis(path, spec)
     pose = UPPER_BODY_POSE if lock_pose is None else lock_pose
@@ -265,8 +270,7 @@ def adapt_spec(
     try:
         model = spec.compile()
     except ValueError as err:  # e.g. a mesh file that is not there
-        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise ModelFileError(f"model file {path} does not compile ({first.removeprefix('Error: ')})") from None
+        raise ModelFileError(f"model file {path} does not compile ({_first_line(err)})") from None
     names = [model.joint(i).name for i in range(model.njnt)]
     if names[1:] != list(LEG_JOINTS):
         raise ModelFileError(

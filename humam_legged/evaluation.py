@@ -133,6 +133,13 @@ def task_config(
     return apply_overrides(cfg, {**changes, **(overrides or {})})
 
 
+def step_pace(cfg: EnvConfig, cycle: int) -> metrics.StepPace:
+    """The footstep pace the gait clock of ``cfg`` (``cycle`` control steps) allows."""
+    return metrics.StepPace(
+        swing=swing_steps(cfg.gait, cfg.sim.control_dt), half=cycle // 2, hold=cfg.footsteps.hold_steps
+    )
+
+
 def rollout_batch(actor, cfg: EnvConfig, num_envs: int, steps: int, seed: int = 0) -> EvalTrace:
     """Roll ``actor`` (numpy (N, 39) -> (N, 12)) for ``steps`` control steps in ``num_envs`` envs.
 
@@ -175,10 +182,7 @@ def rollout_batch(actor, cfg: EnvConfig, num_envs: int, steps: int, seed: int = 
         out["sole"][t] = env.last_sole
         out["pelvis_pitch"][t] = roll_pitch(env.pelvis_quat)[:, 1]  # after a reset: the new episode's start
         obs = observations["policy"].numpy()
-    pace = metrics.StepPace(
-        swing=swing_steps(cfg.gait, cfg.sim.control_dt), half=env.cycle // 2, hold=cfg.footsteps.hold_steps
-    )
-    return EvalTrace(task=cfg.task, pace=pace, physics_dt=cfg.sim.physics_dt, mass=env.mass, **out)
+    return EvalTrace(task=cfg.task, pace=step_pace(cfg, env.cycle), physics_dt=cfg.sim.physics_dt, mass=env.mass, **out)
 
 
 def trace_metrics(trace: EvalTrace) -> dict[str, dict]:

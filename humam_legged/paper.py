@@ -1,4 +1,4 @@
-"""The HuMam paper's published figures, for side-by-side tables (Tables 3, 4 and 6 of the paper).
+"""The HuMam paper's published figures, for side-by-side tables (Tables 3 to 6 of the paper).
 
 Each entry is (HuMam, baseline MLP). Rewards are mean weighted reward per control step (Table 4), energy per
 task is J/m, W and W/kg (Table 6; standing has no distance), learning figures are env samples and training
@@ -39,6 +39,8 @@ ENERGY: dict[str, dict[str, tuple[float, float]]] = {  # Table 6: task -> metric
     "jvrc_backward": {"j_per_m": (853, 952), "power_w": (97.47, 105.46), "power_w_per_kg": (1.56, 1.69)},
 }
 ENERGY_MEAN = {"j_per_m": (885, 1019), "power_w": (86.15, 119.86), "power_w_per_kg": (1.38, 1.92)}  # J/m: walking
+
+TORQUE_FORWARD_MEAN_CHANGE = -9.6  # Table 5: HuMam's mean absolute joint torque against the MLP's, forward (%)
 
 LEARNING = {  # Table 3: metric -> (HuMam, baseline); samples in env steps
     "samples_to_240": (15.8e6, 18.2e6),

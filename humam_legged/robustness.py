@@ -32,10 +32,8 @@ import mujoco
 import numpy as np
 
 from envs.config import EnvConfig, apply_overrides
-from envs.gait import swing_steps
-from envs.observations import NOISE_STD
+from envs.observations import NOISE_STD, quat_to_mat
 from envs.robot import MJCF_PATH, NUM_JOINTS
-from humam_legged import metrics
 
 PUSH_WINDOW = (80, 280)  # control steps: 2–7 s into the 10 s episode
 PUSH_DURATION = 4  # control steps (0.1 s at 40 Hz)
@@ -118,6 +116,7 @@ def run_point(
     import torch
 
     from envs.jvrc_env import JvrcStepEnv
+    from humam_legged.evaluation import step_pace
 
     path, keep = model_file(name, value, model_dir)
     cfg = apply_overrides(cfg, {"domain_rand.enabled": False, "sim.model_file": path, "sim.keep_actuators": keep})
@@ -141,11 +140,11 @@ def run_point(
             action = queue.pop(0)
         if name in ("push_side", "push_front"):
             pushing = active & (t >= push_at) & (t < push_at + PUSH_DURATION)
-            w, x, y, z = env.pelvis_quat.T
-            yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-            heading = yaw + (np.pi / 2 if name == "push_side" else 0.0)
-            force = value / (PUSH_DURATION * cfg.sim.control_dt) * push_sign[:, None]
-            env.set_pelvis_force(np.where(pushing[:, None], force * np.stack([np.cos(heading), np.sin(heading)], 1), 0))
+            forward = quat_to_mat(env.pelvis_quat)[:, :2, 0]  # the pelvis x axis in the world xy plane: its heading
+            forward /= np.linalg.norm(forward, axis=1, keepdims=True)
+            axis = np.stack([-forward[:, 1], forward[:, 0]], axis=1) if name == "push_side" else forward
+            force = value / (PUSH_DURATION * cfg.sim.control_dt) * push_sign[:, None] * axis
+            env.set_pelvis_force(np.where(pushing[:, None], force, 0.0))
         observations, _, done, extras = env.step(torch.from_numpy(action))
         done = done.numpy()
         reached += env.last_reached & active
@@ -156,9 +155,7 @@ def run_point(
         if delay:  # an env that reset starts its new episode without the old episode's actions
             for queued in queue:
                 queued[done] = 0.0
-    pace = metrics.StepPace(swing=swing_steps(cfg.gait, cfg.sim.control_dt), half=env.cycle // 2,
-                            hold=cfg.footsteps.hold_steps)  # fmt: skip
-    reachable = pace.reachable(length, plan_len)
+    reachable = step_pace(cfg, env.cycle).reachable(length, plan_len)
     success = ~fell & (reached >= np.floor(SUCCESS_REACHED * reachable + 1e-9))
     return {
         "episodes": float(n),

@@ -435,7 +435,7 @@ def claims_section(learning: dict[str, dict], groups: dict[str, list[dict]]) -> 
         forward = (  # claim, the paper's difference, the per-run value
             (
                 "uses less torque walking forward (mean abs torque, N·m)",
-                "−9.6 %",
+                f"{paper.TORQUE_FORWARD_MEAN_CHANGE:+.1f} %",
                 lambda m: m["torque"]["total"]["mean"],
             ),
             (
