@@ -362,6 +362,16 @@ def study_preamble(
             "not set-up), summed over the stops and resumes.",
             "",
             *rows,
+            *(
+                [
+                    "",
+                    "Table 3 and the learning curves include the runs in progress: their late variance, peak and "
+                    "final return cover only the iterations trained so far, and a threshold they have not reached "
+                    "is entered at their current samples (≥). The claims are tested on finished runs only.",
+                ]
+                if any(state != "done" for _, _, state in per_run.values()) or len(per_run) < len(spec.members())
+                else []
+            ),
         ]
     )
 

@@ -63,6 +63,7 @@ def test_a_study_stopped_at_its_time_limit_resumes_from_a_fresh_clone(tmp_path):
     assert "mlp_seed0" not in stopped.stdout  # no run starts after the limit
     report = (out / "report.md").read_text()
     assert "in progress: 0 of 2 runs finished" in report and "| mamba_seed0 | in progress (" in report
+    assert "cover only the iterations trained so far" in report
     [checkpoint] = (out / "runs" / "mamba_seed0").glob("model_*.pt")
     stopped_at = int(checkpoint.stem.removeprefix("model_"))
     assert stopped_at < 11
