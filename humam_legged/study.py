@@ -369,7 +369,7 @@ def study_preamble(
                     "final return cover only the iterations trained so far, and a threshold they have not reached "
                     "is entered at their current samples (≥). The claims are tested on finished runs only.",
                 ]
-                if any(state != "done" for _, _, state in per_run.values()) or len(per_run) < len(spec.members())
+                if any(state != "done" for _, _, state in per_run.values())
                 else []
             ),
         ]

@@ -563,6 +563,6 @@ def test_shipped_checkpoints_load_strictly_and_act_as_recorded(name: str) -> Non
     x = torch.from_numpy(recorded["obs"])
     with torch.no_grad():
         actions = models["actor"].eval()(TensorDict({"policy": x}, batch_size=[len(x)])).numpy()
-    # recorded at batch 64 by the compiled runner on an Intel CPU: other batch sizes and CPUs (AVX-512 or AVX2
-    # kernels) round float32 differently by a few ulps, i.e. about 1e-6 relative on actions up to 7
+    # recorded at batch 64 by the compiled runner on an Intel Xeon: other batch sizes and CPUs round float32
+    # differently by a few ulps (an AMD EPYC: 1.4e-6 on an action of 7.35), so the check is relative as well
     np.testing.assert_allclose(actions, recorded[f"{name}_actions"], rtol=1e-6, atol=1e-6)
