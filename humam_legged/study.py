@@ -469,7 +469,7 @@ def claims_section(learning: dict[str, dict], groups: dict[str, list[dict]]) -> 
             "",
             "Finished runs only. Each row: the difference of the means over seeds (Mamba − MLP), with a 95 % "
             "percentile-bootstrap interval that resamples each policy's seeds on its own. *Holds* and "
-            "*contradicted* mean the interval excludes 0; with three seeds per policy a bootstrap interval is "
+            "*contradicted* mean the interval excludes 0; with at most three seeds per policy a bootstrap interval is "
             "coarse and tends to be too narrow, so read a verdict as a strong hint, not a test at the 5 % level.",
             "",
             *rows,
