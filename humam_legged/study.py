@@ -107,6 +107,23 @@ def run_state(run_dir: Path, iterations: int) -> tuple[str, Path | None]:
     return ("done" if checkpoint_iteration(models[-1]) >= iterations - 1 else "partial"), models[-1]
 
 
+def exported_iteration(onnx_path: Path) -> int | None:
+    """The checkpoint iteration an exported policy records (``onnx_metadata``); None without a readable file.
+
+    What decides whether a run must be exported again: file times say nothing once the study is cloned.
+    """
+    import onnx
+    from google.protobuf.message import DecodeError
+
+    if not onnx_path.is_file():
+        return None
+    try:
+        metadata = {entry.key: entry.value for entry in onnx.load(str(onnx_path)).metadata_props}
+    except DecodeError:  # a damaged file is exported again
+        return None
+    return int(metadata["checkpoint_iteration"]) if "checkpoint_iteration" in metadata else None
+
+
 def prepare(out: Path, spec: StudySpec) -> None:
     """Create the study directory, or check that it holds the same study."""
     spec.validate()
@@ -291,7 +308,7 @@ def report_study(
     for policy, name in finished:
         onnx_path = out / "policies" / f"{name}.onnx"
         checkpoint = run_state(out / "runs" / name, iterations)[1]
-        if not onnx_path.exists() or onnx_path.stat().st_mtime < checkpoint.stat().st_mtime:
+        if exported_iteration(onnx_path) != checkpoint_iteration(checkpoint):
             log(f"{name}: exporting {checkpoint.name}")
             staged = resolve_policy(out / "runs" / name, out / "policies", f".{name}.partial")
             staged.replace(onnx_path)  # a crash mid-export never leaves a file that looks finished
@@ -400,19 +417,36 @@ def _verdict(low: float, high: float, lower_better: bool, censored: tuple[int, i
     return "not resolved (the interval contains 0)"
 
 
+def _p_text(p_value: float) -> str:
+    return f"{p_value:.2f}" if np.isfinite(p_value) else "–"
+
+
+def _p_floor(mamba_seeds: int, mlp_seeds: int) -> str:
+    """What the permutation test can say with these seed counts (its smallest two-sided p)."""
+    if min(mamba_seeds, mlp_seeds) < 2:
+        return "it needs 2 finished seeds per policy."
+    floor = 2 / math.comb(mamba_seeds + mlp_seeds, mamba_seeds)
+    return (
+        f"with {mamba_seeds} and {mlp_seeds} seeds its smallest value is {floor:.2f}, reached only when the two "
+        f"policies' seeds do not overlap at all{', so no claim can pass a 5 % test here' if floor > 0.05 else ''}."
+    )
+
+
 def claims_section(learning: dict[str, dict], groups: dict[str, list[dict]]) -> str:
     """The paper's claims, each with our Mamba − MLP difference, its 95 % bootstrap CI and a verdict (``learning``
     of the finished runs only; until both policies have one, the section says so)."""
     if not {"mamba", "mlp"} <= set(learning):
         return "## The paper's claims, tested\n\nNot yet: the claims are tested on finished runs of both policies."
     rows = [
-        "| the paper: HuMam ... | paper Mamba − MLP | ours Mamba − MLP [95 % CI] | here |",
-        "|---|---|---|---|",
+        "| the paper: HuMam ... | paper Mamba − MLP | ours Mamba − MLP [95 % CI] | permutation p | here |",
+        "|---|---|---|---|---|",
     ]
+    sizes = [int(np.isfinite(learning[g]["final"]["values"]).sum()) for g in ("mamba", "mlp")]
     for key, claim, lower_better in CLAIMS:
         a, b = (np.asarray(learning[g][key]["values"], dtype=np.float64) for g in ("mamba", "mlp"))
         scale = 1e-6 if key.startswith("samples_to") else 1.0
         low, high = metrics.bootstrap_difference_ci(a * scale, b * scale)
+        p_value = metrics.permutation_p_value(a, b)
         theirs = (paper.LEARNING[key][0] - paper.LEARNING[key][1]) * scale
         censored = (learning["mamba"][key].get("censored", 0), learning["mlp"][key].get("censored", 0))
         verdict = _verdict(low, high, lower_better, censored)
@@ -427,7 +461,7 @@ def claims_section(learning: dict[str, dict], groups: dict[str, list[dict]]) -> 
             )
         interval = f" [{low:+.2f}, {high:+.2f}]" if np.isfinite(low) else ""
         ours_text = f"{ours:+.2f}{unit}{interval}" if np.isfinite(ours) else "–"
-        rows.append(f"| {claim} | {theirs:+.2f}{unit} | {ours_text} | {verdict} |")
+        rows.append(f"| {claim} | {theirs:+.2f}{unit} | {ours_text} | {_p_text(p_value)} | {verdict} |")
     deviation = [learning[g]["curve_deviation"]["value"] for g in ("mamba", "mlp")]
     paper_dev = paper.LEARNING["curve_deviation"]
     gap = deviation[0] - deviation[1]
@@ -438,7 +472,7 @@ def claims_section(learning: dict[str, dict], groups: dict[str, list[dict]]) -> 
     )
     rows.append(
         f"| deviates less across seeds (learning-curve deviation) | {paper_dev[0] - paper_dev[1]:+.2f} | "
-        f"{ours_gap} | {verdict} |"
+        f"{ours_gap} | – | {verdict} |"
     )
     if {"mamba", "mlp"} <= set(groups) and "jvrc_forward" in groups["mamba"][0]:
         paper_j_per_m = paper.ENERGY["jvrc_forward"]["j_per_m"]
@@ -457,11 +491,12 @@ def claims_section(learning: dict[str, dict], groups: dict[str, list[dict]]) -> 
         for claim, theirs, value in forward:
             a, b = (np.array([value(m["jvrc_forward"]) for m in groups[g]]) for g in ("mamba", "mlp"))
             low, high = metrics.bootstrap_difference_ci(a, b)
+            p_value = metrics.permutation_p_value(a, b)
             interval = f" [{low:+.2f}, {high:+.2f}]" if np.isfinite(low) else ""
             relative = metrics.percent_change(float(np.mean(a)), float(np.mean(b)))
             rows.append(
                 f"| {claim} | {theirs} | {np.mean(a) - np.mean(b):+.2f}{interval} ({relative:+.1f} %) | "
-                f"{_verdict(low, high, True)} |"
+                f"{_p_text(p_value)} | {_verdict(low, high, True)} |"
             )
     return "\n".join(
         [
@@ -470,7 +505,9 @@ def claims_section(learning: dict[str, dict], groups: dict[str, list[dict]]) -> 
             "Finished runs only. Each row: the difference of the means over seeds (Mamba − MLP), with a 95 % "
             "percentile-bootstrap interval that resamples each policy's seeds on its own. *Holds* and "
             "*contradicted* mean the interval excludes 0; with at most three seeds per policy a bootstrap interval is "
-            "coarse and tends to be too narrow, so read a verdict as a strong hint, not a test at the 5 % level.",
+            "coarse and tends to be too narrow, so read a verdict as a strong hint, not a test at the 5 % level. "
+            "*Permutation p* is the exact two-sided permutation test of the same difference over every split of the "
+            f"pooled seeds; {_p_floor(*sizes)}",
             "",
             *rows,
         ]

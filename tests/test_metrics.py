@@ -116,3 +116,20 @@ def test_bootstrap_ci_brackets_the_mean_and_needs_two_values():
     assert low < values.mean() < high
     assert low >= 1.0 and high <= 5.0
     assert all(np.isnan(metrics.bootstrap_ci(np.array([1.0, np.nan]))))
+
+
+def test_permutation_p_value_counts_every_split_of_small_groups():
+    assert metrics.permutation_p_value([0.0, 1.0], [2.0, 3.0]) == pytest.approx(2 / 6)  # |diff| 2 in 2 of 6 splits
+    assert metrics.permutation_p_value([0.0, 2.0], [1.0, 3.0]) == pytest.approx(4 / 6)
+    assert metrics.permutation_p_value([6.5, 8.3, 7.2], [5.7, 6.0, 5.8]) == pytest.approx(0.1)  # the floor for 3 v 3
+    assert metrics.permutation_p_value([1.0, 2.0, 3.0], [3.0, 2.0, 1.0]) == 1.0
+    assert np.isnan(metrics.permutation_p_value([1.0, np.nan], [2.0, 3.0]))
+
+
+def test_permutation_p_value_samples_splits_of_large_groups():
+    rng = np.random.default_rng(3)
+    a, b = rng.normal(0.0, 1.0, 6), rng.normal(1.0, 1.0, 6)  # 924 splits
+    exact = metrics.permutation_p_value(a, b)
+    sampled = metrics.permutation_p_value(a, b, max_splits=4000)
+    assert 0.0 < exact < 1.0 and sampled == pytest.approx(exact, abs=0.03)
+    assert metrics.permutation_p_value([0.0, 0.1, 0.2], [5.0, 5.1, 5.2], max_splits=4) >= 1 / 5  # counts itself

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+import rsl_rl
 import torch
 from rsl_rl.env import VecEnv
 from rsl_rl.runners import OnPolicyRunner
@@ -503,6 +505,9 @@ def test_onnx_export_matches_torch(trained: dict, tmp_path: Path) -> None:
     for dynamo in exporters:
         path = export_policy_onnx(actor, tmp_path / f"policy_{dynamo}.onnx", dynamo=dynamo)
         assert not (tmp_path / f"policy_{dynamo}.onnx.data").exists()  # weights inside the file
+        exported = Path(path).read_bytes()
+        for directory in (ROOT, Path(rsl_rl.__file__).parent):  # no source trace: the file is the same from any clone
+            assert os.fspath(directory).encode() not in exported, (dynamo, directory)
         session = ort.InferenceSession(path, providers=["CPUExecutionProvider"])
         for batch in (1, 7):
             x = obs_mean() + obs_std() * torch.randn(batch, OBS_DIM)

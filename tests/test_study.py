@@ -6,11 +6,14 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from tiny import TINY
 
+from humam_legged import metrics
 from humam_legged.metrics import read_progress
+from humam_legged.study import claims_section
 
 ROOT = Path(__file__).resolve().parent.parent
 SETS = [arg for key, value in TINY.items() for arg in ("--set", f"{key}={value}")]
@@ -89,6 +92,18 @@ def test_a_study_stopped_at_its_time_limit_resumes_from_a_fresh_clone(tmp_path):
     saved = yaml.safe_load(config)
     assert saved["runner"]["keep_checkpoints"] == 1 and saved["runner"]["max_iterations"] == 12
 
+    # the finished study, committed, reports again on another clone: the same report, no policy exported again
+    git(clone, "add", ".")
+    git(clone, "commit", "-qm", "study finished")
+    again = tmp_path / "again"
+    git(tmp_path, "clone", "-q", str(clone), str(again))
+    reported = study(again / "study", "--report-only", budget=str(64 * 12))
+    assert reported.returncode == 0, reported.stdout + reported.stderr
+    assert "exporting" not in reported.stdout
+    first_report = (clone / "study" / "report.md").read_text().replace(str(clone), str(again))  # its command
+    assert (again / "study" / "report.md").read_text() == first_report
+    assert git(again, "status", "--porcelain", "study/policies") == ""  # the committed ONNX files, byte for byte
+
 
 def load_script(name: str):
     spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
@@ -120,3 +135,21 @@ def test_study_rejects_bad_arguments(tmp_path, capsys):
         assert exit_info.value.code == 2, (args, err)
         assert message in err, (args, err)
     assert not (tmp_path / "s" / "runs").exists()  # nothing was trained
+
+
+def test_claims_give_each_difference_its_interval_permutation_p_and_verdict():
+    samples = np.arange(1, 201) * 1e5  # up to 20 M samples
+    ramp = np.linspace(0.0, 280.0, 200)
+
+    def curves(lift: float) -> list[dict[str, np.ndarray]]:  # three seeds, the policy's returns raised by lift
+        return [{"env_samples": samples, "mean_return": ramp + lift + d} for d in (-1.0, 0.0, 1.0)]
+
+    learning = {"mamba": metrics.learning_statistics(curves(0.0)), "mlp": metrics.learning_statistics(curves(6.0))}
+    section = claims_section(learning, {})
+    rows = {row.split(" | ")[0].removeprefix("| "): row.split(" | ") for row in section.splitlines() if "|" in row}
+    peak = rows["peaks higher"]  # claim, the paper's difference, ours [CI], p, verdict
+    low, high = (float(x) for x in peak[2].removeprefix("-6.00 [").removesuffix("]").split(", "))
+    assert low < -6.0 < high < 0.0 and peak[3] == "0.10" and peak[4] == "contradicted |"
+    assert rows["reaches a return of 240 with fewer samples"][4] == "contradicted |"  # the MLP's seeds cross first
+    assert "with 3 and 3 seeds its smallest value is 0.10" in section and "no claim can pass a 5 % test" in section
+    assert "Not yet" in claims_section({"mamba": learning["mamba"]}, {})

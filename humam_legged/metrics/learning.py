@@ -13,6 +13,8 @@ deviations (``ddof=1``); the late-training variance over iterations uses ``ddof=
 from __future__ import annotations
 
 import csv
+import itertools
+import math
 from pathlib import Path
 
 import numpy as np
@@ -67,6 +69,33 @@ def bootstrap_difference_ci(
     diff -= b[rng.integers(len(b), size=(resamples, len(b)))].mean(axis=1)
     tail = 100 * (1 - level) / 2
     return float(np.percentile(diff, tail)), float(np.percentile(diff, 100 - tail))
+
+
+def permutation_p_value(a: np.ndarray, b: np.ndarray, max_splits: int = 20_000, seed: int = 0) -> float:
+    """Two-sided permutation p-value of ``mean(a) - mean(b)``: the share of the ways to split the pooled values
+    into groups of ``len(a)`` and ``len(b)`` whose difference of means is at least as far from 0 as the observed one.
+
+    Every split is counted when there are at most ``max_splits`` (exact), else ``max_splits`` random ones and the
+    observed one. NaNs dropped; NaN if either group has fewer than 2 values. With 3 seeds per group there are 20
+    splits, so the smallest p is 2/20 = 0.1: reached when the two groups do not overlap at all.
+    """
+    a, b = (np.asarray(v, dtype=np.float64) for v in (a, b))
+    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
+    if len(a) < 2 or len(b) < 2:
+        return float("nan")
+    pooled = np.concatenate([a, b])
+    if math.comb(len(pooled), len(a)) <= max_splits:
+        in_a = np.zeros((math.comb(len(pooled), len(a)), len(pooled)), dtype=bool)
+        for row, chosen in enumerate(itertools.combinations(range(len(pooled)), len(a))):
+            in_a[row, list(chosen)] = True
+    else:
+        order = np.argsort(np.random.default_rng(seed).random((max_splits, len(pooled))), axis=1)
+        in_a = np.zeros((max_splits + 1, len(pooled)), dtype=bool)
+        np.put_along_axis(in_a[:-1], order[:, : len(a)], True, axis=1)
+        in_a[-1, : len(a)] = True  # the observed split
+    diff = (in_a * pooled).sum(axis=1) / len(a) - (~in_a * pooled).sum(axis=1) / len(b)
+    observed = abs(a.mean() - b.mean())
+    return float(np.mean(np.abs(diff) >= observed * (1 - 1e-12)))
 
 
 def seed_statistics(values: list[float] | np.ndarray) -> dict[str, float | list[float] | int]:

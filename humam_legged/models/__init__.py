@@ -13,7 +13,7 @@ Use in a runner cfg::
 
 from .configs import model_cfgs
 from .encoder import TokenMambaEncoder
-from .export import export_policy_onnx, onnx_module
+from .export import export_policy_onnx, onnx_module, strip_source_traces
 from .heads import gaussian_distribution_cfg
 from .mamba import MambaMixer, PaperGateMixer, mamba_reference_forward, selective_scan_reference
 from .mlp_models import MLPActor, MLPCritic
@@ -77,6 +77,7 @@ __all__ = [
     "TokenMambaEncoder",
     "export_policy_onnx",
     "onnx_module",
+    "strip_source_traces",
     "gaussian_distribution_cfg",
     "make_obs_normalizer",
     "mamba_reference_forward",

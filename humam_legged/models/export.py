@@ -18,6 +18,9 @@ import torch.nn as nn
 EXPORT_BATCH = 3
 """Batch of the tracing input: not 1 (specialised by torch.export) and not 2 (the token count)."""
 
+SOURCE_TRACE_KEY = "pkg.torch.onnx.stack_trace"
+"""Node metadata in which torch's exporter records the Python stack (absolute source paths) of each op."""
+
 
 class ExportEncoderModel(nn.Module):
     """Self-contained deterministic copy of a Mamba model (``TokenEncoderModel``) for ONNX / TorchScript export.
@@ -70,6 +73,35 @@ def onnx_module(model: nn.Module, verbose: bool = False) -> nn.Module:
     return model.as_onnx()
 
 
+def strip_source_traces(path: str | os.PathLike) -> None:
+    """Remove the exporter's per-node source traces and doc strings from the ONNX file at ``path``, in place.
+
+    They hold the absolute paths of the checkout and the Python install that exported the file, so without this
+    the same weights exported from two clones give two different files (and a shipped policy names its builder's
+    directories). Weights, graph and the file's own ``metadata_props`` are untouched.
+    """
+    import onnx
+
+    model = onnx.load(os.fspath(path))
+    graphs = [model.graph]
+    nodes = []
+    while graphs:
+        graph = graphs.pop()
+        nodes.extend(graph.node)
+        for attribute in (attribute for node in graph.node for attribute in node.attribute):
+            if attribute.HasField("g"):  # the bodies of If / Loop / Scan
+                graphs.append(attribute.g)
+            graphs.extend(attribute.graphs)
+    for function in model.functions:
+        nodes.extend(function.node)
+    for node in nodes:
+        node.doc_string = ""
+        kept = [entry for entry in node.metadata_props if entry.key != SOURCE_TRACE_KEY]
+        del node.metadata_props[:]
+        node.metadata_props.extend(kept)
+    onnx.save(model, os.fspath(path))
+
+
 def export_policy_onnx(
     model: nn.Module,
     path: str | os.PathLike,
@@ -91,7 +123,8 @@ def export_policy_onnx(
         verbose: Passed to the exporter.
 
     Returns:
-        The written path as ``str``.
+        The written path as ``str``. The file holds no source paths (``strip_source_traces``), so it depends only
+        on the weights and the exporter, not on where the checkout lies.
     """
     module = onnx_module(model, verbose) if hasattr(model, "as_onnx") else model
     module = module.to("cpu").eval()
@@ -130,4 +163,5 @@ def export_policy_onnx(
                 dynamic_axes={name: {0: "batch"} for name in input_names + output_names},
                 verbose=verbose,
             )
+    strip_source_traces(path)
     return path
