@@ -7,6 +7,7 @@ Importing this module needs no torch (``deploy`` uses ``policy_env``); loading a
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -132,9 +133,15 @@ def trained_env(cfg: TrainConfig) -> dict:
     return env
 
 
-def onnx_metadata(cfg: TrainConfig, run_dir: Path, iteration: int) -> dict[str, str]:
-    """The metadata a run's ONNX file carries: its interface, the env it was trained in, and its origin."""
-    return {
+def checkpoint_digest(path: str | Path) -> str:
+    """SHA-256 (hex) of a checkpoint file: what identifies the weights an export came from."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def onnx_metadata(cfg: TrainConfig, run_dir: Path, iteration: int, checkpoint: Path | None = None) -> dict[str, str]:
+    """The metadata a run's ONNX file carries: its interface, the env it was trained in, and its origin
+    (``checkpoint``, the file the weights were loaded from, adds its ``checkpoint_sha256``)."""
+    metadata = {
         "observation_layout": json.dumps(list(OBS_NAMES)),
         "action": "12 joint-position offsets (rad) from the half-sitting pose, joints " + ", ".join(LEG_JOINTS),
         "action_smoothing": json.dumps(cfg.env.action_smoothing),
@@ -147,6 +154,9 @@ def onnx_metadata(cfg: TrainConfig, run_dir: Path, iteration: int) -> dict[str, 
         "training_run": str(run_dir.resolve().name),
         "checkpoint_iteration": str(iteration),
     }
+    if checkpoint is not None:
+        metadata["checkpoint_sha256"] = checkpoint_digest(checkpoint)
+    return metadata
 
 
 def export_run(
@@ -172,7 +182,7 @@ def export_run(
     output = Path(output)
     export_policy_onnx(actor, output)
     model = onnx.load(str(output))
-    for key, value in onnx_metadata(cfg, run_dir, runner.current_learning_iteration).items():
+    for key, value in onnx_metadata(cfg, run_dir, runner.current_learning_iteration, path).items():
         entry = model.metadata_props.add()
         entry.key, entry.value = key, value
     onnx.save(model, str(output))

@@ -37,6 +37,7 @@ import envs
 from humam_legged import metrics, paper
 from humam_legged.checkpoints import checkpoint_iteration
 from humam_legged.config import POLICIES, check_choice, presets, resolve
+from humam_legged.policy_io import checkpoint_digest
 from humam_legged.training import TrainingError
 
 RUN_SETTINGS: dict[str, Any] = {"runner.keep_checkpoints": 1, "runner.logger": "csv"}
@@ -107,10 +108,11 @@ def run_state(run_dir: Path, iterations: int) -> tuple[str, Path | None]:
     return ("done" if checkpoint_iteration(models[-1]) >= iterations - 1 else "partial"), models[-1]
 
 
-def exported_iteration(onnx_path: Path) -> int | None:
-    """The checkpoint iteration an exported policy records (``onnx_metadata``); None without a readable file.
+def exported_checkpoint(onnx_path: Path) -> str | None:
+    """The ``checkpoint_sha256`` an exported policy records (``onnx_metadata``); None without a readable file.
 
-    What decides whether a run must be exported again: file times say nothing once the study is cloned.
+    What decides whether a run must be exported again: file times say nothing once the study is cloned, and a
+    run retrained under the same name ends at the same iteration.
     """
     import onnx
     from google.protobuf.message import DecodeError
@@ -118,10 +120,10 @@ def exported_iteration(onnx_path: Path) -> int | None:
     if not onnx_path.is_file():
         return None
     try:
-        metadata = {entry.key: entry.value for entry in onnx.load(str(onnx_path)).metadata_props}
-    except DecodeError:  # a damaged file is exported again
+        model = onnx.load(str(onnx_path), load_external_data=False)
+    except (DecodeError, OSError, ValueError):  # a damaged file is exported again
         return None
-    return int(metadata["checkpoint_iteration"]) if "checkpoint_iteration" in metadata else None
+    return {entry.key: entry.value for entry in model.metadata_props}.get("checkpoint_sha256")
 
 
 def prepare(out: Path, spec: StudySpec) -> None:
@@ -308,7 +310,7 @@ def report_study(
     for policy, name in finished:
         onnx_path = out / "policies" / f"{name}.onnx"
         checkpoint = run_state(out / "runs" / name, iterations)[1]
-        if exported_iteration(onnx_path) != checkpoint_iteration(checkpoint):
+        if exported_checkpoint(onnx_path) != checkpoint_digest(checkpoint):
             log(f"{name}: exporting {checkpoint.name}")
             staged = resolve_policy(out / "runs" / name, out / "policies", f".{name}.partial")
             staged.replace(onnx_path)  # a crash mid-export never leaves a file that looks finished
@@ -417,19 +419,24 @@ def _verdict(low: float, high: float, lower_better: bool, censored: tuple[int, i
     return "not resolved (the interval contains 0)"
 
 
-def _p_text(p_value: float) -> str:
-    return f"{p_value:.2f}" if np.isfinite(p_value) else "–"
+def _p_text(p_value: float, censored: int = 0) -> str:
+    """A permutation p for the claims table; none where a seed entered at its budget (a lower bound, not a value)."""
+    return f"{p_value:.2f}" if np.isfinite(p_value) and not censored else "–"
 
 
 def _p_floor(mamba_seeds: int, mlp_seeds: int) -> str:
-    """What the permutation test can say with these seed counts (its smallest two-sided p)."""
+    """What the permutation test can say with these seed counts: its smallest two-sided p.
+
+    With equal counts a split and its mirror image give the same |difference|, so the smallest p is 2 / C(n, k),
+    the value of two groups that do not overlap; with unequal counts it is 1 / C(n, k).
+    """
     if min(mamba_seeds, mlp_seeds) < 2:
         return "it needs 2 finished seeds per policy."
-    floor = 2 / math.comb(mamba_seeds + mlp_seeds, mamba_seeds)
-    return (
-        f"with {mamba_seeds} and {mlp_seeds} seeds its smallest value is {floor:.2f}, reached only when the two "
-        f"policies' seeds do not overlap at all{', so no claim can pass a 5 % test here' if floor > 0.05 else ''}."
-    )
+    equal = mamba_seeds == mlp_seeds
+    floor = (2 if equal else 1) / math.comb(mamba_seeds + mlp_seeds, mamba_seeds)
+    where = ", reached only when the two policies' seeds do not overlap at all" if equal else ""
+    verdict = ", so no claim can pass a 5 % test here" if floor > 0.05 else ""
+    return f"with {mamba_seeds} and {mlp_seeds} seeds its smallest value is {floor:.2f}{where}{verdict}."
 
 
 def claims_section(learning: dict[str, dict], groups: dict[str, list[dict]]) -> str:
@@ -461,7 +468,7 @@ def claims_section(learning: dict[str, dict], groups: dict[str, list[dict]]) -> 
             )
         interval = f" [{low:+.2f}, {high:+.2f}]" if np.isfinite(low) else ""
         ours_text = f"{ours:+.2f}{unit}{interval}" if np.isfinite(ours) else "–"
-        rows.append(f"| {claim} | {theirs:+.2f}{unit} | {ours_text} | {_p_text(p_value)} | {verdict} |")
+        rows.append(f"| {claim} | {theirs:+.2f}{unit} | {ours_text} | {_p_text(p_value, sum(censored))} | {verdict} |")
     deviation = [learning[g]["curve_deviation"]["value"] for g in ("mamba", "mlp")]
     paper_dev = paper.LEARNING["curve_deviation"]
     gap = deviation[0] - deviation[1]
@@ -507,7 +514,7 @@ def claims_section(learning: dict[str, dict], groups: dict[str, list[dict]]) -> 
             "*contradicted* mean the interval excludes 0; with at most three seeds per policy a bootstrap interval is "
             "coarse and tends to be too narrow, so read a verdict as a strong hint, not a test at the 5 % level. "
             "*Permutation p* is the exact two-sided permutation test of the same difference over every split of the "
-            f"pooled seeds; {_p_floor(*sizes)}",
+            f"pooled seeds (none where a seed never reached the threshold); {_p_floor(*sizes)}",
             "",
             *rows,
         ]

@@ -122,6 +122,7 @@ def test_permutation_p_value_counts_every_split_of_small_groups():
     assert metrics.permutation_p_value([0.0, 1.0], [2.0, 3.0]) == pytest.approx(2 / 6)  # |diff| 2 in 2 of 6 splits
     assert metrics.permutation_p_value([0.0, 2.0], [1.0, 3.0]) == pytest.approx(4 / 6)
     assert metrics.permutation_p_value([6.5, 8.3, 7.2], [5.7, 6.0, 5.8]) == pytest.approx(0.1)  # the floor for 3 v 3
+    assert metrics.permutation_p_value([0.0, 1.0, 2.0], [10.0, 11.0]) == pytest.approx(1 / 10)  # no mirror split
     assert metrics.permutation_p_value([1.0, 2.0, 3.0], [3.0, 2.0, 1.0]) == 1.0
     assert np.isnan(metrics.permutation_p_value([1.0, np.nan], [2.0, 3.0]))
 

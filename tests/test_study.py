@@ -13,7 +13,8 @@ from tiny import TINY
 
 from humam_legged import metrics
 from humam_legged.metrics import read_progress
-from humam_legged.study import claims_section
+from humam_legged.policy_io import checkpoint_digest
+from humam_legged.study import claims_section, exported_checkpoint
 
 ROOT = Path(__file__).resolve().parent.parent
 SETS = [arg for key, value in TINY.items() for arg in ("--set", f"{key}={value}")]
@@ -43,9 +44,17 @@ def test_study_trains_resumes_and_reports(tmp_path):
     assert sorted(p.name for p in (tmp_path / "runs" / "mlp_seed0").glob("model_*.pt")) == ["model_1.pt"]
     assert not list((tmp_path / "runs").rglob("events.out.tfevents.*"))
 
+    # each export records the checkpoint it came from; a damaged one is exported again, the others are kept
+    for name in ("mamba_seed0", "mlp_seed0"):
+        digest = checkpoint_digest(tmp_path / "runs" / name / "model_1.pt")
+        assert exported_checkpoint(tmp_path / "policies" / f"{name}.onnx") == digest
+    (tmp_path / "policies" / "mlp_seed0.onnx").write_bytes(b"not an onnx file")
+    assert exported_checkpoint(tmp_path / "policies" / "mlp_seed0.onnx") is None
+    assert exported_checkpoint(tmp_path / "policies" / "missing.onnx") is None
     again = study(tmp_path)  # the same command again: nothing to train, the same policies evaluated
     assert again.returncode == 0, again.stdout + again.stderr
-    assert "mamba_seed0: finished, skipped" in again.stdout and "exporting" not in again.stdout
+    assert "mamba_seed0: finished, skipped" in again.stdout and "mamba_seed0: exporting" not in again.stdout
+    assert "mlp_seed0: exporting model_1.pt" in again.stdout
 
     changed = study(tmp_path, budget="256")
     assert changed.returncode == 2 and "budget_samples=128" in changed.stderr
@@ -56,10 +65,15 @@ def git(cwd: Path, *args: str) -> str:
     return subprocess.run(command, cwd=cwd, check=True, capture_output=True, text=True).stdout
 
 
+ITERATIONS = 100
+
+
 def test_a_study_stopped_at_its_time_limit_resumes_from_a_fresh_clone(tmp_path):
     origin = tmp_path / "origin"
     out = origin / "study"
-    stopped = study(out, "--stop-after", "0.01", budget=str(64 * 12))  # 12 iterations: stopped long before
+    # 100 iterations of 64 samples: the run finishes its iteration at most 1 s after the stop (the study polls once
+    # a second), far sooner than it could train them all
+    stopped = study(out, "--stop-after", "0.01", budget=str(64 * ITERATIONS))
     assert stopped.returncode == 0, stopped.stdout + stopped.stderr
     assert "time limit" in stopped.stdout and "rerun the same command to resume" in stopped.stdout
     assert "mamba_seed0: it " in stopped.stdout and "(stopped at the time limit" in stopped.stdout
@@ -69,7 +83,7 @@ def test_a_study_stopped_at_its_time_limit_resumes_from_a_fresh_clone(tmp_path):
     assert "cover only the iterations trained so far" in report
     [checkpoint] = (out / "runs" / "mamba_seed0").glob("model_*.pt")
     stopped_at = int(checkpoint.stem.removeprefix("model_"))
-    assert stopped_at < 11
+    assert stopped_at < ITERATIONS - 1
     config = (out / "runs" / "mamba_seed0" / "config.yaml").read_text()
 
     # commit what the study leaves (its .gitignore keeps the logs out) and resume in a fresh clone
@@ -80,29 +94,35 @@ def test_a_study_stopped_at_its_time_limit_resumes_from_a_fresh_clone(tmp_path):
     assert "study/runs/mamba_seed0/train.log" not in tracked and f"study/{checkpoint.relative_to(out)}" in tracked
     clone = tmp_path / "clone"
     git(tmp_path, "clone", "-q", str(origin), str(clone))
-    resumed = study(clone / "study", budget=str(64 * 12))
+    resumed = study(clone / "study", budget=str(64 * ITERATIONS))
     assert resumed.returncode == 0, resumed.stdout + resumed.stderr
-    assert f"mamba_seed0: resuming model_{stopped_at}.pt to 12 iterations" in resumed.stdout
+    assert f"mamba_seed0: resuming model_{stopped_at}.pt to {ITERATIONS} iterations" in resumed.stdout
     progress = read_progress(clone / "study" / "runs" / "mamba_seed0" / "progress.csv")
-    assert progress["iteration"].tolist() == [float(i) for i in range(12)]  # every iteration once, in order
-    assert progress["env_samples"][-1] == 64 * 12
+    assert progress["iteration"].tolist() == [float(i) for i in range(ITERATIONS)]  # every iteration once, in order
+    assert progress["env_samples"][-1] == 64 * ITERATIONS
     assert (clone / "study" / "runs" / "mamba_seed0" / "config.yaml").read_text() == config  # same settings
-    assert [p.name for p in (clone / "study" / "runs" / "mamba_seed0").glob("model_*.pt")] == ["model_11.pt"]
+    checkpoints = [p.name for p in (clone / "study" / "runs" / "mamba_seed0").glob("model_*.pt")]
+    assert checkpoints == [f"model_{ITERATIONS - 1}.pt"]
     assert "in progress" not in (clone / "study" / "report.md").read_text()
     saved = yaml.safe_load(config)
-    assert saved["runner"]["keep_checkpoints"] == 1 and saved["runner"]["max_iterations"] == 12
+    assert saved["runner"]["keep_checkpoints"] == 1 and saved["runner"]["max_iterations"] == ITERATIONS
 
     # the finished study, committed, reports again on another clone: the same report, no policy exported again
     git(clone, "add", ".")
     git(clone, "commit", "-qm", "study finished")
     again = tmp_path / "again"
     git(tmp_path, "clone", "-q", str(clone), str(again))
-    reported = study(again / "study", "--report-only", budget=str(64 * 12))
+    reported = study(again / "study", "--report-only")
     assert reported.returncode == 0, reported.stdout + reported.stderr
     assert "exporting" not in reported.stdout
     first_report = (clone / "study" / "report.md").read_text().replace(str(clone), str(again))  # its command
     assert (again / "study" / "report.md").read_text() == first_report
-    assert git(again, "status", "--porcelain", "study/policies") == ""  # the committed ONNX files, byte for byte
+    # exported again in another checkout, a policy is the same file byte for byte (no source paths in it)
+    (again / "study" / "policies" / "mamba_seed0.onnx").unlink()
+    reexported = study(again / "study", "--report-only")
+    assert reexported.returncode == 0, reexported.stdout + reexported.stderr
+    assert "mamba_seed0: exporting" in reexported.stdout and "mlp_seed0: exporting" not in reexported.stdout
+    assert git(again, "status", "--porcelain", "study/policies") == ""
 
 
 def load_script(name: str):
@@ -153,3 +173,5 @@ def test_claims_give_each_difference_its_interval_permutation_p_and_verdict():
     assert rows["reaches a return of 240 with fewer samples"][4] == "contradicted |"  # the MLP's seeds cross first
     assert "with 3 and 3 seeds its smallest value is 0.10" in section and "no claim can pass a 5 % test" in section
     assert "Not yet" in claims_section({"mamba": learning["mamba"]}, {})
+    two_mlp_seeds = {**learning, "mlp": metrics.learning_statistics(curves(6.0)[:2])}
+    assert "with 3 and 2 seeds its smallest value is 0.10, so no claim" in claims_section(two_mlp_seeds, {})

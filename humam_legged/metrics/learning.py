@@ -71,13 +71,16 @@ def bootstrap_difference_ci(
     return float(np.percentile(diff, tail)), float(np.percentile(diff, 100 - tail))
 
 
-def permutation_p_value(a: np.ndarray, b: np.ndarray, max_splits: int = 20_000, seed: int = 0) -> float:
+def permutation_p_value(
+    a: list[float] | np.ndarray, b: list[float] | np.ndarray, max_splits: int = 20_000, seed: int = 0
+) -> float:
     """Two-sided permutation p-value of ``mean(a) - mean(b)``: the share of the ways to split the pooled values
     into groups of ``len(a)`` and ``len(b)`` whose difference of means is at least as far from 0 as the observed one.
 
     Every split is counted when there are at most ``max_splits`` (exact), else ``max_splits`` random ones and the
-    observed one. NaNs dropped; NaN if either group has fewer than 2 values. With 3 seeds per group there are 20
-    splits, so the smallest p is 2/20 = 0.1: reached when the two groups do not overlap at all.
+    observed one. Non-finite values dropped; NaN if either group has fewer than 2 values. With 3 seeds per group
+    there are 20 splits, so the smallest p is 2/20 = 0.1: reached when the two groups do not overlap at all (a
+    split and its mirror image tie); with 3 and 2 it is 1/10.
     """
     a, b = (np.asarray(v, dtype=np.float64) for v in (a, b))
     a, b = a[np.isfinite(a)], b[np.isfinite(b)]
@@ -94,8 +97,9 @@ def permutation_p_value(a: np.ndarray, b: np.ndarray, max_splits: int = 20_000, 
         np.put_along_axis(in_a[:-1], order[:, : len(a)], True, axis=1)
         in_a[-1, : len(a)] = True  # the observed split
     diff = (in_a * pooled).sum(axis=1) / len(a) - (~in_a * pooled).sum(axis=1) / len(b)
-    observed = abs(a.mean() - b.mean())
-    return float(np.mean(np.abs(diff) >= observed * (1 - 1e-12)))
+    # a tolerance on the scale of the values, so that float rounding cannot split a tie of equal differences
+    tolerance = 1e-9 * max(1.0, float(np.abs(pooled).max()))
+    return float(np.mean(np.abs(diff) >= abs(a.mean() - b.mean()) - tolerance))
 
 
 def seed_statistics(values: list[float] | np.ndarray) -> dict[str, float | list[float] | int]:

@@ -83,17 +83,15 @@ def strip_source_traces(path: str | os.PathLike) -> None:
     import onnx
 
     model = onnx.load(os.fspath(path))
-    graphs = [model.graph]
+    pending = [*model.graph.node, *(node for function in model.functions for node in function.node)]
     nodes = []
-    while graphs:
-        graph = graphs.pop()
-        nodes.extend(graph.node)
-        for attribute in (attribute for node in graph.node for attribute in node.attribute):
-            if attribute.HasField("g"):  # the bodies of If / Loop / Scan
-                graphs.append(attribute.g)
-            graphs.extend(attribute.graphs)
-    for function in model.functions:
-        nodes.extend(function.node)
+    while pending:
+        node = pending.pop()
+        nodes.append(node)
+        for attribute in node.attribute:  # the bodies of If / Loop / Scan, in the graph or in a function
+            if attribute.HasField("g"):
+                pending.extend(attribute.g.node)
+            pending.extend(node for graph in attribute.graphs for node in graph.node)
     for node in nodes:
         node.doc_string = ""
         kept = [entry for entry in node.metadata_props if entry.key != SOURCE_TRACE_KEY]
