@@ -91,7 +91,7 @@ def strip_source_traces(path: str | os.PathLike) -> None:
         for attribute in node.attribute:  # the bodies of If / Loop / Scan, in the graph or in a function
             if attribute.HasField("g"):
                 pending.extend(attribute.g.node)
-            pending.extend(node for graph in attribute.graphs for node in graph.node)
+            pending.extend(inner for graph in attribute.graphs for inner in graph.node)
     for node in nodes:
         node.doc_string = ""
         kept = [entry for entry in node.metadata_props if entry.key != SOURCE_TRACE_KEY]
