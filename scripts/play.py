@@ -67,7 +67,7 @@ def torch_policy(run_dir: Path, checkpoint: str | None):
         with torch.inference_mode():
             return module(torch.from_numpy(obs)).numpy()
 
-    return cfg, onnx_metadata(cfg, run_dir, runner.current_learning_iteration), act
+    return cfg, onnx_metadata(cfg, run_dir, runner.current_learning_iteration, path), act
 
 
 def main(argv: list[str] | None = None) -> int:

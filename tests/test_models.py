@@ -29,6 +29,7 @@ from humam_legged.models import (
     obs_mean,
     obs_std,
     selective_scan_reference,
+    strip_source_traces,
 )
 
 NUM_ENVS = 8
@@ -517,6 +518,32 @@ def test_onnx_export_matches_torch(trained: dict, tmp_path: Path) -> None:
             assert onnx_out.shape == (batch, NUM_ACTIONS)
             assert abs(torch_out).max() > 1e-2
             assert abs(onnx_out - torch_out).max() <= 1e-5, (dynamo, batch)
+
+
+def test_strip_source_traces_reaches_nodes_nested_in_functions(tmp_path: Path) -> None:
+    onnx = pytest.importorskip("onnx")
+    from onnx import helper
+
+    def traced(node):  # a node as torch's exporter leaves it: its stack trace and a doc string
+        node.doc_string = 'File "/home/builder/checkout/model.py", line 1'
+        node.metadata_props.add(key="pkg.torch.onnx.stack_trace", value='File "/home/builder/checkout/model.py"')
+        node.metadata_props.add(key="namespace", value="kept")
+        return node
+
+    branch = helper.make_graph([traced(helper.make_node("Identity", ["x"], ["y"]))], "branch", [], [])
+    conditional = traced(helper.make_node("If", ["c"], ["y"], then_branch=branch, else_branch=branch))
+    function = helper.make_function("local", "f", ["c", "x"], ["y"], [conditional], [helper.make_opsetid("", 18)])
+    call = traced(helper.make_node("f", ["c", "x"], ["y"], domain="local"))
+    graph = helper.make_graph([call], "g", [], [])
+    model = helper.make_model(graph, functions=[function], opset_imports=[helper.make_opsetid("", 18)])
+    path = tmp_path / "traced.onnx"
+    onnx.save(model, str(path))
+    strip_source_traces(path)
+    assert b"/home/builder" not in path.read_bytes()
+    stripped = onnx.load(str(path))
+    inner = stripped.functions[0].node[0].attribute[0].g.node[0]
+    for node in (stripped.graph.node[0], stripped.functions[0].node[0], inner):
+        assert [entry.key for entry in node.metadata_props] == ["namespace"] and node.doc_string == ""
 
 
 def test_jit_export(trained: dict, tmp_path: Path) -> None:

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import onnx
 import pytest
 import yaml
 from tiny import TINY
@@ -44,17 +45,24 @@ def test_study_trains_resumes_and_reports(tmp_path):
     assert sorted(p.name for p in (tmp_path / "runs" / "mlp_seed0").glob("model_*.pt")) == ["model_1.pt"]
     assert not list((tmp_path / "runs").rglob("events.out.tfevents.*"))
 
-    # each export records the checkpoint it came from; a damaged one is exported again, the others are kept
+    # each export records the checkpoint it came from, and is exported again when that is not the run's checkpoint
+    # (as after a run retrained under its old name, which ends at the same iteration) or when it is damaged
     for name in ("mamba_seed0", "mlp_seed0"):
         digest = checkpoint_digest(tmp_path / "runs" / name / "model_1.pt")
         assert exported_checkpoint(tmp_path / "policies" / f"{name}.onnx") == digest
+    mamba_onnx = tmp_path / "policies" / "mamba_seed0.onnx"
+    exported = onnx.load(str(mamba_onnx))
+    [recorded] = [entry for entry in exported.metadata_props if entry.key == "checkpoint_sha256"]
+    recorded.value = "0" * 64  # the digest of the weights a retrained run replaced
+    onnx.save(exported, str(mamba_onnx))
     (tmp_path / "policies" / "mlp_seed0.onnx").write_bytes(b"not an onnx file")
     assert exported_checkpoint(tmp_path / "policies" / "mlp_seed0.onnx") is None
     assert exported_checkpoint(tmp_path / "policies" / "missing.onnx") is None
-    again = study(tmp_path)  # the same command again: nothing to train, the same policies evaluated
+    again = study(tmp_path)  # the same command again: nothing to train, the two policies exported and evaluated
     assert again.returncode == 0, again.stdout + again.stderr
-    assert "mamba_seed0: finished, skipped" in again.stdout and "mamba_seed0: exporting" not in again.stdout
-    assert "mlp_seed0: exporting model_1.pt" in again.stdout
+    assert "mamba_seed0: finished, skipped" in again.stdout
+    assert "mamba_seed0: exporting model_1.pt" in again.stdout and "mlp_seed0: exporting model_1.pt" in again.stdout
+    assert exported_checkpoint(mamba_onnx) == checkpoint_digest(tmp_path / "runs" / "mamba_seed0" / "model_1.pt")
 
     changed = study(tmp_path, budget="256")
     assert changed.returncode == 2 and "budget_samples=128" in changed.stderr
@@ -173,5 +181,8 @@ def test_claims_give_each_difference_its_interval_permutation_p_and_verdict():
     assert rows["reaches a return of 240 with fewer samples"][4] == "contradicted |"  # the MLP's seeds cross first
     assert "with 3 and 3 seeds its smallest value is 0.10" in section and "no claim can pass a 5 % test" in section
     assert "Not yet" in claims_section({"mamba": learning["mamba"]}, {})
+    never_260 = {**learning, "mamba": metrics.learning_statistics(curves(-30.0))}  # peaks at 251: censored
+    row_260 = [row for row in claims_section(never_260, {}).splitlines() if "reaches 260" in row][0].split(" | ")
+    assert row_260[3] == "–" and "never reached it" in row_260[4]  # a lower bound is not a value to permute
     two_mlp_seeds = {**learning, "mlp": metrics.learning_statistics(curves(6.0)[:2])}
     assert "with 3 and 2 seeds its smallest value is 0.10, so no claim" in claims_section(two_mlp_seeds, {})
