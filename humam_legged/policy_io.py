@@ -133,6 +133,10 @@ def trained_env(cfg: TrainConfig) -> dict:
     return env
 
 
+CHECKPOINT_DIGEST_KEY = "checkpoint_sha256"
+"""The ONNX metadata key of the SHA-256 of the checkpoint an export came from."""
+
+
 def checkpoint_digest(path: str | Path) -> str:
     """SHA-256 (hex) of a checkpoint file: what identifies the weights an export came from."""
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
@@ -155,8 +159,26 @@ def onnx_metadata(cfg: TrainConfig, run_dir: Path, iteration: int, checkpoint: P
         "checkpoint_iteration": str(iteration),
     }
     if checkpoint is not None:
-        metadata["checkpoint_sha256"] = checkpoint_digest(checkpoint)
+        metadata[CHECKPOINT_DIGEST_KEY] = checkpoint_digest(checkpoint)
     return metadata
+
+
+def exported_checkpoint(onnx_path: str | Path) -> str | None:
+    """The checkpoint digest an exported policy records (``onnx_metadata``); None without a readable file.
+
+    What decides whether a run must be exported again (``study.report_study``): file times say nothing once a
+    study is cloned, and a run retrained under the same name ends at the same iteration.
+    """
+    import onnx
+    from google.protobuf.message import DecodeError
+
+    if not Path(onnx_path).is_file():
+        return None
+    try:
+        model = onnx.load(str(onnx_path), load_external_data=False)
+    except (DecodeError, OSError, ValueError):  # a damaged file is exported again
+        return None
+    return {entry.key: entry.value for entry in model.metadata_props}.get(CHECKPOINT_DIGEST_KEY)
 
 
 def export_run(

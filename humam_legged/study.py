@@ -37,7 +37,7 @@ import envs
 from humam_legged import metrics, paper
 from humam_legged.checkpoints import checkpoint_iteration
 from humam_legged.config import POLICIES, check_choice, presets, resolve
-from humam_legged.policy_io import checkpoint_digest
+from humam_legged.policy_io import checkpoint_digest, exported_checkpoint
 from humam_legged.training import TrainingError
 
 RUN_SETTINGS: dict[str, Any] = {"runner.keep_checkpoints": 1, "runner.logger": "csv"}
@@ -106,24 +106,6 @@ def run_state(run_dir: Path, iterations: int) -> tuple[str, Path | None]:
     if not models:
         return "new", None
     return ("done" if checkpoint_iteration(models[-1]) >= iterations - 1 else "partial"), models[-1]
-
-
-def exported_checkpoint(onnx_path: Path) -> str | None:
-    """The ``checkpoint_sha256`` an exported policy records (``onnx_metadata``); None without a readable file.
-
-    What decides whether a run must be exported again: file times say nothing once the study is cloned, and a
-    run retrained under the same name ends at the same iteration.
-    """
-    import onnx
-    from google.protobuf.message import DecodeError
-
-    if not onnx_path.is_file():
-        return None
-    try:
-        model = onnx.load(str(onnx_path), load_external_data=False)
-    except (DecodeError, OSError, ValueError):  # a damaged file is exported again
-        return None
-    return {entry.key: entry.value for entry in model.metadata_props}.get("checkpoint_sha256")
 
 
 def prepare(out: Path, spec: StudySpec) -> None:

@@ -14,8 +14,8 @@ from tiny import TINY
 
 from humam_legged import metrics
 from humam_legged.metrics import read_progress
-from humam_legged.policy_io import checkpoint_digest
-from humam_legged.study import claims_section, exported_checkpoint
+from humam_legged.policy_io import CHECKPOINT_DIGEST_KEY, checkpoint_digest, exported_checkpoint
+from humam_legged.study import claims_section
 
 ROOT = Path(__file__).resolve().parent.parent
 SETS = [arg for key, value in TINY.items() for arg in ("--set", f"{key}={value}")]
@@ -52,7 +52,7 @@ def test_study_trains_resumes_and_reports(tmp_path):
         assert exported_checkpoint(tmp_path / "policies" / f"{name}.onnx") == digest
     mamba_onnx = tmp_path / "policies" / "mamba_seed0.onnx"
     exported = onnx.load(str(mamba_onnx))
-    [recorded] = [entry for entry in exported.metadata_props if entry.key == "checkpoint_sha256"]
+    [recorded] = [entry for entry in exported.metadata_props if entry.key == CHECKPOINT_DIGEST_KEY]
     recorded.value = "0" * 64  # the digest of the weights a retrained run replaced
     onnx.save(exported, str(mamba_onnx))
     (tmp_path / "policies" / "mlp_seed0.onnx").write_bytes(b"not an onnx file")
