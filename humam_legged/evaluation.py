@@ -76,9 +76,11 @@ class OnnxActor:
         return self.policy.env(task).env
 
 
-def resolve_policy(source: str | Path, work_dir: str | Path, label: str, checkpoint: str | None = None) -> Path:
+def resolve_policy(
+    source: str | Path, work_dir: str | Path, label: str, checkpoint: str | None = None, trust_checkpoint: bool = False
+) -> Path:
     """ONNX path of a policy source: an ``.onnx`` file as is, a run directory (its ``checkpoint``, default the
-    newest) exported to ``work_dir``.
+    newest, read as ``load_run`` reads it) exported to ``work_dir``.
 
     Raises:
         FileNotFoundError: ``source`` is neither an ONNX file nor a run directory.
@@ -94,7 +96,7 @@ def resolve_policy(source: str | Path, work_dir: str | Path, label: str, checkpo
 
     out = Path(work_dir) / f"{label}.onnx"
     out.parent.mkdir(parents=True, exist_ok=True)
-    export_run(source, out, checkpoint)
+    export_run(source, out, checkpoint, trust_checkpoint=trust_checkpoint)
     return out
 
 

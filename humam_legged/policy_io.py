@@ -88,12 +88,16 @@ def policy_env(metadata: Mapping[str, str], task: str | None = None, source: str
     return PolicyEnv(env, task, trained_task, metadata.get("policy", "?"), modes)
 
 
-def load_run(run_dir: str | Path, checkpoint: str | None = None) -> tuple[TrainConfig, HumamRunner, Path]:
-    """Rebuild a run's runner from its ``config.yaml`` and load a checkpoint (default: the newest).
+def load_run(
+    run_dir: str | Path, checkpoint: str | None = None, trust_checkpoint: bool = False
+) -> tuple[TrainConfig, HumamRunner, Path]:
+    """Rebuild a run's runner from its ``config.yaml`` and load a checkpoint (default: the newest), with torch's
+    safe loader unless ``trust_checkpoint``.
 
     Raises:
         TrainingError: Missing run directory, config or checkpoint.
-        ValueError: The checkpoint does not fit the run's policy (e.g. an MLP checkpoint in a Mamba run).
+        ValueError: The checkpoint does not fit the run's policy (e.g. an MLP checkpoint in a Mamba run), or the
+            safe loader refuses it (``UnsafeCheckpointError``).
     """
     from humam_legged.config import from_yaml
     from humam_legged.training import TrainingError, find_checkpoint, make_runner
@@ -105,7 +109,7 @@ def load_run(run_dir: str | Path, checkpoint: str | None = None) -> tuple[TrainC
     path = find_checkpoint(run_dir, checkpoint)
     cfg.runner.num_envs = 1
     runner = make_runner(cfg, None, quiet=True)
-    runner.load(str(path))
+    runner.load(str(path), trust=trust_checkpoint)
     return cfg, runner, path
 
 
@@ -182,9 +186,13 @@ def exported_checkpoint(onnx_path: str | Path) -> str | None:
 
 
 def export_run(
-    run_dir: str | Path, output: str | Path, checkpoint: str | None = None, num_obs: int = 1024
+    run_dir: str | Path,
+    output: str | Path,
+    checkpoint: str | None = None,
+    num_obs: int = 1024,
+    trust_checkpoint: bool = False,
 ) -> dict[str, float]:
-    """Export a run's actor to ``output`` and check onnxruntime against torch.
+    """Export a run's actor to ``output`` and check onnxruntime against torch (``trust_checkpoint``: ``load_run``).
 
     The check runs ``num_obs`` (>= 1,000) observations from real rollouts through both, at batch 1 and batch
     1024, and raises ``RuntimeError`` if any action differs by more than ``ONNX_TOLERANCE``.
@@ -199,7 +207,7 @@ def export_run(
     from humam_legged.models import export_policy_onnx, onnx_module
 
     run_dir = Path(run_dir)
-    cfg, runner, path = load_run(run_dir, checkpoint)
+    cfg, runner, path = load_run(run_dir, checkpoint, trust_checkpoint)
     actor = runner.get_inference_policy()
     output = Path(output)
     export_policy_onnx(actor, output)

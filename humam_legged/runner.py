@@ -6,7 +6,8 @@
   (``--shutdown_timeout``), ample for our presets.
 - Multi-process training on CPU (gloo) as well as GPU (NCCL); rsl-rl's own set-up is NCCL on CUDA only.
 - Checkpoints written whole and then renamed into place, carrying the env's episode windows, so a resumed run's
-  curve continues where it stopped.
+  curve continues where it stopped; read once with torch's safe loader (``read_checkpoint``), never by rsl-rl's
+  own ``load``, which would run whatever code a crafted file names.
 
 Iteration numbering across resumes, the learning loop and the averaging of what the env reports are rsl-rl's;
 ``progress.csv`` and the console line come from its log-writer extension point (``humam_legged.progress``).
@@ -125,10 +126,30 @@ class HumamRunner(OnPolicyRunner):
             if old != newest:
                 old.unlink(missing_ok=True)
 
-    def load(self, path: str, load_cfg: dict | None = None, strict: bool = True, map_location: str | None = None):
-        """rsl-rl's ``load`` after checking the file: a damaged file or one of another policy or observation size
-        raises ``ValueError`` (``FileNotFoundError`` if missing), one line naming the file and the problem."""
-        saved = read_checkpoint(path)
+    def load(
+        self,
+        path: str,
+        load_cfg: dict | None = None,
+        strict: bool = True,
+        map_location: str | None = None,
+        trust: bool = False,
+    ) -> dict | None:
+        """Restore models, optimizer, iteration and episode windows from a checkpoint read once, safely.
+
+        rsl-rl's own ``load`` unpickles the file with ``weights_only=False``, which runs any code a crafted file
+        names; this reads it with ``read_checkpoint`` (the safe loader unless ``trust``) and hands the dict to the
+        algorithm, so no path reaches rsl-rl's loader. Tensors are read on the CPU and copied to the models'
+        device (``map_location`` is accepted for rsl-rl's signature and not needed).
+
+        Returns:
+            The checkpoint's ``infos``.
+
+        Raises:
+            FileNotFoundError: No such file.
+            UnsafeCheckpointError: The safe loader refused it (objects that are not weights).
+            ValueError: A damaged file, or one of another policy or observation size (one line naming the file).
+        """
+        saved = read_checkpoint(path, trust=trust)
         for name in ("actor", "critic"):
             if strict and (load_cfg is None or load_cfg.get(name)):
                 model = getattr(self.alg, f"_raw_{name}", getattr(self.alg, name))  # the uncompiled module
@@ -136,9 +157,12 @@ class HumamRunner(OnPolicyRunner):
                 if problem:
                     raise ValueError(f"checkpoint {path} does not match this policy/config ({name}: {problem})")
         try:
-            infos = super().load(path, load_cfg=load_cfg, strict=strict, map_location=map_location)
+            load_iteration = self.alg.load(saved, load_cfg, strict)
         except (RuntimeError, ValueError, KeyError) as err:  # e.g. an optimizer state of other parameter groups
             raise ValueError(f"checkpoint {path} does not match this policy/config: {first_line(err)}") from None
+        if load_iteration:
+            self.current_learning_iteration = saved["iter"]
+        infos = saved.get("infos")
         self.episode_windows.load((infos or {}).get("episode_buffers") or {})
         return infos
 

@@ -119,12 +119,13 @@ def train(
     run_dir: str | Path | None = None,
     resume_from: str | Path | None = None,
     verbose: bool = False,
+    trust_checkpoint: bool = False,
 ) -> HumamRunner:
     """Train until ``runner.max_iterations`` total iterations (a resumed run continues its numbering).
 
     Writes ``config.yaml``, ``progress.csv``, tensorboard events and ``model_<it>.pt`` into ``run_dir``; a new run
     directory is removed again when the launch fails before its first checkpoint. ``verbose`` prints rsl-rl's
-    model summary.
+    model summary. ``resume_from`` is read with torch's safe loader unless ``trust_checkpoint``.
     """
     rank = int(os.getenv("RANK", "0"))
     overrides = dict(overrides or {})
@@ -149,7 +150,7 @@ def train(
         log_dir.mkdir(parents=True, exist_ok=True)
         save_yaml(cfg, log_dir / "config.yaml")
     try:
-        return _train(cfg, log_dir, rank, resume_from, overrides, verbose)
+        return _train(cfg, log_dir, rank, resume_from, overrides, verbose, trust_checkpoint)
     except BaseException:
         if created is not None and not list(log_dir.glob("model_*.pt")):  # a failed launch leaves nothing behind
             shutil.rmtree(log_dir, ignore_errors=True)
@@ -187,12 +188,13 @@ def _train(
     resume_from: str | Path | None,
     overrides: dict[str, Any],
     verbose: bool,
+    trust_checkpoint: bool,
 ) -> HumamRunner:
     if rank == 0:
         print(start_lines(cfg, log_dir, resume_from), flush=True)
     runner = make_runner(cfg, log_dir, rank, quiet=not verbose)
     if resume_from is not None:
-        runner.load(str(resume_from))
+        runner.load(str(resume_from), trust=trust_checkpoint)
         if "algorithm.learning_rate" in overrides:
             # rsl-rl restores the checkpoint's optimizer learning rate; an explicit override wins
             runner.alg.learning_rate = cfg.algorithm.learning_rate

@@ -19,6 +19,7 @@ import sys
 from pathlib import Path
 
 import envs
+from humam_legged.checkpoints import add_trust_argument
 from humam_legged.evaluation import EVAL_TASKS, check_tasks, evaluate_policy, resolve_policy
 from humam_legged.report import write_report
 from humam_legged.robustness import SWEEPS
@@ -29,6 +30,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("policies", nargs="+", help=".onnx files or run directories")
     p.add_argument("--checkpoint", help="checkpoint of the run directories: file name or iteration (default newest)")
+    add_trust_argument(p)
     p.add_argument("--labels", nargs="+", help="one name per policy (default: file or run name)")
     p.add_argument("--tasks", nargs="+", default=list(EVAL_TASKS), help=f"of: {', '.join(envs.TASKS)}")
     p.add_argument("--steps", type=int, default=10_000, help="control steps per task and policy (default 10000)")
@@ -90,7 +92,7 @@ def run(args: argparse.Namespace, command: str) -> int:
     out = Path(args.output)
     groups, traces = {}, {}
     for label, source in zip(labels, args.policies, strict=True):
-        onnx_path = resolve_policy(source, out / "policies", label, args.checkpoint)
+        onnx_path = resolve_policy(source, out / "policies", label, args.checkpoint, args.trust_checkpoint)
         print(f"evaluating {label} ({onnx_path}) on {', '.join(args.tasks)}", flush=True)
         results, task_traces = evaluate_policy(
             onnx_path, tuple(args.tasks), args.steps, args.num_envs, args.seed, domain_rand=args.domain_rand,
@@ -121,7 +123,7 @@ def run(args: argparse.Namespace, command: str) -> int:
         from humam_legged.acceptance import acceptance_report, run_checks
 
         for label, source in zip(labels, args.policies, strict=True):
-            onnx_path = resolve_policy(source, out / "policies", label, args.checkpoint)
+            onnx_path = resolve_policy(source, out / "policies", label, args.checkpoint, args.trust_checkpoint)
             print(f"acceptance checks of {label}", flush=True)
             checks, results = run_checks(onnx_path, args.steps, args.num_envs, args.seed)
             report = out / f"acceptance_{label}.md"
@@ -149,7 +151,7 @@ def run_sweep(args: argparse.Namespace, command: str) -> int:
         raise ValueError(f"need one unique label per policy, got {labels}; pass --labels")
     out = Path(args.output)
     policies = {
-        label: str(resolve_policy(source, out / "policies", label, args.checkpoint))
+        label: str(resolve_policy(source, out / "policies", label, args.checkpoint, args.trust_checkpoint))
         for label, source in zip(labels, args.policies, strict=True)
     }
     rows = sweep(policies, args.sweep_task, names, args.sweep_episodes, args.seed, log=lambda m: print(m, flush=True))

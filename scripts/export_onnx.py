@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from humam_legged.checkpoints import add_trust_argument
 from humam_legged.policy_io import export_run
 from humam_legged.training import TrainingError
 
@@ -20,13 +21,14 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--load-run", required=True, help="run directory (with config.yaml and model_*.pt)")
     parser.add_argument("--checkpoint", help="checkpoint file name or iteration (default: newest)")
+    add_trust_argument(parser)
     parser.add_argument("--output", required=True, help="the .onnx file to write")
     parser.add_argument("--num-obs", type=int, default=1024, help="rollout observations for the check (>= 1000)")
     args = parser.parse_args(argv)
     if args.num_obs < 1000:
         parser.exit(2, f"{parser.prog}: error: --num-obs must be >= 1000, got {args.num_obs}\n")
     try:
-        report = export_run(args.load_run, args.output, args.checkpoint, args.num_obs)
+        report = export_run(args.load_run, args.output, args.checkpoint, args.num_obs, args.trust_checkpoint)
     except (TrainingError, ValueError, FileNotFoundError) as err:
         parser.exit(2, f"{parser.prog}: error: {err}\n")
     except RuntimeError as err:

@@ -45,13 +45,14 @@ if any(a.split("=")[0] in RENDERING_FLAGS for a in sys.argv[1:]) and __name__ ==
 import envs  # noqa: E402 (after the GL choice)
 from envs.choices import check_choice  # noqa: E402
 from envs.episodes import EpisodeSampler  # noqa: E402
+from humam_legged.checkpoints import add_trust_argument  # noqa: E402
 from humam_legged.training import TrainingError, find_run  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 PRETRAINED = ROOT / "resources" / "policies"
 
 
-def torch_policy(run_dir: Path, checkpoint: str | None):
+def torch_policy(run_dir: Path, checkpoint: str | None, trust_checkpoint: bool = False):
     """(run config, metadata, numpy policy) of a run's checkpoint; the metadata is what its exported ONNX file would
     carry."""
     import torch
@@ -59,7 +60,7 @@ def torch_policy(run_dir: Path, checkpoint: str | None):
     from humam_legged.models import onnx_module
     from humam_legged.policy_io import load_run, onnx_metadata
 
-    cfg, runner, path = load_run(run_dir, checkpoint)
+    cfg, runner, path = load_run(run_dir, checkpoint, trust_checkpoint)
     module = onnx_module(runner.get_inference_policy()).eval()
     print(f"policy: {path} ({cfg.policy})")
 
@@ -76,6 +77,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--log-dir", default="logs")
     p.add_argument("--load-run", help="run directory name or path (default: newest run of --task)")
     p.add_argument("--checkpoint", help="checkpoint file name or iteration (default: newest)")
+    add_trust_argument(p)
     p.add_argument("--onnx", help="replay an exported .onnx policy instead (torch-free loop)")
     p.add_argument(
         "--pretrained", nargs="?", const="mamba", metavar="POLICY",
@@ -121,7 +123,7 @@ def replay(args: argparse.Namespace) -> int:
         if args.task is None and args.load_run is None:
             args.task = "jvrc_forward"
         run_dir = find_run(Path(args.log_dir) / (args.task or ""), args.load_run)
-        cfg, metadata, policy = torch_policy(run_dir, args.checkpoint)
+        cfg, metadata, policy = torch_policy(run_dir, args.checkpoint, args.trust_checkpoint)
         spec = policy_env(metadata, args.task, source=str(run_dir))
         if spec.task == cfg.task:  # on its own task a run replays with all of its env config, not only the metadata's
             spec = dataclasses.replace(spec, env=cfg.env)

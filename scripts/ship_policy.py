@@ -1,7 +1,9 @@
 """Ship a trained policy under ``resources/policies/<name>/`` for ``play.py --pretrained <name>``.
 
 Copies the run's ``config.yaml`` and one checkpoint, exports and verifies ``policy.onnx``, evaluates it on the
-five evaluation tasks and writes ``summary.md``.
+five evaluation tasks and writes ``summary.md``. What it ships loads with torch's safe loader: a checkpoint the
+safe loader refuses is shipped, with ``--trust-checkpoint``, as a copy of its weights, optimizer state and iteration
+alone.
 
 Example:
     python scripts/ship_policy.py logs/jvrc_forward/<run> --name mamba --checkpoint 2500
@@ -14,6 +16,7 @@ import shutil
 import sys
 from pathlib import Path
 
+from humam_legged.checkpoints import CHECKPOINT_KEYS, add_trust_argument, read_checkpoint
 from humam_legged.evaluation import EVAL_TASKS, evaluate_policy
 from humam_legged.policy_io import export_run, load_run
 from humam_legged.report import policy_summary
@@ -27,6 +30,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("run", help="training run directory")
     p.add_argument("--name", required=True, help="name under resources/policies (e.g. mamba, mlp)")
     p.add_argument("--checkpoint", help="checkpoint file name or iteration (default: newest)")
+    add_trust_argument(p)
     p.add_argument("--note", default="", help="a line on where the policy comes from, for summary.md")
     p.add_argument("--steps", type=int, default=10_000, help="evaluation control steps per task")
     p.add_argument("--dest", default=str(ROOT / "resources" / "policies"), help="where <name>/ is written")
@@ -36,7 +40,8 @@ def main(argv: list[str] | None = None) -> int:
         if not (run / "config.yaml").is_file():
             raise TrainingError(f"{run} is not a run directory (no config.yaml)")
         checkpoint = find_checkpoint(run, args.checkpoint)
-        load_run(run, str(checkpoint))  # a bad config or checkpoint is named here, not as its staged copy
+        # a bad config or checkpoint is named here, not as its staged copy
+        load_run(run, str(checkpoint), args.trust_checkpoint)
         if not args.name or "/" in args.name or args.name.startswith("."):
             raise ValueError(f"invalid policy name {args.name!r}: use a plain directory name such as mamba")
         out = Path(args.dest) / args.name
@@ -47,7 +52,13 @@ def main(argv: list[str] | None = None) -> int:
             shutil.rmtree(staged)
         staged.mkdir(parents=True)
         shutil.copy(run / "config.yaml", staged / "config.yaml")
-        shutil.copy(checkpoint, staged / checkpoint.name)
+        if args.trust_checkpoint:  # ship only what the safe loader reads, so that no one else has to trust it
+            import torch
+
+            saved = read_checkpoint(checkpoint, trust=True)
+            torch.save({**{k: saved[k] for k in CHECKPOINT_KEYS}, "infos": None}, staged / checkpoint.name)
+        else:
+            shutil.copy(checkpoint, staged / checkpoint.name)
         check = export_run(staged, staged / "policy.onnx")
         results, _ = evaluate_policy(staged / "policy.onnx", EVAL_TASKS, total_steps=args.steps, num_envs=25)
         text = policy_summary(args.name, results, args.steps, 25)

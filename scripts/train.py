@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 import envs
+from humam_legged.checkpoints import add_trust_argument, read_checkpoint
 from humam_legged.config import POLICIES, from_yaml, presets, resolve
 from humam_legged.training import (
     MAX_AUTO_RANKS,
@@ -48,6 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="continue a run (in its own directory)")
     p.add_argument("--load-run", help="run directory name or path to resume (default: newest of the task)")
     p.add_argument("--checkpoint", help="checkpoint file name or iteration (default: newest)")
+    add_trust_argument(p)
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override any config field")
     p.add_argument("--verbose", action="store_true", help="print rsl-rl's summary of the actor and critic models")
     p.add_argument(
@@ -139,6 +141,7 @@ def main(argv: list[str] | None = None) -> int:
                 raise TrainingError("--load-run/--checkpoint need --resume (to replay a policy use scripts/play.py)")
             run_dir = find_run(Path(args.log_dir) / args.task, args.load_run)
             resume_from = find_checkpoint(run_dir, args.checkpoint)
+            read_checkpoint(resume_from, trust=args.trust_checkpoint)  # refused here once, not in every rank
         if args.ranks is not None and args.ranks < 1:
             raise TrainingError(f"--ranks must be >= 1, got {args.ranks}")
         if "WORLD_SIZE" not in os.environ:
@@ -157,6 +160,7 @@ def main(argv: list[str] | None = None) -> int:
             run_dir=run_dir,
             resume_from=resume_from,
             verbose=args.verbose,
+            trust_checkpoint=args.trust_checkpoint,
         )
     except (TrainingError, ValueError, FileNotFoundError) as err:
         parser.exit(2, f"{parser.prog}: error: {err}\n")

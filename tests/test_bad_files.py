@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -48,7 +49,7 @@ def make_run(tmp_path: Path, source: Path = MLP, **changes) -> Path:
 
 
 def mlp_checkpoint() -> dict:
-    return torch.load(MLP_CHECKPOINT, weights_only=False, map_location="cpu")
+    return torch.load(MLP_CHECKPOINT, weights_only=True, map_location="cpu")
 
 
 CHECKPOINTS = {
@@ -100,6 +101,64 @@ def test_every_command_names_a_damaged_checkpoint(script, tmp_path):
         "train.py": ["--task", "jvrc_mixed", "--policy", "mlp", "--resume", "--load-run", run_dir, "--ranks", "1"],
     }[script]
     one_error_line(run(script, *args), str(run_dir / "model_1.pt"), "is damaged or not a checkpoint")
+
+
+class _Payload:
+    """Unpickling this calls ``os.system``: what a crafted checkpoint would hide in its ``infos``."""
+
+    def __init__(self, marker: Path) -> None:
+        self.marker = marker
+
+    def __reduce__(self):
+        return (os.system, (f"touch {self.marker}",))
+
+
+def crafted_run(tmp_path: Path) -> tuple[Path, Path]:
+    """A run directory whose checkpoint is the shipped MLP's with a payload in ``infos``, and the payload's marker."""
+    run_dir, marker = make_run(tmp_path), tmp_path / "marker"
+    torch.save({**mlp_checkpoint(), "infos": {"note": _Payload(marker)}}, run_dir / MLP_CHECKPOINT.name)
+    return run_dir, marker
+
+
+CRAFTED_ARGS = {
+    "play.py": lambda run_dir, tmp: ["--load-run", run_dir, "--steps", "2", "--out-dir", tmp / "play"],
+    "train.py": lambda run_dir, tmp: ["--task", "jvrc_mixed", "--policy", "mlp", "--resume", "--load-run", run_dir],
+    "export_onnx.py": lambda run_dir, tmp: ["--load-run", run_dir, "--output", tmp / "p.onnx"],
+    "evaluate.py": lambda run_dir, tmp: [run_dir, "--tasks", "jvrc_standing", "--steps", "2", "--output", tmp / "e"],
+    "ship_policy.py": lambda run_dir, tmp: [run_dir, "--name", "x", "--dest", tmp / "dest"],
+}
+
+
+@pytest.mark.parametrize("script", sorted(CRAFTED_ARGS))
+def test_a_crafted_checkpoint_runs_nothing(script, tmp_path):
+    run_dir, marker = crafted_run(tmp_path)
+    line = one_error_line(
+        run(script, *CRAFTED_ARGS[script](run_dir, tmp_path)),
+        str(run_dir / MLP_CHECKPOINT.name),
+        "contains objects that are not weights (",
+        "posix.system",
+        "refused",
+        "--trust-checkpoint",
+    )
+    assert not marker.exists(), line
+
+
+def test_the_payload_is_real_and_trust_checkpoint_runs_it(tmp_path):
+    run_dir, marker = crafted_run(tmp_path)
+    result = run("play.py", "--load-run", run_dir, "--steps", "2", "--out-dir", tmp_path / "play", "--trust-checkpoint")
+    assert result.returncode == 0, result.stderr
+    assert marker.exists()  # so the refusals above are the safe loader's doing, not a dud payload
+
+
+def test_a_trusted_checkpoint_ships_as_its_weights_alone(tmp_path):
+    run_dir, marker = crafted_run(tmp_path)
+    dest = tmp_path / "dest"
+    result = run("ship_policy.py", run_dir, "--name", "x", "--dest", dest, "--steps", "50", "--trust-checkpoint")
+    assert result.returncode == 0, result.stderr
+    shipped = torch.load(dest / "x" / MLP_CHECKPOINT.name, weights_only=True)
+    original = mlp_checkpoint()
+    assert shipped["infos"] is None and shipped["iter"] == original["iter"]
+    assert all(torch.equal(shipped["actor_state_dict"][k], v) for k, v in original["actor_state_dict"].items())
 
 
 CONFIGS = {

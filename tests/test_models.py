@@ -588,7 +588,7 @@ def test_shipped_checkpoints_load_strictly_and_act_as_recorded(name: str) -> Non
     for role, model_cfg, out in (("actor", actor_cfg, NUM_ACTIONS), ("critic", critic_cfg, 1)):
         cls, kwargs = resolve_class(model_cfg)
         models[role] = cls(obs, groups, role, out, **kwargs)
-    saved = torch.load(path, weights_only=False, map_location="cpu")
+    saved = torch.load(path, weights_only=True, map_location="cpu")
     models["actor"].load_state_dict(saved["actor_state_dict"], strict=True)
     models["critic"].load_state_dict(saved["critic_state_dict"], strict=True)
     recorded = np.load(ROOT / "tests" / "data" / "shipped_actions.npz")

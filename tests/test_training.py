@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 import torch
+from rsl_rl.runners import OnPolicyRunner
 from tiny import TINY
 
 import envs
@@ -100,7 +101,27 @@ def test_resume_continues_numbering_and_progress(tmp_path):
     rows = list(csv.DictReader((tmp_path / "progress.csv").open()))
     assert [int(r["iteration"]) for r in rows] == [0, 1, 2, 3]
     assert int(rows[-1]["env_samples"]) == 4 * 64
-    assert torch.load(tmp_path / "model_3.pt", weights_only=False)["iter"] == 3
+    assert torch.load(tmp_path / "model_3.pt", weights_only=True)["iter"] == 3
+
+
+def test_the_safe_load_restores_what_rsl_rl_load_does_and_resumes_bit_for_bit(tmp_path):
+    short = {**TINY, "runner.max_iterations": 2, "env.episode_length": 6}
+    train("jvrc_forward", "mamba", "fast", overrides=short, run_dir=tmp_path)
+    path = str(tmp_path / "model_1.pt")
+    cfg = from_yaml(tmp_path / "config.yaml")
+    ours, theirs = make_runner(cfg, None), make_runner(cfg, None)
+    ours.load(path)
+    OnPolicyRunner.load(theirs, path)  # rsl-rl's own unpickling loader, on a file this test just wrote
+    assert ours.current_learning_iteration == theirs.current_learning_iteration == 1
+    saved = torch.load(path, weights_only=True)["infos"]["episode_buffers"]
+    assert len(ours.episode_windows) > 0 and ours.episode_windows.state() == saved
+    for a, b in ((ours.alg.actor, theirs.alg.actor), (ours.alg.critic, theirs.alg.critic)):
+        assert all(torch.equal(x, y) for x, y in zip(a.state_dict().values(), b.state_dict().values(), strict=True))
+    for runner in (ours, theirs):
+        torch.manual_seed(7)
+        runner.learn(1)
+    after = [list(r.alg.actor.parameters()) + list(r.alg.critic.parameters()) for r in (ours, theirs)]
+    assert all(torch.equal(x, y) for x, y in zip(*after, strict=True))
 
 
 def test_loading_another_policy_type_fails_clearly(tmp_path):
@@ -179,7 +200,7 @@ def interrupt_and_load(
     log = "".join(lines) + out
     run_dir = next((log_dir / "jvrc_forward").iterdir())
     last = max(run_dir.glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1]))
-    saved = torch.load(last, weights_only=False)
+    saved = torch.load(last, weights_only=True)
     assert saved["iter"] >= after_iteration and "Interrupted" in log, log[-3000:]
     runner = make_runner(from_yaml(run_dir / "config.yaml"), None)
     runner.load(str(last))
@@ -277,7 +298,7 @@ def test_plain_command_ctrl_c_stops_its_ranks_and_exits_130(tmp_path):
 def test_resume_restores_the_episode_statistics_instead_of_dipping(tmp_path):
     short = {**TINY, "runner.max_iterations": 3, "env.episode_length": 6}
     train("jvrc_forward", "mlp", "fast", overrides=short, run_dir=tmp_path)
-    saved = torch.load(tmp_path / "model_2.pt", weights_only=False)["infos"]["episode_buffers"]
+    saved = torch.load(tmp_path / "model_2.pt", weights_only=True)["infos"]["episode_buffers"]
     assert len(saved["Episodes/return"]) > 0 and len(saved["Mode/forward/return"]) == len(saved["Episodes/return"])
     # one env step per iteration: no episode can finish in the resumed iteration, so its mean is the stored one
     runner = train(
