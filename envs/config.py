@@ -126,12 +126,16 @@ class DomainRandConfig:
     kd_scale: tuple[float, float] = (0.9, 1.1)
     joint_damping: tuple[float, float] = (0.1, 1.0)  # N·m·s/rad
     obs_noise_scale: float = 1.0  # multiplies the per-block noise std of ``envs.observations.NOISE_STD``
-    init_joint_noise: float = 0.05  # rad, uniform half-width
+    init_joint_noise: float = 0.05  # rad: the half-width of a uniform draw, or the std of a Gaussian one
+    init_joint_noise_dist: str = "uniform"  # "uniform" | "gaussian" (the HuMam paper's words)
     push_force: float = 40.0  # N, max horizontal force on the pelvis
     push_interval: float = 4.0  # s, mean time between pushes
     push_duration: float = 0.2  # s
     target_jitter_xy: float = 0.02  # m, uniform half-width
     target_jitter_yaw: float = 0.05  # rad, uniform half-width
+
+
+INIT_NOISE_DISTRIBUTIONS = ("uniform", "gaussian")
 
 
 @dataclass

@@ -18,7 +18,7 @@ from tensordict import TensorDict
 
 from envs import rewards
 from envs.choices import check_choice
-from envs.config import EnvConfig
+from envs.config import INIT_NOISE_DISTRIBUTIONS, EnvConfig
 from envs.episode_stats import EpisodeWindows, window_keys
 from envs.episodes import EpisodeSampler
 from envs.footsteps import MODE_IDS, scored_spots, to_world, update_window
@@ -88,6 +88,9 @@ class JvrcStepEnv(VecEnv):
     ):
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+        check_choice(
+            "domain_rand.init_joint_noise_dist", cfg.domain_rand.init_joint_noise_dist, INIT_NOISE_DISTRIBUTIONS
+        )
         self.episodes = EpisodeSampler(cfg)
         cfg = replace(cfg, modes=self.episodes.modes)
         self.cfg = cfg
@@ -441,7 +444,10 @@ class JvrcStepEnv(VecEnv):
         self.batch.reset(ids, keyframe=self._key, stage=mujoco.mjtStage.mjSTAGE_NONE)
         if dr.enabled:
             self._randomizer.draw(ids, self.cfg.domain_rand, self.rng)
-            noise = self.rng.uniform(-dr.init_joint_noise, dr.init_joint_noise, size=(n, NUM_JOINTS))
+            if dr.init_joint_noise_dist == "gaussian":
+                noise = self.rng.normal(0.0, dr.init_joint_noise, size=(n, NUM_JOINTS))
+            else:
+                noise = self.rng.uniform(-dr.init_joint_noise, dr.init_joint_noise, size=(n, NUM_JOINTS))
             self._qpos[ids, QPOS_JOINTS] += noise
         self.batch.forward(ids)
         self._warn_seen[ids] = self.batch.warning[ids][:, _BAD_STATE_WARNINGS, _WARNING_COUNT].sum(axis=1)

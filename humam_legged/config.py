@@ -11,7 +11,7 @@ import yaml
 
 import envs
 from envs.choices import check_choice
-from envs.config import EnvConfig, apply_overrides, to_plain
+from envs.config import INIT_NOISE_DISTRIBUTIONS, EnvConfig, apply_overrides, to_plain
 from humam_legged.checkpoints import first_line
 from humam_legged.models import MLPPolicyOptions, model_cfgs, model_options
 from humam_legged.models.options import POLICY_CHOICES
@@ -28,7 +28,7 @@ def presets() -> tuple[str, ...]:
 
 @dataclass
 class AlgorithmConfig:
-    """PPO settings (rsl-rl ``PPO`` keyword arguments) plus the symmetry extension."""
+    """PPO settings (rsl-rl ``PPO`` keyword arguments, ``adam_eps`` for ``HumamPPO``) plus the symmetry extension."""
 
     learning_rate: float = 1e-4
     schedule: str = "fixed"  # "fixed" | "adaptive"
@@ -41,6 +41,7 @@ class AlgorithmConfig:
     value_loss_coef: float = 1.0
     entropy_coef: float = 0.005
     max_grad_norm: float = 0.5
+    adam_eps: float = 1e-8  # Adam's epsilon (torch's default; LearningHumanoidWalking used 1e-5)
     use_clipped_value_loss: bool = False
     normalize_advantage_per_mini_batch: bool = False
     symmetry: str = "off"  # "off" | "augment" (data augmentation) | "mirror_loss"
@@ -94,7 +95,7 @@ class TrainConfig:
         actor, critic = model_cfgs(self.policy, self.model)
         alg = dataclasses.asdict(self.algorithm)
         symmetry, coeff = alg.pop("symmetry"), alg.pop("mirror_loss_coeff")
-        alg["class_name"] = "PPO"
+        alg["class_name"] = "humam_legged.ppo:HumamPPO"
         if symmetry != "off":
             alg["symmetry_cfg"] = {
                 "data_augmentation_func": mirror_augmentation,
@@ -164,6 +165,10 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     check_choice("algorithm.schedule", cfg.algorithm.schedule, ("fixed", "adaptive"))
     check_choice("algorithm.symmetry", cfg.algorithm.symmetry, ("off", "augment", "mirror_loss"))
     check_choice("runner.logger", cfg.runner.logger, LOG_BACKENDS)
+    dist = cfg.env.domain_rand.init_joint_noise_dist
+    check_choice("env.domain_rand.init_joint_noise_dist", dist, INIT_NOISE_DISTRIBUTIONS)
+    if cfg.algorithm.adam_eps <= 0:
+        raise ValueError(f"algorithm.adam_eps must be > 0, got {cfg.algorithm.adam_eps}")
     return cfg
 
 

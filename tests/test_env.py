@@ -356,6 +356,20 @@ def test_saved_run_configs_load_the_same_reward_values(path):
     assert list(saved) == [*rewards.TERMS, "target_height", "height_deadzone", "foot_speed_saturation"]
 
 
+@pytest.mark.parametrize("dist", ["uniform", "gaussian"])
+def test_the_start_pose_noise_has_the_configured_distribution(dist):
+    noise = {"enabled": True, "init_joint_noise": 0.03, "init_joint_noise_dist": dist}
+    env = make(num_envs=256, seed=3, domain_rand=noise)
+    deviation = env.qpos[:, QPOS_JOINTS] - np.asarray(HALF_SITTING)
+    assert abs(deviation.mean()) < 0.003
+    if dist == "uniform":  # half-width 0.03: std 0.0173, never beyond 0.03
+        assert np.abs(deviation).max() <= 0.03 and abs(deviation.std() - 0.03 / np.sqrt(3)) < 0.002
+    else:  # std 0.03: a third of the draws lie beyond one std
+        assert abs(deviation.std() - 0.03) < 0.002 and (np.abs(deviation) > 0.03).mean() > 0.25
+    with pytest.raises(ValueError, match="init_joint_noise_dist"):
+        make(domain_rand={"init_joint_noise_dist": "laplace"})
+
+
 @pytest.mark.parametrize("preset", presets())
 def test_presets_and_set_overrides_reach_the_reward_weights(preset):
     cfg = resolve("jvrc_forward", "mlp", preset)

@@ -193,6 +193,22 @@ def test_encoder_options_and_causality(mixer: str, norm: str, order: str) -> Non
     assert (enc(obs3)[:, 32:] - z[:, 32:]).abs().max() > 1e-4  # the second output sees both tokens
 
 
+def test_concat_projection_builds_both_tokens_from_the_whole_state() -> None:
+    torch.manual_seed(0)
+    obs = torch.randn(4, OBS_DIM)
+    external_changed = obs.clone()
+    external_changed[:, 29:] += 1.0
+    for projection, first_token_moves in (("split", False), ("concat", True)):
+        enc = TokenMambaEncoder(d_model=32, projection=projection)
+        assert enc.robot_proj[0].in_features == (29 if projection == "split" else OBS_DIM)
+        assert enc.external_proj[0].in_features == (10 if projection == "split" else OBS_DIM)
+        # the robot token's output (first, causal) sees the footsteps and clock only through a concat projection
+        moved = (enc(obs)[:, :32] - enc(external_changed)[:, :32]).abs().max() > 1e-4
+        assert bool(moved) == first_token_moves
+    with pytest.raises(ValueError, match="projection"):
+        TokenMambaEncoder(projection="late")
+
+
 def test_fixed_normalization_constants_and_modes() -> None:
     mean, std = obs_mean(), obs_std()
     assert mean.shape == std.shape == (OBS_DIM,)

@@ -2,6 +2,7 @@
 its resume from a fresh git clone, bad input."""
 
 import importlib.util
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -186,3 +187,18 @@ def test_claims_give_each_difference_its_interval_permutation_p_and_verdict():
     assert row_260[3] == "–" and "never reached it" in row_260[4]  # a lower bound is not a value to permute
     two_mlp_seeds = {**learning, "mlp": metrics.learning_statistics(curves(6.0)[:2])}
     assert "with 3 and 2 seeds its smallest value is 0.10, so no claim" in claims_section(two_mlp_seeds, {})
+
+
+def test_bench_study_compares_jobs_on_the_same_runs():
+    tiny = ["--set", "runner.num_steps_per_env=8", "--set", "algorithm.num_mini_batches=2"]
+    command = [sys.executable, str(ROOT / "scripts" / "bench_study.py"), "--preset", "paper", "--policy", "mlp"]
+    command += ["--iterations", "4", "--warmup", "1", "--jobs", "1", "2", "--json", *tiny]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    rows = json.loads(result.stdout.strip().splitlines()[-1])
+    assert [r["jobs"] for r in rows] == [1, 2] and all(r["runs"] == 2 and r["iterations"] == 4 for r in rows)
+    assert rows[0]["end_to_end_gain"] == rows[0]["steady_gain"] == 1.0
+    assert all(r["end_to_end_samples_per_s"] > 0 and r["steady_samples_per_s"] > 0 for r in rows)
+    assert rows[0]["first_return_difference"] == [None, None] and rows[0]["iteration0_loss_rel_gap"] == 0.0
+    # one thread instead of two changes float rounding at most: the first iteration's losses agree closely
+    assert rows[1]["iteration0_loss_rel_gap"] < 1e-3

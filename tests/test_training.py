@@ -1,5 +1,6 @@
 """Training on the real env with a real rsl-rl runner: checkpoints, resume, Ctrl-C, CLI errors, symmetry."""
 
+import copy
 import csv
 import json
 import os
@@ -16,6 +17,7 @@ from tiny import TINY
 
 import envs
 from humam_legged.config import from_yaml, resolve
+from humam_legged.ppo import HumamPPO
 from humam_legged.symmetry import mirror_actions, mirror_augmentation, mirror_observations
 from humam_legged.training import make_runner, train
 
@@ -122,6 +124,35 @@ def test_the_safe_load_restores_what_rsl_rl_load_does_and_resumes_bit_for_bit(tm
         runner.learn(1)
     after = [list(r.alg.actor.parameters()) + list(r.alg.critic.parameters()) for r in (ours, theirs)]
     assert all(torch.equal(x, y) for x, y in zip(*after, strict=True))
+
+
+@pytest.mark.parametrize("preset", ["paper", "fast"])
+def test_the_fused_adam_update_is_rsl_rl_ppo_to_float_rounding(preset, tmp_path):
+    runner = make_runner(resolve("jvrc_mixed", "mamba", preset, {**TINY, "algorithm.num_mini_batches": 4}), None)
+    runner.learn(1)
+    alg = runner.alg
+    assert isinstance(alg, HumamPPO) and all(g["fused"] for g in alg.optimizer.param_groups)
+    start = copy.deepcopy((alg.actor.state_dict(), alg.critic.state_dict(), alg.optimizer.state_dict()))
+    before = [p.detach().clone() for p in [*alg.actor.parameters(), *alg.critic.parameters()]]
+
+    def update(fused: bool) -> tuple[dict, list[torch.Tensor]]:
+        alg.actor.load_state_dict(start[0])
+        alg.critic.load_state_dict(start[1])
+        alg.optimizer.load_state_dict(copy.deepcopy(start[2]))  # it adopts the given tensors and steps them
+        for group in alg.optimizer.param_groups:
+            group["fused"], group["foreach"] = (True, False) if fused else (None, None)
+        torch.manual_seed(3)  # the minibatch order
+        losses = alg.update()[0]
+        return losses, [p.detach().clone() for p in [*alg.actor.parameters(), *alg.critic.parameters()]]
+
+    (fused_losses, fused), (plain_losses, plain) = update(True), update(False)
+    assert fused_losses == pytest.approx(plain_losses, rel=1e-6)
+    assert all(torch.allclose(a, b, rtol=1e-5, atol=1e-6) for a, b in zip(fused, plain, strict=True))
+    assert not all(torch.equal(a, b) for a, b in zip(fused, before, strict=True))  # the update moved them
+    runner.save(str(tmp_path / "model_0.pt"))
+    runner.alg.optimizer.param_groups[0]["fused"] = None
+    runner.load(str(tmp_path / "model_0.pt"))
+    assert all(g["fused"] for g in runner.alg.optimizer.param_groups)
 
 
 def test_loading_another_policy_type_fails_clearly(tmp_path):

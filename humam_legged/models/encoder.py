@@ -36,13 +36,14 @@ class TokenMambaEncoder(nn.Module):
     """Two-token single-layer Mamba encoder of HuMam.
 
     ``obs`` (B, obs_dim) is normalized and split into the robot part ``[:robot_obs_dim]`` and the external
-    part; each is projected by ``Linear -> ReLU`` to a ``d_model`` token, the two tokens are mixed by one
+    part; each is projected by ``Linear -> ReLU`` to a ``d_model`` token (``projection="concat"``: both tokens
+    are projected from the whole normalized obs, as the paper's ``f_proj(s_t)``), the two tokens are mixed by one
     causal mixer layer, and the output tokens are returned concatenated in sequence order: (B, 2 * d_model).
 
     Args:
         obs_dim: Observation width (39).
         config: The encoder's options (``EncoderConfig``: robot_obs_dim, d_model, d_state, d_conv, expand, mixer,
-            norm, token_order, obs_normalization), or
+            norm, token_order, obs_normalization, projection), or
         **options: the same options by name (the rest default); not both.
     """
 
@@ -64,8 +65,12 @@ class TokenMambaEncoder(nn.Module):
         self.obs_normalization = cfg.obs_normalization
 
         self.obs_normalizer = make_obs_normalizer(cfg.obs_normalization, obs_dim)
-        self.robot_proj = nn.Sequential(nn.Linear(robot_obs_dim, d_model), nn.ReLU())
-        self.external_proj = nn.Sequential(nn.Linear(obs_dim - robot_obs_dim, d_model), nn.ReLU())
+        # "split" reads obs[:robot_obs_dim] and obs[robot_obs_dim:]; "concat" reads obs[0:] twice
+        self.concat = cfg.projection == "concat"
+        self.robot_end = obs_dim if self.concat else robot_obs_dim
+        self.external_start = 0 if self.concat else robot_obs_dim
+        self.robot_proj = nn.Sequential(nn.Linear(self.robot_end, d_model), nn.ReLU())
+        self.external_proj = nn.Sequential(nn.Linear(obs_dim - self.external_start, d_model), nn.ReLU())
         if mixer == "mamba":
             self.mixer: nn.Module = MambaMixer(d_model, d_state=cfg.d_state, d_conv=cfg.d_conv, expand=cfg.expand)
         else:
@@ -82,8 +87,8 @@ class TokenMambaEncoder(nn.Module):
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         """Encode raw observations (B, obs_dim) -> latent (B, 2 * d_model)."""
         x = self.obs_normalizer(obs)
-        robot = self.robot_proj(x[:, : self.robot_obs_dim])
-        external = self.external_proj(x[:, self.robot_obs_dim :])
+        robot = self.robot_proj(x[:, : self.robot_end])
+        external = self.external_proj(x[:, self.external_start :])
         pair = [robot, external] if self.robot_first else [external, robot]
         tokens = torch.stack(pair, dim=1)  # (B, 2, d_model)
         mixed = self.mixer(self.pre_norm(tokens))

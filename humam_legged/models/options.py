@@ -20,6 +20,9 @@ POLICY_CHOICES = ("mamba", "mlp")
 MIXER_CHOICES = ("mamba", "paper_gate")
 NORM_CHOICES = ("prenorm_residual", "post_ln")
 TOKEN_ORDER_CHOICES = ("robot_first", "external_first")
+PROJECTION_CHOICES = ("split", "concat")
+"""What each token's projection reads: its own part of the observation, or the whole concatenated state (paper
+Sec. III-C: ``z_robot, z_ext = f_proj(s_t)`` with ``s_t = [s_robot; s_ext]``)."""
 HEAD_INIT_CHOICES = ("lhw", "torch")
 CRITIC_MODEL_CHOICES = ("mamba", "mlp")
 """Critic architecture of the Mamba policy: its own (or the shared) Mamba encoder, or the baseline's MLP."""
@@ -39,6 +42,7 @@ class EncoderConfig:
         mixer: "mamba" (Mamba-1, what the authors' code uses) or "paper_gate" (paper Eq. 15).
         norm: "prenorm_residual" (``RMSNorm(tok + mixer(RMSNorm(tok)))``) or "post_ln" (``LayerNorm(mixer(tok))``).
         token_order: "robot_first" or "external_first" (only the second token's output sees both tokens).
+        projection: "split" (each token from its own part of the obs) or "concat" (both from the whole obs).
         obs_normalization: "fixed" (reference constants) | "empirical" | "none"; rsl-rl's booleans are accepted
             and stored as "empirical" / "none".
     """
@@ -52,9 +56,11 @@ class EncoderConfig:
     norm: str = "prenorm_residual"
     token_order: str = "robot_first"
     obs_normalization: str = "fixed"
+    projection: str = "split"
 
     def __post_init__(self) -> None:
         check_choice("mixer", self.mixer, MIXER_CHOICES)
+        check_choice("projection", self.projection, PROJECTION_CHOICES)
         check_choice("norm", self.norm, NORM_CHOICES)
         check_choice("token_order", self.token_order, TOKEN_ORDER_CHOICES)
         self.obs_normalization = resolve_obs_normalization(self.obs_normalization)
@@ -121,7 +127,7 @@ class MambaPolicyOptions(MLPPolicyOptions):
     """Options of the HuMam policy: the common options with single 256 heads, the encoder's, and the critic's.
 
     Attributes:
-        d_model, d_state, d_conv, expand, mixer, norm, token_order, robot_obs_dim: ``EncoderConfig`` options
+        d_model, d_state, d_conv, expand, mixer, norm, token_order, robot_obs_dim, projection: ``EncoderConfig`` options
             (``obs_normalization`` is the common option).
         shared_encoder: The critic uses the actor's encoder (paper default).
         critic_model: "mamba" or "mlp" (a feed-forward critic of ``critic_hidden_dims``; needs
@@ -139,6 +145,7 @@ class MambaPolicyOptions(MLPPolicyOptions):
     norm: str = _ENCODER.norm
     token_order: str = _ENCODER.token_order
     robot_obs_dim: int = _ENCODER.robot_obs_dim
+    projection: str = _ENCODER.projection
     shared_encoder: bool = True
     critic_model: str = "mamba"
 
