@@ -29,6 +29,8 @@ class SimConfig:
         model_file: Another MJCF of JVRC-1 to simulate instead of ours ("": ours), adapted by
             ``envs.model_adapter``; its own solver settings are kept (the two caps above apply to ours only).
         keep_actuators: With ``model_file``, keep its own leg servos instead of the policy's PD gains.
+        action_latency: Physics steps (ms at 1 kHz) from an observation to its action reaching the servos; the
+            previous target holds until then. 0: at once. ``domain_rand.action_latency`` draws it per episode.
     """
 
     physics_dt: float = 0.001
@@ -38,6 +40,7 @@ class SimConfig:
     ls_iterations: int = 10
     model_file: str = ""
     keep_actuators: bool = False
+    action_latency: int = 0
 
     @property
     def substeps(self) -> int:
@@ -133,9 +136,24 @@ class DomainRandConfig:
     push_duration: float = 0.2  # s
     target_jitter_xy: float = 0.02  # m, uniform half-width
     target_jitter_yaw: float = 0.05  # rad, uniform half-width
+    action_latency: tuple[int, int] = (0, 0)  # physics steps, drawn per episode (inclusive); (0, 0): sim's fixed one
 
 
 INIT_NOISE_DISTRIBUTIONS = ("uniform", "gaussian")
+
+
+def latency_steps(latency_ms: float, physics_dt: float) -> int:
+    """A latency in ms as whole physics steps (``SimConfig.action_latency``).
+
+    Raises:
+        ValueError: A negative latency, or one that is not a whole number of physics steps.
+    """
+    steps = latency_ms / (physics_dt * 1000.0)
+    if latency_ms < 0 or abs(steps - round(steps)) > 1e-9:
+        raise ValueError(
+            f"latency {latency_ms:g} ms is not a whole, non-negative number of {physics_dt * 1000:g} ms physics steps"
+        )
+    return int(round(steps))
 
 
 @dataclass

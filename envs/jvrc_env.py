@@ -134,6 +134,18 @@ class JvrcStepEnv(VecEnv):
         self.stance_soles = np.zeros((n, 2, 3))  # world sole centres at reset: a standing episode's scored spots
         self.targets_reached = np.zeros(n, dtype=np.int64)
         self.prev_action = np.zeros((n, NUM_JOINTS))
+        # Action latency: each env's in physics steps, and the PD targets of the last control steps (newest first),
+        # since a latency of more than one control period applies a target issued steps ago
+        dr = cfg.domain_rand
+        self._draw_latency = dr.enabled and dr.action_latency[1] > 0
+        longest = max(cfg.sim.action_latency, dr.action_latency[1] if self._draw_latency else 0)
+        if cfg.sim.action_latency < 0 or (self._draw_latency and not 0 <= dr.action_latency[0] <= longest):
+            raise ValueError(
+                f"action latency must be >= 0 physics steps, low <= high; got sim.action_latency="
+                f"{cfg.sim.action_latency}, domain_rand.action_latency={tuple(dr.action_latency)}"
+            )
+        self.latency = np.full(n, cfg.sim.action_latency, dtype=np.int64)
+        self._target_history = np.tile(HALF_SITTING, (longest // self.substeps + 2, n, 1))
         self._ep_len = np.zeros(n, dtype=np.int64)  # drives time-outs; the runner may randomize it
         self._steps = np.zeros(n, dtype=np.int64)  # true steps since reset, for episode statistics
         self._staggered = np.zeros(n, dtype=bool)  # the current episode was shortened by a staggered start
@@ -194,7 +206,8 @@ class JvrcStepEnv(VecEnv):
         action = np.where(bad_action[:, None], 0.0, action)  # such an env is reset below, like a failed sim
         applied = 0.5 * action + 0.5 * self.prev_action if self.cfg.action_smoothing else action
         self.prev_action = action.copy()
-        self._ctrl[:] = HALF_SITTING + applied
+        self._target_history[1:] = self._target_history[:-1]
+        self._target_history[0] = HALF_SITTING + applied
         dr = self.cfg.domain_rand
         if dr.enabled and dr.push_force > 0:
             update_pushes(self._push_force, self._push_left, dr, self.step_dt, self.rng)
@@ -234,17 +247,29 @@ class JvrcStepEnv(VecEnv):
         )
 
     def _step_physics(self) -> np.ndarray:
-        """Run the control step's physics; returns (num_envs,) True where MuJoCo reported a failure."""
+        """Run the control step's physics; returns (num_envs,) True where MuJoCo reported a failure.
+
+        An env with latency L physics steps applies, from substep ``L mod substeps`` on, the target issued
+        ``L // substeps`` control steps ago, and the one issued a control step before that until then. The
+        substeps are stepped in chunks between the envs' switch points (one chunk without latency).
+        """
         failed = np.zeros(self.num_envs, dtype=bool)
-        chunks = [self.substeps] if not self.record_substeps else [1] * self.substeps
-        for k, nstep in enumerate(chunks):
+        switch, due = self.latency % self.substeps, self.latency // self.substeps
+        self._ctrl[:] = self._target_history[due + (switch > 0), self._arange]
+        ends = range(1, self.substeps + 1) if self.record_substeps else [*np.unique(switch[switch > 0]), self.substeps]
+        start = 0
+        for end in ends:
             try:
-                self.batch.step(None, nstep=nstep, stage=mujoco.mjtStage.mjSTAGE_VEL)
+                self.batch.step(None, nstep=int(end - start), stage=mujoco.mjtStage.mjSTAGE_VEL)
             except mj_batch.SimulationError as err:
                 failed[err.ids] = True
             if self.record_substeps:
-                self.substep_torque[k] = self._actuator_force
-                self.substep_joint_vel[k] = self._qvel[:, QVEL_JOINTS]
+                self.substep_torque[end - 1] = self._actuator_force
+                self.substep_joint_vel[end - 1] = self._qvel[:, QVEL_JOINTS]
+            reached = np.flatnonzero(switch == end)
+            if len(reached):
+                self._ctrl[reached] = self._target_history[due[reached], reached]
+            start = end
         return failed
 
     # ------------------------------------------------------------------ read-only state and set_state
@@ -469,6 +494,10 @@ class JvrcStepEnv(VecEnv):
         self.hold[ids] = 0
         self.targets_reached[ids] = 0
         self.prev_action[ids] = 0.0
+        self._target_history[:, ids] = HALF_SITTING
+        if self._draw_latency:
+            low, high = self.cfg.domain_rand.action_latency
+            self.latency[ids] = self.rng.integers(low, high + 1, size=n)
         self._ep_len[ids] = 0
         self._staggered[ids] = False
         self._steps[ids] = 0

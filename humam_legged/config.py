@@ -119,10 +119,30 @@ class TrainConfig:
         }
 
 
-def load_preset(name: str) -> dict[str, Any]:
-    """Raw preset dict from ``humam_legged/presets/<name>.yaml``."""
+def load_preset(name: str, _within: tuple[str, ...] = ()) -> dict[str, Any]:
+    """Preset dict from ``humam_legged/presets/<name>.yaml``. A preset that names another as its ``base`` holds
+    only what it changes: its sections are merged into the base's key by key.
+
+    Raises:
+        ValueError: An unknown preset (naming the valid ones), or a chain of bases that comes back to itself.
+    """
     check_choice("preset", name, presets())
-    return yaml.safe_load((PRESET_DIR / f"{name}.yaml").read_text()) or {}
+    data = yaml.safe_load((PRESET_DIR / f"{name}.yaml").read_text()) or {}
+    base = data.pop("base", None)
+    if base is None:
+        return data
+    if base in (*_within, name):
+        raise ValueError(f"preset {name!r}: its chain of bases comes back to {base!r}")
+    return merge_sections(load_preset(base, (*_within, name)), data)
+
+
+def merge_sections(base: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
+    """``base`` with ``changes`` applied: nested mappings merge key by key, anything else is replaced."""
+    merged = dict(base)
+    for key, value in changes.items():
+        both = isinstance(value, dict) and isinstance(merged.get(key), dict)
+        merged[key] = merge_sections(merged[key], value) if both else value
+    return merged
 
 
 def resolve(

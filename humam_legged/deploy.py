@@ -152,6 +152,10 @@ def rollout(
         plan = to_world(plan[None], stance[:, :, :2].mean(axis=1), np.zeros(1))[0]
     index, hold, reached = 0, np.zeros(1, dtype=np.int64), 0
     previous = np.zeros(NUM_JOINTS)
+    # sim.action_latency physics steps: from substep latency % substeps on, the target of latency // substeps
+    # control steps ago reaches the servos, the one before it until then (as JvrcStepEnv)
+    switch, due = sim.action_latency % substeps, sim.action_latency // substeps
+    history = [HALF_SITTING.copy() for _ in range(due + 2)]  # PD targets, newest first
     log: dict[str, list] = {k: [] for k in ("time", "qpos", "qvel", "torque", "action", "sole", "grf", "targets")}
     log.update(terms=[], reward=[])
     fell = False
@@ -164,8 +168,12 @@ def rollout(
         action = np.asarray(policy(obs.astype(np.float32)), dtype=np.float64)[0]
         applied = 0.5 * action + 0.5 * previous if action_smoothing else action
         previous = action
-        data.ctrl[:] = HALF_SITTING + applied
-        mujoco.mj_step(model, data, substeps)
+        history = [HALF_SITTING + applied, *history[:-1]]
+        if switch:
+            data.ctrl[:] = history[due + 1]
+            mujoco.mj_step(model, data, switch)
+        data.ctrl[:] = history[due]
+        mujoco.mj_step(model, data, substeps - switch)
         mujoco.mj_step1(model, data)  # position and velocity sensors at the new state, as the batched env
         phase = (phase + 1) % cycle
         st = read_state(data.qpos[None], data.sensordata[None], slices)

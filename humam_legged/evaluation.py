@@ -14,7 +14,7 @@ import numpy as np
 
 import envs
 from envs.choices import check_choice
-from envs.config import EnvConfig, apply_overrides
+from envs.config import EnvConfig, apply_overrides, latency_steps
 from envs.gait import swing_steps
 from envs.observations import roll_pitch
 from envs.rewards import TERMS
@@ -117,13 +117,16 @@ def task_config(
     model_file: str = "",
     keep_actuators: bool = False,
     overrides: dict | None = None,
+    latency_ms: float = 0.0,
 ) -> EnvConfig:
     """The evaluation env of ``task`` for ``actor``: its rates, randomization on or off, optional plans and
-    episode length (e.g. 1,200 steps, past the end of a 20-step plan, to see the robot stand at its end), and
-    optionally another MJCF of the robot (``envs.model_adapter``) and env-config ``overrides`` (e.g.
-    ``{"domain_rand.push_force": 0}``), applied last."""
+    episode length (e.g. 1,200 steps, past the end of a 20-step plan, to see the robot stand at its end), a fixed
+    action latency (ms, whole physics steps), and optionally another MJCF of the robot (``envs.model_adapter``)
+    and env-config ``overrides`` (e.g. ``{"domain_rand.push_force": 0}``), applied last."""
     cfg = actor.env_config(task)
     changes: dict = {"domain_rand.enabled": domain_rand}
+    if latency_ms:
+        changes["sim.action_latency"] = latency_steps(latency_ms, cfg.sim.physics_dt)
     if model_file:
         changes.update({"sim.model_file": str(model_file), "sim.keep_actuators": keep_actuators})
     if plans_file and task == "jvrc_curved":

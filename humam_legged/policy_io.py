@@ -128,12 +128,22 @@ def rollout_observations(cfg: TrainConfig, actor: torch.nn.Module, count: int, s
     return np.concatenate(rows)
 
 
+UNRECORDED_DEFAULTS: dict[str, dict[str, object]] = {
+    "sim": {"model_file": "", "keep_actuators": False, "action_latency": 0},
+    "domain_rand": {"action_latency": [0, 0], "init_joint_noise_dist": "uniform"},
+}
+"""Env fields an ONNX file records only when they differ from these values: where a policy runs and with what
+latency are the user's choice (``--model``, ``--latency-ms``), and the training options added after policies were
+shipped read back as these defaults, so the files exported before them match."""
+
+
 def trained_env(cfg: TrainConfig) -> dict:
-    """The run's env config as its ONNX file records it; the robot description is left out while it is our own
-    (where a policy runs is the user's choice, ``--model``), so files exported before the option match."""
+    """The run's env config as its ONNX file records it (``UNRECORDED_DEFAULTS`` left out at their defaults)."""
     env = to_plain(dataclasses.asdict(cfg.env))
-    if not cfg.env.sim.model_file:
-        del env["sim"]["model_file"], env["sim"]["keep_actuators"]
+    for section, defaults in UNRECORDED_DEFAULTS.items():
+        for key, default in defaults.items():
+            if env[section][key] == default:
+                del env[section][key]
     return env
 
 

@@ -13,7 +13,8 @@ Disturbances (``SWEEPS``):
 * ``friction``: the sliding friction of the floor and both feet;
 * ``mass_scale``: the mass and inertia of every link; ``payload_kg``: a mass on the torso, 0.3 m above the pelvis;
 * ``gain_scale``: the PD gains (kp and kd) the servos really have, against those the policy was trained with;
-* ``action_delay``: control steps between an observation and its action reaching the servos;
+* ``latency_ms``: ms (whole 1 ms physics steps) between an observation and its action reaching the servos, the
+  previous target holding until then (``SimConfig.action_latency``; 25 ms is one control step);
 * ``noise_scale``: observation noise, in multiples of the training noise (``envs.observations.NOISE_STD``).
 
 The model-side disturbances are edits of our MJCF with ``MjSpec``, run through ``envs.model_adapter`` (so the
@@ -31,9 +32,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from envs.config import EnvConfig, apply_overrides
+from envs.config import EnvConfig, apply_overrides, latency_steps
 from envs.observations import NOISE_STD, quat_to_mat
-from envs.robot import MJCF_PATH, NUM_JOINTS
+from envs.robot import MJCF_PATH
 
 PUSH_WINDOW = (80, 280)  # control steps: 2–7 s into the 10 s episode
 PUSH_DURATION = 4  # control steps (0.1 s at 40 Hz)
@@ -59,7 +60,7 @@ SWEEPS: dict[str, Sweep] = {
     "mass_scale": Sweep("link mass and inertia scale", (0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3), 1.0, "up"),
     "payload_kg": Sweep("payload on the torso (kg)", (0, 5, 10, 15, 20, 30), 0, "up"),
     "gain_scale": Sweep("PD gain scale (kp and kd)", (0.5, 0.7, 0.85, 1.0, 1.15, 1.3, 1.5), 1.0, "down"),
-    "action_delay": Sweep("action delay (control steps of 25 ms)", (0, 1, 2), 0, "up"),
+    "latency_ms": Sweep("action latency (ms)", (0, 5, 10, 15, 20, 25, 30, 40), 0, "up"),
     "noise_scale": Sweep("observation noise (x training noise)", (0, 1, 2, 4, 8), 0, "up"),
 }
 
@@ -119,14 +120,14 @@ def run_point(
     from humam_legged.evaluation import step_pace
 
     path, keep = model_file(name, value, model_dir)
-    cfg = apply_overrides(cfg, {"domain_rand.enabled": False, "sim.model_file": path, "sim.keep_actuators": keep})
+    latency = latency_steps(value, cfg.sim.physics_dt) if name == "latency_ms" else cfg.sim.action_latency
+    changes = {"domain_rand.enabled": False, "sim.model_file": path, "sim.keep_actuators": keep}
+    cfg = apply_overrides(cfg, {**changes, "sim.action_latency": latency})
     env = JvrcStepEnv(cfg, num_envs=episodes, seed=seed)
     rng = np.random.default_rng(seed + 7919)
     n, steps = episodes, cfg.episode_length
     push_at = rng.integers(*PUSH_WINDOW, size=n)
     push_sign = rng.choice([-1.0, 1.0], size=n)
-    delay = int(value) if name == "action_delay" else 0
-    queue = [np.zeros((n, NUM_JOINTS), dtype=np.float32) for _ in range(delay)]
     plan_len = env.plan_len.copy()  # of each env's first episode
     active, fell = np.ones(n, dtype=bool), np.zeros(n, dtype=bool)
     reached, length = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
@@ -135,9 +136,6 @@ def run_point(
         if name == "noise_scale" and value > 0:
             obs = obs + rng.normal(size=obs.shape) * NOISE_STD * value
         action = np.asarray(actor(obs.astype(np.float32)), dtype=np.float32)
-        if delay:
-            queue.append(action)
-            action = queue.pop(0)
         if name in ("push_side", "push_front"):
             pushing = active & (t >= push_at) & (t < push_at + PUSH_DURATION)
             forward = quat_to_mat(env.pelvis_quat)[:, :2, 0]  # the pelvis x axis in the world xy plane: its heading
@@ -152,9 +150,6 @@ def run_point(
         length += active
         active &= ~done
         obs = observations["policy"].numpy()
-        if delay:  # an env that reset starts its new episode without the old episode's actions
-            for queued in queue:
-                queued[done] = 0.0
     reachable = step_pace(cfg, env.cycle).reachable(length, plan_len)
     success = ~fell & (reached >= np.floor(SUCCESS_REACHED * reachable + 1e-9))
     return {

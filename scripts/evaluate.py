@@ -46,6 +46,10 @@ def main(argv: list[str] | None = None) -> int:
         "--set", action="append", default=[], metavar="KEY=VALUE",
         help="env config override for every task, e.g. domain_rand.push_force=0 (with --domain-rand)",
     )  # fmt: skip
+    p.add_argument(
+        "--latency-ms", type=float, default=0.0, metavar="MS", help="action latency: each action reaches the servos "
+        "MS ms (whole 1 ms physics steps) after its observation; the previous target holds until then (default 0)"
+    )  # fmt: skip
     p.add_argument("--model", default="", metavar="PATH.xml", help="another MJCF of JVRC-1 to evaluate on (adapted)")
     p.add_argument("--keep-actuators", action="store_true", help="with --model: keep its own leg servos")
     p.add_argument(
@@ -68,6 +72,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def run(args: argparse.Namespace, command: str) -> int:
+    if args.latency_ms and (args.sweep is not None or args.acceptance):
+        raise ValueError("--latency-ms applies to the evaluation, not to --sweep or --acceptance (their own settings)")
     if args.sweep is not None:
         return run_sweep(args, command)
     check_tasks(args.tasks)  # before any export
@@ -97,7 +103,7 @@ def run(args: argparse.Namespace, command: str) -> int:
         results, task_traces = evaluate_policy(
             onnx_path, tuple(args.tasks), args.steps, args.num_envs, args.seed, domain_rand=args.domain_rand,
             plans_file=args.plans_file, episode_length=args.episode_length, model_file=args.model,
-            keep_actuators=args.keep_actuators, overrides=overrides,
+            keep_actuators=args.keep_actuators, overrides=overrides, latency_ms=args.latency_ms,
         )  # fmt: skip
         for task, r in results.items():
             print(
@@ -113,6 +119,7 @@ def run(args: argparse.Namespace, command: str) -> int:
         f"seed {args.seed}, domain randomization {'on' if args.domain_rand else 'off'}"
         + (f", curved plans from `{args.plans_file}`" if args.plans_file else "")
         + (f", {args.episode_length}-step episodes" if args.episode_length else "")
+        + (f", action latency {args.latency_ms:g} ms" if args.latency_ms else "")
         + (f", env overrides {', '.join(args.set)}" if args.set else "")
         + (f", model `{args.model}` (adapted{', its own servos' if args.keep_actuators else ''})" if args.model else "")
         + f". Command: `{command}`"

@@ -92,6 +92,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--viewer", action="store_true", help="open MuJoCo's interactive viewer")
     p.add_argument("--model", metavar="PATH.xml", help="another MJCF of JVRC-1 to run on (adapted, see README)")
     p.add_argument("--keep-actuators", action="store_true", help="with --model: keep its own leg servos")
+    p.add_argument(
+        "--latency-ms", type=float, default=0.0, metavar="MS", help="action latency: each action reaches the servos "
+        "MS ms (whole physics steps) after its observation; the previous target holds until then (default 0)"
+    )  # fmt: skip
     p.add_argument("--out-dir", help="where traces and plots go")
     args = p.parse_args(argv)
     try:
@@ -138,6 +142,12 @@ def replay(args: argparse.Namespace) -> int:
         env_cfg = apply_overrides(env_cfg, {"sim.model_file": args.model, "sim.keep_actuators": args.keep_actuators})
         load_model(env_cfg.sim)  # a file it cannot adapt fails here, before any output
         print(f"model: {args.model} (adapted{', its own leg servos' if args.keep_actuators else ''})")
+    if args.latency_ms:
+        from envs.config import apply_overrides, latency_steps
+
+        steps = latency_steps(args.latency_ms, env_cfg.sim.physics_dt)
+        env_cfg = apply_overrides(env_cfg, {"sim.action_latency": steps})
+        print(f"action latency: {args.latency_ms:g} ms ({steps} physics steps)")
     sampler = EpisodeSampler(env_cfg)
     playing = {m for m, w in sampler.modes.items() if w > 0}
     trained = {m for m, w in trained_modes.items() if w > 0} if trained_modes is not None else playing

@@ -1,5 +1,6 @@
 """Export, torch-free deployment and replay on real trained checkpoints, a real onnxruntime session and MuJoCo."""
 
+import dataclasses
 import json
 import shutil
 import subprocess
@@ -72,13 +73,15 @@ def test_deploy_loop_imports_no_torch():
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
 
 
-def test_deploy_loop_reproduces_the_torch_rollout(trained):
+@pytest.mark.parametrize("latency", [0, 13, 30])
+def test_deploy_loop_reproduces_the_torch_rollout(trained, latency):
     _, run_dir, onnx_path, _ = trained
     cfg, runner, _ = load_run(run_dir)
     actor = runner.get_inference_policy()
     env_cfg = cfg.env
     env_cfg.domain_rand.enabled = False
     env_cfg.sim.nthread = 1
+    env_cfg.sim.action_latency = latency  # physics steps (ms): the same latency in both loops
     env = JvrcStepEnv(env_cfg, 1, seed=4)
     plan, phase = env.plans[0].copy(), int(env.phase[0])
     obs, qpos = env.get_observations(), []
@@ -89,10 +92,14 @@ def test_deploy_loop_reproduces_the_torch_rollout(trained):
                 break
             qpos.append(env.qpos[0])
     onnx_policy = OnnxPolicy(str(onnx_path))
-    trace = rollout(lambda o: 0.1 * onnx_policy(o), plan, phase=phase, steps=len(qpos), plan_in_world=True)
+    sim = dataclasses.replace(onnx_policy.sim_config(), action_latency=latency)
+    trace = rollout(lambda o: 0.1 * onnx_policy(o), plan, phase=phase, steps=len(qpos), sim=sim, plan_in_world=True)
     n = min(len(qpos), len(trace.qpos))
     assert n >= 10
     np.testing.assert_allclose(trace.qpos[:n], np.array(qpos)[:n], atol=1e-4)
+    if latency:  # and the latency matters: without it the deploy loop walks another trajectory
+        prompt = rollout(lambda o: 0.1 * onnx_policy(o), plan, phase=phase, steps=n, plan_in_world=True)
+        assert np.abs(prompt.qpos[: min(n, len(prompt.qpos))] - np.array(qpos)[: len(prompt.qpos)]).max() > 1e-3
 
 
 def play(*args):

@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 import torch
@@ -18,6 +19,7 @@ from envs import rewards
 from envs.config import EnvConfig
 from envs.footsteps import MODE_IDS, scored_spots, update_window
 from envs.gait import force_clocks
+from envs.jvrc_env import JvrcStepEnv
 from envs.observations import OBS_NAMES, PRIVILEGED_NAMES
 from envs.robot import HALF_SITTING, NUM_JOINTS, QPOS_JOINTS
 from envs.task import read_state, sensor_slices
@@ -354,6 +356,55 @@ def test_saved_run_configs_load_the_same_reward_values(path):
     cfg = from_yaml(path)
     assert cfg.env.to_dict()["rewards"] == saved  # same keys, in the same order, and values
     assert list(saved) == [*rewards.TERMS, "target_height", "height_deadzone", "foot_speed_saturation"]
+
+
+def rollout_qpos(env, actions):
+    """(T, n, nq) qpos after each control step of ``actions`` (T, n, 12)."""
+    out = []
+    for a in actions:
+        env.step(torch.as_tensor(a, dtype=torch.float32))
+        out.append(env.qpos)
+    return np.stack(out)
+
+
+@pytest.mark.parametrize("late, base", [(25, 0), (30, 5)])
+def test_a_latency_of_one_more_control_step_is_the_actions_one_step_later(late, base):
+    actions = np.random.default_rng(0).normal(0.0, 0.1, size=(30, 4, 12))
+    delayed = np.concatenate([np.zeros((1, 4, 12)), actions[:-1]])  # a_{t-1}, and no action before the first
+    latent = rollout_qpos(make(sim={"action_latency": late}), actions)
+    reference = rollout_qpos(make(sim={"action_latency": base}), delayed)
+    assert np.array_equal(latent, reference)
+    assert not np.array_equal(latent, rollout_qpos(make(sim={"action_latency": base}), actions))
+
+
+def test_a_latency_switches_the_servo_targets_at_its_physics_step():
+    latency, first, second = 7, np.full((1, 12), 0.0625), np.full((1, 12), -0.03125)  # exact in float32
+    env = make(num_envs=1, sim={"action_latency": latency})
+    by_hand = make(num_envs=1)
+    vel = mujoco.mjtStage.mjSTAGE_VEL
+    targets = [HALF_SITTING[None], HALF_SITTING + 0.5 * first, HALF_SITTING + 0.5 * first + 0.5 * second]
+    for k, action in enumerate((first, second)):
+        env.step(torch.as_tensor(action, dtype=torch.float32))
+        by_hand._ctrl[:] = targets[k]  # the previous target holds for the first 7 ms of the control step
+        by_hand.batch.step(None, nstep=latency, stage=vel)
+        by_hand._ctrl[:] = targets[k + 1]
+        by_hand.batch.step(None, nstep=env.substeps - latency, stage=vel)
+        assert np.array_equal(env.qpos, by_hand.qpos)
+    config = envs.make_config("jvrc_forward", **CLEAN, sim={"action_latency": latency})
+    recorded = JvrcStepEnv(config, num_envs=1, seed=0, record_substeps=True)
+    for action in (first, second):  # stepped one substep at a time, the same trajectory
+        recorded.step(torch.as_tensor(action, dtype=torch.float32))
+    assert np.array_equal(recorded.qpos, env.qpos)
+
+
+def test_randomized_latency_is_drawn_per_episode_in_its_range():
+    env = make(num_envs=64, domain_rand={"enabled": True, "action_latency": (0, 20)})
+    first = env.latency.copy()
+    assert first.min() >= 0 and first.max() <= 20 and len(np.unique(first)) > 10
+    env.reset_ids(np.arange(32))
+    assert np.array_equal(env.latency[32:], first[32:]) and not np.array_equal(env.latency[:32], first[:32])
+    with pytest.raises(ValueError, match="action latency"):
+        make(sim={"action_latency": -1})
 
 
 @pytest.mark.parametrize("dist", ["uniform", "gaussian"])

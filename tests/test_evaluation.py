@@ -97,3 +97,21 @@ def test_evaluate_cli_writes_a_report_and_rejects_bad_input(exported, tmp_path):
     assert bad.returncode == 2 and "unknown task 'jvrc_flying'" in bad.stderr and "jvrc_forward" in bad.stderr
     missing = subprocess.run([*script, str(tmp_path / "nope.onnx")], capture_output=True, text=True)
     assert missing.returncode == 2 and "nope.onnx" in missing.stderr
+
+
+def test_evaluate_and_play_take_a_fixed_latency_in_whole_physics_steps(exported, tmp_path):
+    _, onnx_path = exported
+    evaluate = [sys.executable, str(ROOT / "scripts" / "evaluate.py"), str(onnx_path), "--tasks", "jvrc_standing"]
+    args = ["--steps", "40", "--num-envs", "2", "--output", str(tmp_path), "--latency-ms", "20"]
+    ok = subprocess.run([*evaluate, *args], capture_output=True, text=True, timeout=300)
+    assert ok.returncode == 0, ok.stderr
+    assert "action latency 20 ms" in (tmp_path / "report.md").read_text()
+    play = [sys.executable, str(ROOT / "scripts" / "play.py"), "--onnx", str(onnx_path), "--steps", "5"]
+    out = ["--out-dir", str(tmp_path / "p")]
+    played = subprocess.run([*play, "--latency-ms", "12", *out], capture_output=True, text=True, timeout=300)
+    assert played.returncode == 0, played.stderr
+    assert "action latency: 12 ms (12 physics steps)" in played.stdout
+    for script, value in ((evaluate, "2.5"), (play, "-3")):
+        bad = subprocess.run([*script, "--latency-ms", value], capture_output=True, text=True, timeout=300)
+        lines = bad.stderr.strip().splitlines()
+        assert bad.returncode == 2 and len(lines) == 1 and f"latency {value} ms is not a whole" in lines[0], bad.stderr

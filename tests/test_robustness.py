@@ -41,8 +41,8 @@ def test_a_hard_push_makes_the_shipped_policy_fall_where_none_does_not(tmp_path)
     shoved = run_point(actor, cfg, "push_side", 60.0, 4, 0, tmp_path)
     assert calm["fall_rate"] == 0.0 and calm["success_rate"] >= 0.75
     assert shoved["fall_rate"] >= 0.75 and shoved["success_rate"] <= 0.25
-    late = run_point(actor, cfg, "action_delay", 2.0, 4, 0, tmp_path)
-    assert late["targets_per_episode"] != calm["targets_per_episode"] or late["fall_rate"] != calm["fall_rate"]
+    late = run_point(actor, cfg, "latency_ms", 40.0, 4, 0, tmp_path)  # the shipped policies fall at 25 ms
+    assert late["fall_rate"] >= 0.75 and late["success_rate"] <= 0.25
 
 
 def test_limits_and_report_are_read_off_the_points(tmp_path):

@@ -134,6 +134,33 @@ def test_a_study_stopped_at_its_time_limit_resumes_from_a_fresh_clone(tmp_path):
     assert git(again, "status", "--porcelain", "study/policies") == ""
 
 
+def test_a_jobs_2_study_stopped_at_its_time_limit_resumes_both_runs_from_a_fresh_clone(tmp_path):
+    origin = tmp_path / "origin"
+    out = origin / "study"
+    iterations = ITERATIONS  # the limit (3 s) comes after both runs start; each stops after its first iteration
+    budget = str(64 * iterations)
+    stopped = study(out, "--stop-after", "0.05", "--jobs", "2", budget=budget)
+    assert stopped.returncode == 0, stopped.stdout + stopped.stderr
+    stopped_at = {}
+    for name in ("mamba_seed0", "mlp_seed0"):  # both ran side by side and both left a checkpoint
+        assert f"{name}: training to {iterations} iterations" in stopped.stdout
+        [checkpoint] = (out / "runs" / name).glob("model_*.pt")
+        stopped_at[name] = int(checkpoint.stem.removeprefix("model_"))
+        assert stopped_at[name] < iterations - 1
+    git(origin, "init", "-q")
+    git(origin, "add", ".")
+    git(origin, "commit", "-qm", "study state")
+    clone = tmp_path / "clone"
+    git(tmp_path, "clone", "-q", str(origin), str(clone))
+    resumed = study(clone / "study", "--jobs", "2", budget=budget)
+    assert resumed.returncode == 0, resumed.stdout + resumed.stderr
+    for name, iteration in stopped_at.items():
+        assert f"{name}: resuming model_{iteration}.pt to {iterations} iterations" in resumed.stdout
+        progress = read_progress(clone / "study" / "runs" / name / "progress.csv")
+        assert progress["iteration"].tolist() == [float(i) for i in range(iterations)]
+    assert "in progress" not in (clone / "study" / "report.md").read_text()
+
+
 def load_script(name: str):
     spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
     module = importlib.util.module_from_spec(spec)

@@ -16,6 +16,7 @@ from rsl_rl.runners import OnPolicyRunner
 from tiny import TINY
 
 import envs
+from humam_legged import config
 from humam_legged.config import from_yaml, resolve
 from humam_legged.ppo import HumamPPO
 from humam_legged.symmetry import mirror_actions, mirror_augmentation, mirror_observations
@@ -345,3 +346,22 @@ def test_resume_restores_the_episode_statistics_instead_of_dipping(tmp_path):
     assert [r["resumed"] for r in rows] == ["0", "0", "0", "1"]
     assert float(rows[3]["mean_return"]) == pytest.approx(float(rows[2]["mean_return"]))
     assert float(rows[3]["mean_return"]) == pytest.approx(sum(saved["Episodes/return"]) / len(saved["Episodes/return"]))
+
+
+def test_a_preset_with_a_base_holds_only_what_it_changes(tmp_path, monkeypatch):
+    def flat(data, prefix=""):
+        for key, value in data.items():
+            yield from flat(value, f"{prefix}{key}.") if isinstance(value, dict) else [(prefix + key, value)]
+
+    robust = dict(flat(resolve("jvrc_mixed", "mamba", "robust").to_dict()))
+    fast = dict(flat(resolve("jvrc_mixed", "mamba", "fast").to_dict()))
+    changed = {key for key in fast if robust[key] != fast[key]}
+    assert changed == {f"env.domain_rand.{k}" for k in ("action_latency", "push_force", "friction", "mass_scale")} | {
+        "preset"
+    }
+    assert robust["env.domain_rand.action_latency"] == [0, 20] and robust["env.domain_rand.push_force"] == 200.0
+    monkeypatch.setattr(config, "PRESET_DIR", tmp_path)
+    (tmp_path / "a.yaml").write_text("base: b\n")
+    (tmp_path / "b.yaml").write_text("base: a\n")
+    with pytest.raises(ValueError, match="chain of bases comes back to 'a'"):
+        config.load_preset("a")
