@@ -142,6 +142,16 @@ class DomainRandConfig:
 INIT_NOISE_DISTRIBUTIONS = ("uniform", "gaussian")
 
 
+def check_latency(cfg: EnvConfig) -> None:
+    """Raise ``ValueError`` unless the fixed latency is >= 0 and the randomized range is 0 <= low <= high."""
+    low, high = cfg.domain_rand.action_latency
+    if cfg.sim.action_latency < 0 or not 0 <= low <= high:
+        raise ValueError(
+            "action latency must be >= 0 physics steps with low <= high; got sim.action_latency="
+            f"{cfg.sim.action_latency}, domain_rand.action_latency=({low}, {high})"
+        )
+
+
 def latency_steps(latency_ms: float, physics_dt: float) -> int:
     """A latency in ms as whole physics steps (``SimConfig.action_latency``).
 

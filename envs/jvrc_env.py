@@ -18,7 +18,7 @@ from tensordict import TensorDict
 
 from envs import rewards
 from envs.choices import check_choice
-from envs.config import INIT_NOISE_DISTRIBUTIONS, EnvConfig
+from envs.config import INIT_NOISE_DISTRIBUTIONS, EnvConfig, check_latency
 from envs.episode_stats import EpisodeWindows, window_keys
 from envs.episodes import EpisodeSampler
 from envs.footsteps import MODE_IDS, scored_spots, to_world, update_window
@@ -138,12 +138,8 @@ class JvrcStepEnv(VecEnv):
         # since a latency of more than one control period applies a target issued steps ago
         dr = cfg.domain_rand
         self._draw_latency = dr.enabled and dr.action_latency[1] > 0
+        check_latency(cfg)
         longest = max(cfg.sim.action_latency, dr.action_latency[1] if self._draw_latency else 0)
-        if cfg.sim.action_latency < 0 or (self._draw_latency and not 0 <= dr.action_latency[0] <= longest):
-            raise ValueError(
-                f"action latency must be >= 0 physics steps, low <= high; got sim.action_latency="
-                f"{cfg.sim.action_latency}, domain_rand.action_latency={tuple(dr.action_latency)}"
-            )
         self.latency = np.full(n, cfg.sim.action_latency, dtype=np.int64)
         self._target_history = np.tile(HALF_SITTING, (longest // self.substeps + 2, n, 1))
         self._ep_len = np.zeros(n, dtype=np.int64)  # drives time-outs; the runner may randomize it

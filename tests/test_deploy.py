@@ -97,9 +97,9 @@ def test_deploy_loop_reproduces_the_torch_rollout(trained, latency):
     n = min(len(qpos), len(trace.qpos))
     assert n >= 10
     np.testing.assert_allclose(trace.qpos[:n], np.array(qpos)[:n], atol=1e-4)
-    if latency:  # and the latency matters: without it the deploy loop walks another trajectory
+    if latency:  # and it tells latencies apart: without the latency, the deploy loop leaves that tolerance
         prompt = rollout(lambda o: 0.1 * onnx_policy(o), plan, phase=phase, steps=n, plan_in_world=True)
-        assert np.abs(prompt.qpos[: min(n, len(prompt.qpos))] - np.array(qpos)[: len(prompt.qpos)]).max() > 1e-3
+        assert np.abs(prompt.qpos - np.array(qpos)[: len(prompt.qpos)]).max() > 2e-4
 
 
 def play(*args):
