@@ -7,7 +7,7 @@ Example:
 
 The submodules ``robot``, ``gait``, ``footsteps``, ``observations`` and ``rewards`` use only numpy and mujoco;
 torch and rsl-rl are imported on first use of ``make`` or ``JvrcStepEnv``, so the torch-free deployment loop
-(``humam_legged.deploy``) can share the observation code.
+(``humam_legged.policy.deploy``) can share the observation code.
 """
 
 from __future__ import annotations

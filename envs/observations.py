@@ -3,7 +3,7 @@
 ``OBS_TABLE`` is the one home of the layout: each ``ObsBlock`` is a run of values with its token, fixed
 normalization, noise and left-right mirror. Everything else is derived from it here: the names, the dims and
 token split, ``NOISE_STD``, the normalization constants of ``humam_legged.models.normalization``, the mirror
-permutation of ``humam_legged.symmetry`` and the README's observation tables (``markdown_table``).
+permutation of ``humam_legged.rl.symmetry`` and the README's observation tables (``markdown_table``).
 
 The ``policy`` group holds 39 values per env: the robot token (29: roll, pitch, angular velocity, joint
 positions and velocities) then the external token (10: two footstep targets in the pelvis frame and the gait

@@ -17,9 +17,9 @@ import time
 import numpy as np
 import torch
 
-from humam_legged.config import POLICIES, resolve
-from humam_legged.models import export_policy_onnx, onnx_module
-from humam_legged.training import make_runner
+from humam_legged.policy.export import export_policy_onnx, onnx_module
+from humam_legged.rl.config import POLICIES, resolve
+from humam_legged.rl.training import make_runner
 
 
 def latency_us(fn, x, repeats: int) -> tuple[float, float]:

@@ -1,7 +1,7 @@
 """Study throughput: ``study.py --jobs K`` for several K on the same machine, one policy and preset per table.
 
 Each K trains the same small study (one policy, ``--seeds``, ``--iterations`` PPO iterations per run) from scratch
-in a temporary directory with ``humam_legged.study.train_all``, exactly as ``scripts/study.py --jobs K`` trains.
+in a temporary directory with ``humam_legged.study.runs.train_all``, exactly as ``scripts/study.py --jobs K`` trains.
 Two figures per K:
 
 - end to end: every run's env samples over the wall-clock time of the whole study (process start, env build and
@@ -30,10 +30,10 @@ from pathlib import Path
 import numpy as np
 
 import envs
-from humam_legged.config import POLICIES, presets
-from humam_legged.metrics import read_progress
-from humam_legged.study import StudySpec, member_name, prepare, train_all
-from humam_legged.training import parse_set
+from humam_legged.evaluation.metrics import read_progress
+from humam_legged.rl.config import POLICIES, presets
+from humam_legged.rl.training import parse_set
+from humam_legged.study.runs import StudySpec, member_name, prepare, train_all
 
 
 def steady_rate(progress: dict[str, np.ndarray], warmup: int) -> float:

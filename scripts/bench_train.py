@@ -27,8 +27,8 @@ import statistics
 import sys
 
 import envs
-from humam_legged.config import POLICIES, presets, resolve
-from humam_legged.training import auto_ranks, free_port, make_runner, parse_set, usable_cores
+from humam_legged.rl.config import POLICIES, presets, resolve
+from humam_legged.rl.training import auto_ranks, free_port, make_runner, parse_set, usable_cores
 
 
 def _timings(task: str, policy: str, preset: str, iterations: int, overrides: dict, rank: int = 0) -> list:

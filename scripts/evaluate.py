@@ -19,11 +19,11 @@ import sys
 from pathlib import Path
 
 import envs
-from humam_legged.checkpoints import add_trust_argument
-from humam_legged.evaluation import EVAL_TASKS, check_tasks, evaluate_policy, resolve_policy
-from humam_legged.report import write_report
-from humam_legged.robustness import SWEEPS
-from humam_legged.training import TrainingError, parse_set
+from humam_legged.evaluation.evaluate import EVAL_TASKS, check_tasks, evaluate_policy, resolve_policy
+from humam_legged.evaluation.robustness import SWEEPS
+from humam_legged.rl.checkpoints import add_trust_argument
+from humam_legged.rl.training import TrainingError, parse_set
+from humam_legged.study.report import write_report
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -54,11 +54,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--keep-actuators", action="store_true", help="with --model: keep its own leg servos")
     p.add_argument(
         "--acceptance", action="store_true", help="also run the acceptance checks (randomization, unseen plans, "
-        "plan end; humam_legged/acceptance.py) and write acceptance_<label>.md"
+        "plan end; humam_legged/evaluation/acceptance.py) and write acceptance_<label>.md"
     )  # fmt: skip
     p.add_argument(
         "--sweep", nargs="*", metavar="DISTURBANCE", help="instead: the robustness report, each disturbance on its "
-        f"own (default all of: {', '.join(SWEEPS)}); humam_legged/robustness.py"
+        f"own (default all of: {', '.join(SWEEPS)}); humam_legged/evaluation/robustness.py"
     )  # fmt: skip
     p.add_argument("--sweep-task", default="jvrc_forward", help="task of the sweep (default jvrc_forward)")
     p.add_argument("--sweep-episodes", type=int, default=20, help="episodes per sweep point (default 20)")
@@ -127,7 +127,7 @@ def run(args: argparse.Namespace, command: str) -> int:
     path = write_report(out, groups, {g: [g] for g in groups}, traces, list(args.tasks), "Policy evaluation", preamble)
     print(f"report: {path}")
     if args.acceptance:
-        from humam_legged.acceptance import acceptance_report, run_checks
+        from humam_legged.evaluation.acceptance import acceptance_report, run_checks
 
         for label, source in zip(labels, args.policies, strict=True):
             onnx_path = resolve_policy(source, out / "policies", label, args.checkpoint, args.trust_checkpoint)
@@ -143,8 +143,8 @@ def run(args: argparse.Namespace, command: str) -> int:
 
 
 def run_sweep(args: argparse.Namespace, command: str) -> int:
-    from humam_legged.robustness import sweep
-    from humam_legged.robustness import write_report as write_robustness
+    from humam_legged.evaluation.robustness import sweep
+    from humam_legged.evaluation.robustness import write_report as write_robustness
 
     names = args.sweep or list(SWEEPS)
     for name in names:

@@ -12,9 +12,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from humam_legged.checkpoints import add_trust_argument
-from humam_legged.policy_io import export_run
-from humam_legged.training import TrainingError
+from humam_legged.policy.metadata import export_run
+from humam_legged.rl.checkpoints import add_trust_argument
+from humam_legged.rl.training import TrainingError
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from humam_legged.replay import (
+from humam_legged.policy.replay import (
     FrameSampler,
     VideoRecorder,
     choose_gl_backend,
@@ -45,8 +45,8 @@ if any(a.split("=")[0] in RENDERING_FLAGS for a in sys.argv[1:]) and __name__ ==
 import envs  # noqa: E402 (after the GL choice)
 from envs.choices import check_choice  # noqa: E402
 from envs.episodes import EpisodeSampler  # noqa: E402
-from humam_legged.checkpoints import add_trust_argument  # noqa: E402
-from humam_legged.training import TrainingError, find_run  # noqa: E402
+from humam_legged.rl.checkpoints import add_trust_argument  # noqa: E402
+from humam_legged.rl.training import TrainingError, find_run  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 PRETRAINED = ROOT / "resources" / "policies"
@@ -57,8 +57,8 @@ def torch_policy(run_dir: Path, checkpoint: str | None, trust_checkpoint: bool =
     carry."""
     import torch
 
-    from humam_legged.models import onnx_module
-    from humam_legged.policy_io import load_run, onnx_metadata
+    from humam_legged.policy.export import onnx_module
+    from humam_legged.policy.metadata import load_run, onnx_metadata
 
     cfg, runner, path = load_run(run_dir, checkpoint, trust_checkpoint)
     module = onnx_module(runner.get_inference_policy()).eval()
@@ -105,8 +105,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def replay(args: argparse.Namespace) -> int:
-    from humam_legged.deploy import OnnxPolicy, rollout
-    from humam_legged.policy_io import policy_env
+    from humam_legged.policy.deploy import OnnxPolicy, rollout
+    from humam_legged.policy.metadata import policy_env
 
     if args.task is not None:
         check_choice("task", args.task, envs.TASKS)

@@ -16,11 +16,11 @@ import shutil
 import sys
 from pathlib import Path
 
-from humam_legged.checkpoints import CHECKPOINT_KEYS, add_trust_argument, read_checkpoint
-from humam_legged.evaluation import EVAL_TASKS, evaluate_policy
-from humam_legged.policy_io import export_run, load_run
-from humam_legged.report import policy_summary
-from humam_legged.training import TrainingError, find_checkpoint
+from humam_legged.evaluation.evaluate import EVAL_TASKS, evaluate_policy
+from humam_legged.policy.metadata import export_run, load_run
+from humam_legged.rl.checkpoints import CHECKPOINT_KEYS, add_trust_argument, read_checkpoint
+from humam_legged.rl.training import TrainingError, find_checkpoint
+from humam_legged.study.report import policy_summary
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -1,6 +1,6 @@
 """Sim-to-sim report: exported policies on variants of the robot description, each adapted as a user's MJCF is.
 
-Every model (our own, each variant of ``humam_legged.sim2sim.VARIANTS``, and any ``--extra-model`` file) goes
+Every model (our own, each variant of ``humam_legged.evaluation.sim2sim.VARIANTS``, and any ``--extra-model`` file) goes
 through ``envs.model_adapter`` and is evaluated deterministically, randomization off, on every task: targets
 reached against what the gait clock allows, falls, walking speed and pelvis pitch. Writes ``report.md`` and
 ``sim2sim.csv`` into ``--output`` (the variant files go into ``<output>/models/``).
@@ -19,9 +19,9 @@ from pathlib import Path
 
 import envs
 from envs.model_adapter import ModelFileError
-from humam_legged.evaluation import EVAL_TASKS, check_tasks, evaluate_policy
-from humam_legged.sim2sim import VARIANTS, write_variant
-from humam_legged.training import TrainingError
+from humam_legged.evaluation.evaluate import EVAL_TASKS, check_tasks, evaluate_policy
+from humam_legged.evaluation.sim2sim import VARIANTS, write_variant
+from humam_legged.rl.training import TrainingError
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = [ROOT / "resources" / "policies" / name / "policy.onnx" for name in ("mamba", "mlp")]

@@ -21,10 +21,10 @@ import sys
 from pathlib import Path
 
 import envs
-from humam_legged.config import POLICIES, presets
-from humam_legged.evaluation import EVAL_TASKS, check_tasks
-from humam_legged.study import StudySpec, prepare, report_study, train_all
-from humam_legged.training import TrainingError, parse_set
+from humam_legged.evaluation.evaluate import EVAL_TASKS, check_tasks
+from humam_legged.rl.config import POLICIES, presets
+from humam_legged.rl.training import TrainingError, parse_set
+from humam_legged.study.runs import StudySpec, prepare, report_study, train_all
 
 
 def budget(text: str) -> int:

@@ -20,9 +20,9 @@ import time
 from pathlib import Path
 
 import envs
-from humam_legged.checkpoints import add_trust_argument, read_checkpoint
-from humam_legged.config import POLICIES, from_yaml, presets, resolve
-from humam_legged.training import (
+from humam_legged.rl.checkpoints import add_trust_argument, read_checkpoint
+from humam_legged.rl.config import POLICIES, from_yaml, presets, resolve
+from humam_legged.rl.training import (
     MAX_AUTO_RANKS,
     TrainingError,
     auto_ranks,

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import numpy as np
 
-from humam_legged.acceptance import PLAN_END_STEPS, PLAN_END_TASKS, acceptance_report, run_checks
+from humam_legged.evaluation.acceptance import PLAN_END_STEPS, PLAN_END_TASKS, acceptance_report, run_checks
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -32,7 +32,7 @@ def test_checks_follow_the_measured_results_and_their_bounds():
 def test_the_shipped_policy_stands_at_the_end_of_a_20_step_plan():
     import envs
     from envs.episodes import EpisodeSampler
-    from humam_legged.deploy import OnnxPolicy, rollout
+    from humam_legged.policy.deploy import OnnxPolicy, rollout
 
     policy = OnnxPolicy(str(ROOT / "resources" / "policies" / "mamba" / "policy.onnx"))
     drawn = EpisodeSampler(envs.make_config("jvrc_forward")).draw(np.random.default_rng(0), 1)

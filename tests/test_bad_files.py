@@ -241,10 +241,10 @@ def test_a_bad_onnx_file_is_named(case, script, tmp_path):
 
 def test_every_reader_restores_the_same_env_from_one_file(tmp_path):
     """play (ONNX and checkpoint), evaluation and deploy turn the same metadata into the same env config."""
-    from humam_legged.config import from_yaml
-    from humam_legged.deploy import OnnxPolicy
-    from humam_legged.evaluation import OnnxActor, task_config
-    from humam_legged.policy_io import onnx_metadata, policy_env
+    from humam_legged.evaluation.evaluate import OnnxActor, task_config
+    from humam_legged.policy.deploy import OnnxPolicy
+    from humam_legged.policy.metadata import onnx_metadata, policy_env
+    from humam_legged.rl.config import from_yaml
 
     cfg = from_yaml(MAMBA / "config.yaml")
     metadata = onnx_metadata(cfg, MAMBA, 3305)

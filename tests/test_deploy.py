@@ -16,10 +16,10 @@ from tiny import TINY as TINY_RUN
 
 from envs.jvrc_env import JvrcStepEnv
 from envs.observations import OBS_NAMES
-from humam_legged.config import from_yaml
-from humam_legged.deploy import OnnxPolicy, rollout
-from humam_legged.policy_io import export_run, load_run
-from humam_legged.training import train
+from humam_legged.policy.deploy import OnnxPolicy, rollout
+from humam_legged.policy.metadata import export_run, load_run
+from humam_legged.rl.config import from_yaml
+from humam_legged.rl.training import train
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = {
@@ -69,7 +69,7 @@ def test_onnx_matches_torch_independently_with_a_dynamic_batch(trained):
 
 
 def test_deploy_loop_imports_no_torch():
-    code = "import sys, humam_legged.deploy; assert 'torch' not in sys.modules, sorted(sys.modules)"
+    code = "import sys, humam_legged.policy.deploy; assert 'torch' not in sys.modules, sorted(sys.modules)"
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
 
 

@@ -23,7 +23,7 @@ from envs.jvrc_env import JvrcStepEnv
 from envs.observations import OBS_NAMES, PRIVILEGED_NAMES
 from envs.robot import HALF_SITTING, NUM_JOINTS, QPOS_JOINTS
 from envs.task import read_state, sensor_slices
-from humam_legged.config import from_yaml, presets, resolve
+from humam_legged.rl.config import from_yaml, presets, resolve
 
 CLEAN = {"domain_rand": {"enabled": False}}
 

@@ -14,8 +14,8 @@ import envs
 from envs.episodes import EpisodeSampler
 from envs.footsteps import MODE_IDS, to_world
 from envs.plans import arc_plans, load_plans, save_text_plans
-from humam_legged.progress import PROGRESS_FIELDS
-from humam_legged.training import train
+from humam_legged.rl.progress import PROGRESS_FIELDS
+from humam_legged.rl.training import train
 
 ROOT = Path(__file__).resolve().parent.parent
 CLEAN = {"domain_rand": {"enabled": False}}
@@ -110,7 +110,7 @@ def test_training_on_the_mixture_logs_every_mode_in_progress_csv(tmp_path):
 
 
 def test_held_out_plans_are_not_training_plans_and_bad_plan_files_name_themselves(tmp_path):
-    from humam_legged.acceptance import ARC_PLANS, HELDOUT_PLANS
+    from humam_legged.evaluation.acceptance import ARC_PLANS, HELDOUT_PLANS
 
     training = load_plans()
     for path in (HELDOUT_PLANS, ARC_PLANS):

@@ -11,9 +11,9 @@ from tiny import TINY
 
 import envs
 from envs.jvrc_env import JvrcStepEnv
-from humam_legged.evaluation import evaluate_policy, resolve_policy
-from humam_legged.report import write_report
-from humam_legged.training import train
+from humam_legged.evaluation.evaluate import evaluate_policy, resolve_policy
+from humam_legged.rl.training import train
+from humam_legged.study.report import write_report
 
 ROOT = Path(__file__).resolve().parent.parent
 TASKS = ("jvrc_forward", "jvrc_standing")

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from humam_legged import metrics
-from humam_legged.metrics import percent_change
+from humam_legged.evaluation import metrics
+from humam_legged.evaluation.metrics import percent_change
 
 
 def test_constant_torque_and_velocity_give_the_exact_power_and_energy():

@@ -1,5 +1,6 @@
 """Another MJCF of the robot, adapted with MjSpec: our model through the adapter, the variants of
-``humam_legged.sim2sim`` with the shipped policy walking on them, and the one-line errors of bad model files."""
+``humam_legged.evaluation.sim2sim`` with the shipped policy walking on them, and the one-line errors of bad model
+files."""
 
 import subprocess
 import sys
@@ -13,8 +14,8 @@ from envs.config import SimConfig
 from envs.episodes import EpisodeSampler
 from envs.model_adapter import ModelFileError, adapt_spec
 from envs.robot import KD, KP, LEG_JOINTS, MJCF_PATH, load_model
-from humam_legged.deploy import OnnxPolicy, rollout
-from humam_legged.sim2sim import VARIANTS, variant_spec, write_variant
+from humam_legged.evaluation.sim2sim import VARIANTS, variant_spec, write_variant
+from humam_legged.policy.deploy import OnnxPolicy, rollout
 
 ROOT = Path(__file__).resolve().parent.parent
 MAMBA = ROOT / "resources" / "policies" / "mamba" / "policy.onnx"

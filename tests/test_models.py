@@ -24,13 +24,12 @@ from humam_legged.models import (
     MLPActor,
     PaperGateMixer,
     TokenMambaEncoder,
-    export_policy_onnx,
     model_cfgs,
     obs_mean,
     obs_std,
     selective_scan_reference,
-    strip_source_traces,
 )
+from humam_legged.policy.export import export_policy_onnx, strip_source_traces
 
 NUM_ENVS = 8
 NUM_ACTIONS = 12
@@ -592,7 +591,7 @@ def test_shipped_checkpoints_load_strictly_and_act_as_recorded(name: str) -> Non
     import numpy as np
     from rsl_rl.utils import resolve_class
 
-    from humam_legged.config import from_yaml
+    from humam_legged.rl.config import from_yaml
 
     path = ROOT / SHIPPED[name]
     cfg = from_yaml(path.parent / "config.yaml")

@@ -11,8 +11,8 @@ import torch
 
 from envs import observations as obs
 from envs.robot import HALF_SITTING, LEG_JOINTS, NUM_JOINTS
-from humam_legged import symmetry
 from humam_legged.models import normalization
+from humam_legged.rl import symmetry
 
 README = Path(__file__).resolve().parent.parent / "README.md"
 

@@ -11,8 +11,8 @@ import pytest
 
 from envs.config import SimConfig
 from envs.robot import KP, load_model
-from humam_legged.evaluation import OnnxActor
-from humam_legged.robustness import SWEEPS, limits, model_file, run_point, write_report
+from humam_legged.evaluation.evaluate import OnnxActor
+from humam_legged.evaluation.robustness import SWEEPS, limits, model_file, run_point, write_report
 
 ROOT = Path(__file__).resolve().parent.parent
 MAMBA = ROOT / "resources" / "policies" / "mamba" / "policy.onnx"

@@ -13,10 +13,10 @@ import pytest
 import yaml
 from tiny import TINY
 
-from humam_legged import metrics
-from humam_legged.metrics import read_progress
-from humam_legged.policy_io import CHECKPOINT_DIGEST_KEY, checkpoint_digest, exported_checkpoint
-from humam_legged.study import claims_section
+from humam_legged.evaluation import metrics
+from humam_legged.evaluation.metrics import read_progress
+from humam_legged.policy.metadata import CHECKPOINT_DIGEST_KEY, checkpoint_digest, exported_checkpoint
+from humam_legged.study.runs import claims_section
 
 ROOT = Path(__file__).resolve().parent.parent
 SETS = [arg for key, value in TINY.items() for arg in ("--set", f"{key}={value}")]

@@ -16,11 +16,11 @@ from rsl_rl.runners import OnPolicyRunner
 from tiny import TINY
 
 import envs
-from humam_legged import config
-from humam_legged.config import from_yaml, resolve
-from humam_legged.ppo import HumamPPO
-from humam_legged.symmetry import mirror_actions, mirror_augmentation, mirror_observations
-from humam_legged.training import make_runner, train
+from humam_legged.rl import config
+from humam_legged.rl.config import from_yaml, resolve
+from humam_legged.rl.ppo import HumamPPO
+from humam_legged.rl.symmetry import mirror_actions, mirror_augmentation, mirror_observations
+from humam_legged.rl.training import make_runner, train
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -1,9 +1,9 @@
-"""HuMam policy models for rsl-rl: Mamba-1 token encoder, actor/critic classes, the MLP baseline, export.
+"""HuMam policy models for rsl-rl: Mamba-1 token encoder, actor/critic classes, the MLP baseline.
 
 Modules: ``options`` (typed options, defaults and choices), ``configs`` (rsl-rl actor/critic cfgs), ``heads``
 (action noise, head init, actor/critic roles), ``sharing`` (the critic's use of the actor's encoder),
 ``encoder``/``mamba`` (the token encoder), ``token_models`` (``MambaActor``/``MambaCritic``), ``mlp_models``
-(the baseline), ``export`` (export module and ONNX), ``normalization`` (observation constants).
+(the baseline), ``normalization`` (observation constants). Export lives in ``humam_legged.policy.export``.
 
 Use in a runner cfg::
 
@@ -13,7 +13,6 @@ Use in a runner cfg::
 
 from .configs import model_cfgs
 from .encoder import TokenMambaEncoder
-from .export import export_policy_onnx, onnx_module, strip_source_traces
 from .heads import gaussian_distribution_cfg
 from .mamba import MambaMixer, PaperGateMixer, mamba_reference_forward, selective_scan_reference
 from .mlp_models import MLPActor, MLPCritic
@@ -75,9 +74,6 @@ __all__ = [
     "PaperGateMixer",
     "PolicyOptions",
     "TokenMambaEncoder",
-    "export_policy_onnx",
-    "onnx_module",
-    "strip_source_traces",
     "gaussian_distribution_cfg",
     "make_obs_normalizer",
     "mamba_reference_forward",

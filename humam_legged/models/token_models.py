@@ -8,6 +8,7 @@ encoder without registering it (``sharing`` explains how and what follows for sa
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 import torch
@@ -16,11 +17,51 @@ from rsl_rl.modules import HiddenState
 from tensordict import TensorDict
 
 from .encoder import TokenMambaEncoder
-from .export import ExportEncoderModel
 from .heads import HeadModel, Role
 from .normalization import resolve_obs_normalization
 from .options import EncoderConfig
 from .sharing import claim_encoder, clear_offer, offer_encoder, shared_latent
+
+
+class ExportEncoderModel(nn.Module):
+    """Self-contained deterministic copy of a Mamba model (``TokenEncoderModel``) for ONNX / TorchScript export.
+
+    Forward: raw obs (B, obs_dim) -> actions (B, A) (actor mean) or values (B, 1) (critic); the obs normalization
+    is inside the copied encoder.
+    """
+
+    is_recurrent: bool = False
+    __jit_unused_properties__ = ["input_names", "output_names"]
+
+    def __init__(self, model: nn.Module) -> None:
+        super().__init__()
+        self.encoder = copy.deepcopy(model.encoder)
+        self.mlp = copy.deepcopy(model.mlp)
+        if model.distribution is not None:
+            self.deterministic_output = model.distribution.as_deterministic_output_module()
+        else:
+            self.deterministic_output = nn.Identity()
+        self.input_size = model.obs_dim
+        self.output_name = "actions" if model.distribution is not None else "values"
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.deterministic_output(self.mlp(self.encoder(obs)))
+
+    @torch.jit.export
+    def reset(self) -> None:
+        """No recurrent state (the two tokens are built from the current observation only)."""
+
+    @torch.jit.unused
+    def get_dummy_inputs(self) -> tuple[torch.Tensor]:
+        return (torch.zeros(1, self.input_size),)
+
+    @property
+    def input_names(self) -> list[str]:
+        return ["obs"]
+
+    @property
+    def output_names(self) -> list[str]:
+        return [self.output_name]
 
 
 class TokenEncoderModel(HeadModel):

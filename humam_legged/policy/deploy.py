@@ -36,8 +36,8 @@ from envs.gait import cycle_length, force_clocks
 from envs.observations import NUM_OBS, policy_observation
 from envs.robot import HALF_SITTING, NUM_JOINTS, ROBOT_MASS, load_model
 from envs.task import fallen, read_state, reward_state, sensor_slices
-from humam_legged.checkpoints import first_line
-from humam_legged.policy_io import POLICY_ENV_FIELDS, PolicyEnv, policy_env
+from humam_legged.policy.metadata import POLICY_ENV_FIELDS, PolicyEnv, policy_env
+from humam_legged.rl.checkpoints import first_line
 
 __all__ = ["POLICY_ENV_FIELDS", "OnnxPolicy", "Trace", "rollout"]
 

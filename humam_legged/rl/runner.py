@@ -10,7 +10,7 @@
   own ``load``, which would run whatever code a crafted file names.
 
 Iteration numbering across resumes, the learning loop and the averaging of what the env reports are rsl-rl's;
-``progress.csv`` and the console line come from its log-writer extension point (``humam_legged.progress``).
+``progress.csv`` and the console line come from its log-writer extension point (``humam_legged.rl.progress``).
 """
 
 from __future__ import annotations
@@ -27,11 +27,11 @@ from rsl_rl.runners import OnPolicyRunner
 from rsl_rl.utils.logger import Logger
 
 from envs.episode_stats import EpisodeWindows
-from humam_legged.checkpoints import checkpoint_iteration, first_line, read_checkpoint, state_dict_mismatch
-from humam_legged.progress import ProgressWriter
+from humam_legged.rl.checkpoints import checkpoint_iteration, first_line, read_checkpoint, state_dict_mismatch
+from humam_legged.rl.progress import ProgressWriter
 
 SECOND_SIGINT_S = 1.0  # a Ctrl-C this long after the first aborts at once
-PROJECT_ROOT = Path(__file__).resolve().parent.parent
+PROJECT_ROOT = Path(__file__).resolve().parents[2]
 
 
 class _StopRequested(Exception):

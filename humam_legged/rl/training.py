@@ -18,9 +18,9 @@ import yaml
 
 from envs.config import apply_overrides
 from envs.jvrc_env import JvrcStepEnv
-from humam_legged.checkpoints import checkpoint_iteration
-from humam_legged.config import TrainConfig, from_yaml, resolve, save_yaml, validate
-from humam_legged.runner import HumamRunner
+from humam_legged.rl.checkpoints import checkpoint_iteration
+from humam_legged.rl.config import TrainConfig, from_yaml, resolve, save_yaml, validate
+from humam_legged.rl.runner import HumamRunner
 
 
 class TrainingError(Exception):

@@ -117,7 +117,7 @@ def run_point(
     import torch
 
     from envs.jvrc_env import JvrcStepEnv
-    from humam_legged.evaluation import step_pace
+    from humam_legged.evaluation.evaluate import step_pace
 
     path, keep = model_file(name, value, model_dir)
     latency = latency_steps(value, cfg.sim.physics_dt) if name == "latency_ms" else cfg.sim.action_latency
@@ -163,7 +163,7 @@ def run_point(
 
 def sweep(policies: dict[str, str], task: str, names: list[str], episodes: int, seed: int = 0, log=print) -> list[dict]:
     """Every point of every sweep in ``names`` for every ONNX policy ``{label: path}``; one row per point."""
-    from humam_legged.evaluation import OnnxActor
+    from humam_legged.evaluation.evaluate import OnnxActor
 
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -207,7 +207,7 @@ def limits(rows: list[dict]) -> dict[tuple[str, str], float]:
 
 def write_report(out_dir: Path, rows: list[dict], task: str, episodes: int, command: str) -> Path:
     """``robustness.md``, ``robustness.csv`` and one ``robustness_<disturbance>.png`` per disturbance."""
-    from humam_legged.report import pyplot
+    from humam_legged.study.report import pyplot
 
     out_dir.mkdir(parents=True, exist_ok=True)
     keys = ["policy", "disturbance", "value", "episodes", "success_rate", "fall_rate", "targets_per_episode",
@@ -225,7 +225,7 @@ def write_report(out_dir: Path, rows: list[dict], task: str, episodes: int, comm
         f"Command: `{command}`",
         "",
         f"Each point: {episodes} envs, one 400-step episode each, deterministic policy, seed fixed, randomization "
-        f"off except the swept disturbance (`humam_legged/robustness.py`). Success: no fall and at least "
+        f"off except the swept disturbance (`humam_legged/evaluation/robustness.py`). Success: no fall and at least "
         f"{SUCCESS_REACHED:.0%} of the targets the gait clock allows (whole targets, rounded down). *Survives*: "
         f"the hardest value up to which every point has at least {SURVIVAL:.0%} success.",
         "",

@@ -19,7 +19,7 @@ from envs.gait import swing_steps
 from envs.observations import roll_pitch
 from envs.rewards import TERMS
 from envs.robot import NUM_JOINTS
-from humam_legged import metrics
+from humam_legged.evaluation import metrics
 
 EVAL_TASKS: tuple[str, ...] = ("jvrc_forward", "jvrc_backward", "jvrc_lateral", "jvrc_curved", "jvrc_standing")
 
@@ -60,7 +60,7 @@ class OnnxActor:
     """Batched numpy policy over an ONNX file, with the env settings stored in its metadata."""
 
     def __init__(self, path: str | Path) -> None:
-        from humam_legged.deploy import OnnxPolicy
+        from humam_legged.policy.deploy import OnnxPolicy
 
         self.path = Path(path)
         if not self.path.is_file():
@@ -92,7 +92,7 @@ def resolve_policy(
         return source
     if not (source / "config.yaml").is_file():
         raise FileNotFoundError(f"{source} is neither an .onnx file nor a run directory (no config.yaml)")
-    from humam_legged.policy_io import export_run
+    from humam_legged.policy.metadata import export_run
 
     out = Path(work_dir) / f"{label}.onnx"
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -12,11 +12,11 @@ import yaml
 import envs
 from envs.choices import check_choice
 from envs.config import INIT_NOISE_DISTRIBUTIONS, EnvConfig, apply_overrides, check_latency, to_plain
-from humam_legged.checkpoints import first_line
 from humam_legged.models import MLPPolicyOptions, model_cfgs, model_options
 from humam_legged.models.options import POLICY_CHOICES
+from humam_legged.rl.checkpoints import first_line
 
-PRESET_DIR = Path(__file__).resolve().parent / "presets"
+PRESET_DIR = Path(__file__).resolve().parents[1] / "presets"
 POLICIES = POLICY_CHOICES
 LOG_BACKENDS = ("tensorboard", "csv")  # runner.logger: tensorboard events and progress.csv, or progress.csv only
 
@@ -90,12 +90,12 @@ class TrainConfig:
 
     def rsl_rl_cfg(self, log_dir: str | None = None) -> dict[str, Any]:
         """The rsl-rl ``train_cfg`` dict for ``OnPolicyRunner``."""
-        from humam_legged.symmetry import mirror_augmentation
+        from humam_legged.rl.symmetry import mirror_augmentation
 
         actor, critic = model_cfgs(self.policy, self.model)
         alg = dataclasses.asdict(self.algorithm)
         symmetry, coeff = alg.pop("symmetry"), alg.pop("mirror_loss_coeff")
-        alg["class_name"] = "humam_legged.ppo:HumamPPO"
+        alg["class_name"] = "humam_legged.rl.ppo:HumamPPO"
         if symmetry != "off":
             alg["symmetry_cfg"] = {
                 "data_augmentation_func": mirror_augmentation,

@@ -34,11 +34,12 @@ import numpy as np
 import yaml
 
 import envs
-from humam_legged import metrics, paper
-from humam_legged.checkpoints import checkpoint_iteration
-from humam_legged.config import POLICIES, check_choice, presets, resolve
-from humam_legged.policy_io import checkpoint_digest, exported_checkpoint
-from humam_legged.training import TrainingError
+from humam_legged.evaluation import metrics
+from humam_legged.policy.metadata import checkpoint_digest, exported_checkpoint
+from humam_legged.rl.checkpoints import checkpoint_iteration
+from humam_legged.rl.config import POLICIES, check_choice, presets, resolve
+from humam_legged.rl.training import TrainingError
+from humam_legged.study import paper
 
 RUN_SETTINGS: dict[str, Any] = {"runner.keep_checkpoints": 1, "runner.logger": "csv"}
 """Set by the study for every run: the newest checkpoint only and no event files, so ``<out>`` can be committed."""
@@ -127,7 +128,7 @@ def prepare(out: Path, spec: StudySpec) -> None:
 
 def _train_member(run_dir: str, spec: StudySpec, policy: str, seed: int, resume: str | None, threads: int) -> None:
     """Child process: train one run with its output in ``train.log``."""
-    from humam_legged.training import train
+    from humam_legged.rl.training import train
 
     log = open(Path(run_dir) / "train.log", "a", buffering=1)  # noqa: SIM115 (lives as long as the process)
     os.dup2(log.fileno(), sys.stdout.fileno())
@@ -261,8 +262,8 @@ def report_study(
     marked as such, and its threshold figures are censored at its current samples). Tables 4–6 evaluate the final
     checkpoint of every finished run (exported to ``policies/<run>.onnx`` once), deterministic, randomization off.
     """
-    from humam_legged.evaluation import evaluate_policy, resolve_policy
-    from humam_legged.report import write_report
+    from humam_legged.evaluation.evaluate import evaluate_policy, resolve_policy
+    from humam_legged.study.report import write_report
 
     iterations = spec.iterations()
     curves: dict[str, list[dict[str, np.ndarray]]] = {}

@@ -7,8 +7,8 @@
 * ``learning``: sample efficiency, stability and final performance across seeds (Table 3).
 """
 
-from humam_legged.metrics.energy import energy_statistics, mechanical_power, pelvis_distance
-from humam_legged.metrics.learning import (
+from humam_legged.evaluation.metrics.energy import energy_statistics, mechanical_power, pelvis_distance
+from humam_legged.evaluation.metrics.learning import (
     bootstrap_ci,
     bootstrap_difference_ci,
     learning_statistics,
@@ -17,9 +17,9 @@ from humam_legged.metrics.learning import (
     samples_to_threshold,
     seed_statistics,
 )
-from humam_legged.metrics.reward import reward_decomposition
-from humam_legged.metrics.success import StepPace, episode_statistics
-from humam_legged.metrics.torque import percent_change, torque_statistics
+from humam_legged.evaluation.metrics.reward import reward_decomposition
+from humam_legged.evaluation.metrics.success import StepPace, episode_statistics
+from humam_legged.evaluation.metrics.torque import percent_change, torque_statistics
 
 __all__ = [
     "StepPace",

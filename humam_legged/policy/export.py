@@ -1,4 +1,4 @@
-"""Export of a policy: the deterministic export module of the Mamba models, and ONNX with a dynamic batch.
+"""Export of a policy to ONNX with a dynamic batch (the models' deterministic export modules, written to one file).
 
 rsl-rl's ``OnPolicyRunner.export_policy_to_onnx`` passes no dynamic shapes, so its graph is fixed to batch 1.
 ``export_policy_onnx`` exports the same ``model.as_onnx()`` module (deterministic mean, normalization baked
@@ -7,7 +7,6 @@ in) with a symbolic batch, as one self-contained file.
 
 from __future__ import annotations
 
-import copy
 import inspect
 import os
 import warnings
@@ -20,47 +19,6 @@ EXPORT_BATCH = 3
 
 SOURCE_TRACE_KEY = "pkg.torch.onnx.stack_trace"
 """Node metadata in which torch's exporter records the Python stack (absolute source paths) of each op."""
-
-
-class ExportEncoderModel(nn.Module):
-    """Self-contained deterministic copy of a Mamba model (``TokenEncoderModel``) for ONNX / TorchScript export.
-
-    Forward: raw obs (B, obs_dim) -> actions (B, A) (actor mean) or values (B, 1) (critic); the obs normalization
-    is inside the copied encoder.
-    """
-
-    is_recurrent: bool = False
-    __jit_unused_properties__ = ["input_names", "output_names"]
-
-    def __init__(self, model: nn.Module) -> None:
-        super().__init__()
-        self.encoder = copy.deepcopy(model.encoder)
-        self.mlp = copy.deepcopy(model.mlp)
-        if model.distribution is not None:
-            self.deterministic_output = model.distribution.as_deterministic_output_module()
-        else:
-            self.deterministic_output = nn.Identity()
-        self.input_size = model.obs_dim
-        self.output_name = "actions" if model.distribution is not None else "values"
-
-    def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return self.deterministic_output(self.mlp(self.encoder(obs)))
-
-    @torch.jit.export
-    def reset(self) -> None:
-        """No recurrent state (the two tokens are built from the current observation only)."""
-
-    @torch.jit.unused
-    def get_dummy_inputs(self) -> tuple[torch.Tensor]:
-        return (torch.zeros(1, self.input_size),)
-
-    @property
-    def input_names(self) -> list[str]:
-        return ["obs"]
-
-    @property
-    def output_names(self) -> list[str]:
-        return [self.output_name]
 
 
 def onnx_module(model: nn.Module, verbose: bool = False) -> nn.Module:

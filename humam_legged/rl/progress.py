@@ -1,7 +1,7 @@
 """``ProgressWriter``: the rsl-rl log writer of a humam-legged run.
 
 rsl-rl's ``Logger`` averages what the env and PPO report and hands every scalar of an iteration to its writer
-(``cfg["logger"] = {"class_name": "humam_legged.progress:ProgressWriter", ...}``). This writer passes them on to
+(``cfg["logger"] = {"class_name": "humam_legged.rl.progress:ProgressWriter", ...}``). This writer passes them on to
 tensorboard and turns each iteration into one row of ``progress.csv`` and one console line. The CSV continues
 across resumes: samples and wall-clock add up from the last row, and rows of iterations a resume will redo are
 dropped.
@@ -22,7 +22,7 @@ from envs.choices import check_choice
 from envs.config import WALKING_MODES
 from envs.episode_stats import mode_keys
 from envs.rewards import TERMS
-from humam_legged.config import LOG_BACKENDS
+from humam_legged.rl.config import LOG_BACKENDS
 
 MODE_KEYS = mode_keys(WALKING_MODES)
 # progress.csv columns in order, each with the scalar tag (rsl-rl's or the env's) it is read from; None: the

@@ -17,8 +17,8 @@ import numpy as np
 
 from envs.rewards import TERMS
 from envs.robot import LEG_JOINTS
-from humam_legged import paper
-from humam_legged.metrics import percent_change
+from humam_legged.evaluation.metrics import percent_change
+from humam_legged.study import paper
 
 TASK_LABELS = {
     "jvrc_standing": "Standing",
@@ -447,7 +447,7 @@ def write_report(
         parts += _section(
             "Beside the paper (Tables 4 and 6)",
             "Our deterministic evaluation next to the paper's published HuMam and MLP figures "
-            "(`humam_legged/paper.py`). The paper's reward has no energy term and it does not state its walking "
+            "(`humam_legged/study/paper.py`). The paper's reward has no energy term and it does not state its walking "
             "speed; its m/s here is implied by its figures (W ÷ J/m). J/m = W / speed, so J/m differences are "
             "as much about pace as about effort.",
             paper_table(groups, tasks),
@@ -477,7 +477,7 @@ def policy_summary(name: str, results: dict[str, dict], total_steps: int, num_en
         f"# {name}: evaluation summary",
         "",
         f"{total_steps} control steps per task over {num_envs} envs, seed 0, domain randomization off "
-        "(`humam_legged.evaluation.evaluate_policy`).",
+        "(`humam_legged.evaluation.evaluate.evaluate_policy`).",
         "",
         "| task | reward/step | targets/episode | reachable/episode | episode length | fall rate | power (W) "
         "| W/kg | J/m |",

@@ -26,8 +26,8 @@ from envs.robot import HALF_SITTING, KD, KP, LEG_JOINTS
 if TYPE_CHECKING:
     import torch
 
-    from humam_legged.config import TrainConfig
-    from humam_legged.runner import HumamRunner
+    from humam_legged.rl.config import TrainConfig
+    from humam_legged.rl.runner import HumamRunner
 
 ONNX_TOLERANCE = 1e-5
 POLICY_ENV_FIELDS = ("sim", "gait", "rewards", "action_smoothing", "episode_length")
@@ -99,8 +99,8 @@ def load_run(
         ValueError: The checkpoint does not fit the run's policy (e.g. an MLP checkpoint in a Mamba run), or the
             safe loader refuses it (``UnsafeCheckpointError``).
     """
-    from humam_legged.config import from_yaml
-    from humam_legged.training import TrainingError, find_checkpoint, make_runner
+    from humam_legged.rl.config import from_yaml
+    from humam_legged.rl.training import TrainingError, find_checkpoint, make_runner
 
     run_dir = Path(run_dir)
     if not (run_dir / "config.yaml").is_file():
@@ -214,7 +214,7 @@ def export_run(
     import onnxruntime as ort
     import torch
 
-    from humam_legged.models import export_policy_onnx, onnx_module
+    from humam_legged.policy.export import export_policy_onnx, onnx_module
 
     run_dir = Path(run_dir)
     cfg, runner, path = load_run(run_dir, checkpoint, trust_checkpoint)

@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from humam_legged.evaluation import EVAL_TASKS, evaluate_policy
+from humam_legged.evaluation.evaluate import EVAL_TASKS, evaluate_policy
 
-RESOURCES = Path(__file__).resolve().parent.parent / "resources" / "plans"
+RESOURCES = Path(__file__).resolve().parents[2] / "resources" / "plans"
 HELDOUT_PLANS = RESOURCES / "curved_heldout_seed1.npz"  # scripts/make_plans.py --num 100 --seed 1
 ARC_PLANS = RESOURCES / "arcs_v1.txt"  # scripts/make_plans.py --arcs
 WALKING_TASKS = tuple(t for t in EVAL_TASKS if t != "jvrc_standing")
@@ -62,7 +62,7 @@ def run_checks(
     Raises:
         ValueError: ``steps`` do not give every env one whole episode of the policy's length.
     """
-    from humam_legged.deploy import OnnxPolicy
+    from humam_legged.policy.deploy import OnnxPolicy
 
     episode_length = OnnxPolicy(str(onnx_path)).env().env.episode_length
     if steps < num_envs * episode_length:
@@ -155,7 +155,7 @@ def acceptance_report(label: str, checks: list[Check], results: dict[str, dict],
         "",
         f"{met} of {len(checks)} criteria met. Command: `{command}`. Deterministic policy, fixed seeds; "
         "reachable targets are those the gait clock's pace allows in each episode's length "
-        "(`humam_legged.metrics.StepPace`).",
+        "(`humam_legged.evaluation.metrics.StepPace`).",
         "",
         checks_table(checks),
         "",

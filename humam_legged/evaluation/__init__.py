@@ -1,0 +1,5 @@
+"""Evaluation of exported policies: per-task rollouts, acceptance, robustness sweeps, sim-to-sim, metrics.
+
+Modules: ``evaluate`` (fixed-seed batched rollouts and their metrics), ``acceptance`` (the shipping criteria),
+``robustness`` (one disturbance at a time), ``sim2sim`` (other JVRC-1 descriptions), ``metrics`` (numpy only).
+"""
