@@ -6,7 +6,7 @@ reached against what the gait clock allows, falls, walking speed and pelvis pitc
 ``sim2sim.csv`` into ``--output`` (the variant files go into ``<output>/models/``).
 
 Examples:
-    python scripts/sim2sim.py --output docs/results/sim2sim
+    python scripts/sim2sim.py --output docs/results/sim2sim_shipped_mixed
     python scripts/sim2sim.py --variants pgs_50 --extra-model my_jvrc1.xml --tasks jvrc_forward --steps 2000
 """
 

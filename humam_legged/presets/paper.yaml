@@ -1,6 +1,6 @@
 # HuMam as the paper specifies it (Table 1, Table 2, Sec. III-C and the implementation details), and where the
 # paper is silent, what LearningHumanoidWalking (its baseline's code) did. Item by item, with where each is set:
-# docs/results/study-paper-20M/README.md (the audit). Nothing privileged reaches any network: the critic reads the
+# docs/results/study_paper_20M_mixed/README.md (the audit). Nothing privileged reaches any network: the critic reads the
 # policy's observation through the shared encoder (env.critic_privileged stays false).
 runner:
   num_envs: 12            # 12 rollout workers x 400 transitions = 4,800 samples per iteration (LHW num_procs 12)
