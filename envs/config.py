@@ -26,7 +26,9 @@ class SimConfig:
         nthread: Threads of the ``mujoco.batch.Batch`` pool; 0 uses every core.
         solver_iterations: Newton iteration cap (Newton converges in ~1.2 iterations here, see docs).
         ls_iterations: Line-search iteration cap.
-        model_file: Another MJCF of JVRC-1 to simulate instead of ours ("": ours), adapted by
+        robot: The robot: a name under ``resources/robots``, a robot folder or its ``robot.yaml``
+            (``envs.robot_spec``).
+        model_file: Another MJCF of the robot to simulate instead of its own ("": its own), adapted by
             ``envs.model_adapter``; its own solver settings are kept (the two caps above apply to ours only).
         keep_actuators: With ``model_file``, keep its own leg servos instead of the policy's PD gains.
         action_latency: Physics steps (ms at 1 kHz) from an observation to its action reaching the servos; the
@@ -38,6 +40,7 @@ class SimConfig:
     nthread: int = 0
     solver_iterations: int = 5
     ls_iterations: int = 10
+    robot: str = "jvrc1"
     model_file: str = ""
     keep_actuators: bool = False
     action_latency: int = 0

@@ -15,6 +15,7 @@ from envs.config import WALKING_MODES, EnvConfig
 from envs.footsteps import MODE_IDS, build_plans
 from envs.gait import cycle_length
 from envs.plans import load_plans
+from envs.robot_spec import load_robot
 
 
 @dataclass
@@ -63,6 +64,7 @@ class EpisodeSampler:
     def __init__(self, cfg: EnvConfig) -> None:
         self.modes = sampled_modes(cfg)
         self.footsteps = cfg.footsteps
+        self.stance_half_width = load_robot(cfg.sim.robot).stance_half_width
         self.cycle = cycle_length(cfg.gait, cfg.sim.control_dt)
         self.mode_names = tuple(m for m in WALKING_MODES if self.modes.get(m, 0.0) > 0)
         probs = np.array([self.modes[m] for m in self.mode_names])
@@ -83,7 +85,9 @@ class EpisodeSampler:
             stance_right = np.array([self.curved_plans[c][0, 1] < 0 for c in chosen])
             phase[curved] = np.where(stance_right, half, 0)
         swing_first = np.where(phase == 0, -1.0, 1.0)  # phase 0 starts with the right swing
-        plans, lengths = build_plans(mode, swing_first, self.footsteps, self.size)
+        plans, lengths = build_plans(
+            mode, swing_first, self.footsteps, self.size, stance_half_width=self.stance_half_width
+        )
         for row, c in zip(curved, chosen, strict=True):
             plan = self.curved_plans[c]
             plans[row] = plan[np.minimum(np.arange(self.size), len(plan) - 1)]

@@ -13,7 +13,6 @@ import numpy as np
 from envs.config import WALKING_MODES, FootstepConfig
 
 MODE_IDS: dict[str, int] = {name: i for i, name in enumerate(WALKING_MODES)}
-STANCE_HALF_WIDTH = 0.096  # m, |y| of each sole centre in the half-sitting pose (hip spacing)
 
 
 def build_plans(
@@ -21,6 +20,8 @@ def build_plans(
     swing_first: np.ndarray,
     cfg: FootstepConfig,
     size: int | None = None,
+    *,
+    stance_half_width: float,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Plans for ``n`` envs in their start frames.
 
@@ -29,6 +30,7 @@ def build_plans(
         swing_first: (n,) side of the foot that swings first (-1 right, +1 left).
         cfg: Plan parameters.
         size: Rows of the returned buffer (>= ``cfg.num_steps``); curved plans from a plan set may be longer.
+        stance_half_width: |y| (m) of the stance foot of step 0 (``RobotSpec.stance_half_width``).
 
     Returns:
         plans: (n, size, 4) targets (x, y, z, yaw); rows after a plan's end repeat its last target.
@@ -40,7 +42,7 @@ def build_plans(
     side = swing_first[:, None] * np.where(i % 2 == 1, 1.0, -1.0)  # step 0: stance side, then alternate
     moves = (i + 1) // 2  # how many times the foot of step i has moved
     plans = np.zeros((n, size, 4))
-    y_walk = np.where(i == 0, side * STANCE_HALF_WIDTH, side * cfg.spread)
+    y_walk = np.where(i == 0, side * stance_half_width, side * cfg.spread)
 
     forward = modes == MODE_IDS["forward"]
     plans[forward, :, 0] = (i * cfg.step_length).repeat(forward.sum(), 0)

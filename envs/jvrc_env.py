@@ -1,4 +1,4 @@
-"""Batched JVRC-1 footstep-following environment implementing rsl-rl's ``VecEnv``.
+"""Batched humanoid (JVRC-1 by default) footstep-following environment implementing rsl-rl's ``VecEnv``.
 
 All envs of the process live in one ``mujoco.batch.Batch`` (C++ thread pool, GIL released). Everything in
 ``step()`` is vectorized with numpy over envs: observation, reward, footstep window, termination, domain
@@ -25,17 +25,7 @@ from envs.footsteps import MODE_IDS, scored_spots, to_world, update_window
 from envs.gait import force_clocks
 from envs.observations import NOISE_STD, NUM_OBS, in_table_order, policy_observation, quat_to_mat
 from envs.randomization import ModelRandomizer, update_pushes
-from envs.robot import (
-    HALF_SITTING,
-    NUM_JOINTS,
-    QPOS_JOINTS,
-    QPOS_PELVIS_POS,
-    QPOS_PELVIS_QUAT,
-    QVEL_JOINTS,
-    QVEL_PELVIS_LIN,
-    ROBOT_MASS,
-    load_model,
-)
+from envs.robot import QPOS_PELVIS_POS, QPOS_PELVIS_QUAT, QVEL_PELVIS_LIN, load_model, robot_mass, robot_of
 from envs.task import fallen, read_state, reward_state, sensor_slices
 
 _BAD_STATE_WARNINGS = [
@@ -48,11 +38,11 @@ _WARNING_COUNT = 1  # mjWarningStat is (lastinfo, number)
 
 
 class JvrcStepEnv(VecEnv):
-    """JVRC-1 stepping task over ``num_envs`` simulations.
+    """Stepping task of the robot ``cfg.sim.robot`` (``robot``, its ``RobotSpec``) over ``num_envs`` simulations.
 
     Observation groups: ``policy`` (num_envs, 39) and ``critic`` (num_envs, 39, or 48 with
-    ``critic_privileged``). Actions: (num_envs, NUM_JOINTS = 12) joint-position offsets (rad) from the
-    half-sitting pose, in ``envs.robot.LEG_JOINTS`` order.
+    ``critic_privileged``). Actions: (num_envs, robot.num_joints = 12) joint-position offsets (rad) from the
+    robot's nominal (half-sitting) pose, in ``robot.leg_joints`` order.
 
     With ``record_substeps`` the physics is stepped one substep at a time (same trajectory, slower) and every
     ``step()`` leaves ``substep_torque`` and ``substep_joint_vel`` (substeps, num_envs, 12): the actuator torque
@@ -65,11 +55,12 @@ class JvrcStepEnv(VecEnv):
     positions in the world frame, sides ordered right then left):
 
     - ``qpos`` (n, 19), ``qvel`` (n, 18): generalized positions and velocities (pelvis free joint, then the legs).
-    - ``joint_pos`` (n, 12) rad and ``joint_vel`` (n, 12) rad/s, in ``LEG_JOINTS`` order.
+    - ``joint_pos`` (n, 12) rad and ``joint_vel`` (n, 12) rad/s, in ``robot.leg_joints`` order.
     - ``pelvis_pos`` (n, 3) m and ``pelvis_quat`` (n, 4) unit quaternion (w, x, y, z).
     - ``sole_pos`` (n, 2, 3) m: sole centres. ``foot_forces`` (n, 2) N: net ground-reaction force magnitudes.
     - ``targets`` (n, 2, 4): footstep targets 1 and 2 (x, y, z in m, yaw in rad).
-    - ``sensor(name)`` (n, dim): one MuJoCo sensor's reading, e.g. ``"leg_leg"`` (n, 1) > 0 on leg-leg contact.
+    - ``sensor(name)`` (n, dim): one MuJoCo sensor's reading, e.g. ``robot.sensors.leg_leg`` (n, 1) > 0 on
+      leg-leg contact.
     - ``reward_weights`` (num_terms,) and ``term_sums`` (n, num_terms): the weights and the weighted per-term
       sums of the current episodes, in ``rewards.TERMS`` order.
 
@@ -95,7 +86,8 @@ class JvrcStepEnv(VecEnv):
         cfg = replace(cfg, modes=self.episodes.modes)
         self.cfg = cfg
         self.num_envs = num_envs
-        self.num_actions = NUM_JOINTS
+        self.robot = robot_of(cfg.sim)
+        self.num_actions = self.robot.num_joints
         self.max_episode_length = cfg.episode_length
         self.device = torch.device(device)
         self.substeps = cfg.sim.substeps
@@ -104,7 +96,7 @@ class JvrcStepEnv(VecEnv):
 
         self.model = load_model(cfg.sim)
         self.batch = mj_batch.Batch(self.model, num_envs, nthread=cfg.sim.nthread, persistent=True)
-        self._key = self.model.key("half_sitting").id
+        self._key = self.model.key(self.robot.keyframe).id
         self._qpos = self.batch.bind("qpos")
         self._qvel = self.batch.bind("qvel")
         self._ctrl = self.batch.bind("ctrl")
@@ -113,11 +105,11 @@ class JvrcStepEnv(VecEnv):
         self.record_substeps = record_substeps
         if record_substeps:
             self._actuator_force = self.batch.bind("actuator_force")
-            self.substep_torque = np.zeros((self.substeps, num_envs, NUM_JOINTS))
-            self.substep_joint_vel = np.zeros((self.substeps, num_envs, NUM_JOINTS))
+            self.substep_torque = np.zeros((self.substeps, num_envs, self.num_actions))
+            self.substep_joint_vel = np.zeros((self.substeps, num_envs, self.num_actions))
         self._sensor = sensor_slices(self.model)
-        self._pelvis_id = self.model.body("PELVIS_S").id
-        self.mass = ROBOT_MASS
+        self._pelvis_id = self.model.body(self.robot.pelvis).id
+        self.mass = robot_mass(self.model, self.robot)
         self._weights = rewards.weights(cfg.rewards)  # (num_terms,), fixed for the env's life
 
         self.mode_names = self.episodes.mode_names
@@ -133,7 +125,7 @@ class JvrcStepEnv(VecEnv):
         self.hold = np.zeros(n, dtype=np.int64)
         self.stance_soles = np.zeros((n, 2, 3))  # world sole centres at reset: a standing episode's scored spots
         self.targets_reached = np.zeros(n, dtype=np.int64)
-        self.prev_action = np.zeros((n, NUM_JOINTS))
+        self.prev_action = np.zeros((n, self.num_actions))
         # Action latency: each env's in physics steps, and the PD targets of the last control steps (newest first),
         # since a latency of more than one control period applies a target issued steps ago
         dr = cfg.domain_rand
@@ -141,7 +133,7 @@ class JvrcStepEnv(VecEnv):
         check_latency(cfg)
         longest = max(cfg.sim.action_latency, dr.action_latency[1] if self._draw_latency else 0)
         self.latency = np.full(n, cfg.sim.action_latency, dtype=np.int64)
-        self._target_history = np.tile(HALF_SITTING, (longest // self.substeps + 2, n, 1))
+        self._target_history = np.tile(self.robot.nominal_pose, (longest // self.substeps + 2, n, 1))
         self._ep_len = np.zeros(n, dtype=np.int64)  # drives time-outs; the runner may randomize it
         self._steps = np.zeros(n, dtype=np.int64)  # true steps since reset, for episode statistics
         self._staggered = np.zeros(n, dtype=bool)  # the current episode was shortened by a staggered start
@@ -153,7 +145,7 @@ class JvrcStepEnv(VecEnv):
         self.episode_windows = EpisodeWindows(window_keys(self.mode_names))
         self._arange = np.arange(n)
         # per-env physics parameters, drawn at every reset (None: randomization off)
-        self._randomizer = ModelRandomizer(self.model, self.batch, self._pelvis_id) if cfg.domain_rand.enabled else None
+        self._randomizer = ModelRandomizer(self.model, self.batch, self.robot) if cfg.domain_rand.enabled else None
         self._obs = np.zeros((n, NUM_OBS))
         self._critic_obs = self._obs
         self.reset_ids(self._arange)
@@ -190,7 +182,7 @@ class JvrcStepEnv(VecEnv):
         """Advance every env by one control step (``substeps`` physics steps) and auto-reset finished ones.
 
         Args:
-            actions: (num_envs, 12) joint offsets (rad) from the half-sitting pose.
+            actions: (num_envs, num_actions) joint offsets (rad) from the nominal pose.
 
         Returns:
             observations, rewards (num_envs,), dones (num_envs,) and extras with ``time_outs`` and ``log``.
@@ -203,7 +195,7 @@ class JvrcStepEnv(VecEnv):
         applied = 0.5 * action + 0.5 * self.prev_action if self.cfg.action_smoothing else action
         self.prev_action = action.copy()
         self._target_history[1:] = self._target_history[:-1]
-        self._target_history[0] = HALF_SITTING + applied
+        self._target_history[0] = self.robot.nominal_pose + applied
         dr = self.cfg.domain_rand
         if dr.enabled and dr.push_force > 0:
             update_pushes(self._push_force, self._push_left, dr, self.step_dt, self.rng)
@@ -261,7 +253,7 @@ class JvrcStepEnv(VecEnv):
                 failed[err.ids] = True
             if self.record_substeps:
                 self.substep_torque[end - 1] = self._actuator_force
-                self.substep_joint_vel[end - 1] = self._qvel[:, QVEL_JOINTS]
+                self.substep_joint_vel[end - 1] = self._qvel[:, self.robot.qvel_joints]
             reached = np.flatnonzero(switch == end)
             if len(reached):
                 self._ctrl[reached] = self._target_history[due[reached], reached]
@@ -281,13 +273,13 @@ class JvrcStepEnv(VecEnv):
 
     @property
     def joint_pos(self) -> np.ndarray:
-        """(num_envs, NUM_JOINTS) leg joint angles (rad) in ``LEG_JOINTS`` order."""
-        return self._qpos[:, QPOS_JOINTS].copy()
+        """(num_envs, num_actions) leg joint angles (rad) in ``robot.leg_joints`` order."""
+        return self._qpos[:, self.robot.qpos_joints].copy()
 
     @property
     def joint_vel(self) -> np.ndarray:
-        """(num_envs, NUM_JOINTS) leg joint velocities (rad/s) in ``LEG_JOINTS`` order."""
-        return self._qvel[:, QVEL_JOINTS].copy()
+        """(num_envs, num_actions) leg joint velocities (rad/s) in ``robot.leg_joints`` order."""
+        return self._qvel[:, self.robot.qvel_joints].copy()
 
     @property
     def pelvis_pos(self) -> np.ndarray:
@@ -369,7 +361,7 @@ class JvrcStepEnv(VecEnv):
 
     # ------------------------------------------------------------------ task logic
     def _read_state(self) -> dict[str, np.ndarray]:
-        return read_state(self._qpos, self._sensordata, self._sensor)
+        return read_state(self._qpos, self._sensordata, self._sensor, self.robot)
 
     def _current_targets(self) -> tuple[np.ndarray, np.ndarray]:
         t1 = self.plans[self._arange, self.target_idx]
@@ -402,7 +394,7 @@ class JvrcStepEnv(VecEnv):
         self.last_pelvis_xy = st["pelvis_pos"][:, :2].copy()  # qpos is overwritten by an auto-reset
         self.target_idx = np.where(advance, np.minimum(self.target_idx + 1, self.plan_len - 1), self.target_idx)
 
-        return terms, fallen(st), st["leg_leg"], advance
+        return terms, fallen(st, self.robot), st["leg_leg"], advance
 
     def _episode_log(self, ids, fall, self_collision, time_out, nan) -> dict[str, torch.Tensor]:
         length = self._steps[ids].astype(np.float64)
@@ -456,7 +448,7 @@ class JvrcStepEnv(VecEnv):
 
     # ------------------------------------------------------------------ resets and randomization
     def reset_ids(self, ids: np.ndarray) -> None:
-        """Reset the given envs: half-sitting pose, new randomization, gait phase and footstep plan."""
+        """Reset the given envs: the robot's keyframe, new randomization, gait phase and footstep plan."""
         ids = np.asarray(ids, dtype=np.int64)
         n = len(ids)
         if n == 0:
@@ -466,10 +458,10 @@ class JvrcStepEnv(VecEnv):
         if dr.enabled:
             self._randomizer.draw(ids, self.cfg.domain_rand, self.rng)
             if dr.init_joint_noise_dist == "gaussian":
-                noise = self.rng.normal(0.0, dr.init_joint_noise, size=(n, NUM_JOINTS))
+                noise = self.rng.normal(0.0, dr.init_joint_noise, size=(n, self.num_actions))
             else:
-                noise = self.rng.uniform(-dr.init_joint_noise, dr.init_joint_noise, size=(n, NUM_JOINTS))
-            self._qpos[ids, QPOS_JOINTS] += noise
+                noise = self.rng.uniform(-dr.init_joint_noise, dr.init_joint_noise, size=(n, self.num_actions))
+            self._qpos[ids, self.robot.qpos_joints] += noise
         self.batch.forward(ids)
         self._warn_seen[ids] = self.batch.warning[ids][:, _BAD_STATE_WARNINGS, _WARNING_COUNT].sum(axis=1)
 
@@ -481,7 +473,7 @@ class JvrcStepEnv(VecEnv):
             plans[..., 3] += self.rng.uniform(-dr.target_jitter_yaw, dr.target_jitter_yaw, size=plans.shape[:2])
             plans[self.mode[ids] == MODE_IDS["standing"]] = 0.0
         sd, s = self._sensordata, self._sensor
-        soles = np.stack([sd[ids][:, s["R_sole_pos"]], sd[ids][:, s["L_sole_pos"]]], axis=1)  # (n, 2, 3)
+        soles = np.stack([sd[ids][:, s[name]] for name in self.robot.sensors.sole_pos], axis=1)  # (n, 2, 3)
         self.stance_soles[ids] = soles
         origin = soles[:, :, :2].mean(axis=1)
         self.plans[ids] = to_world(plans, origin, np.zeros(n))
@@ -490,7 +482,7 @@ class JvrcStepEnv(VecEnv):
         self.hold[ids] = 0
         self.targets_reached[ids] = 0
         self.prev_action[ids] = 0.0
-        self._target_history[:, ids] = HALF_SITTING
+        self._target_history[:, ids] = self.robot.nominal_pose
         if self._draw_latency:
             low, high = self.cfg.domain_rand.action_latency
             self.latency[ids] = self.rng.integers(low, high + 1, size=n)

@@ -1,22 +1,25 @@
-"""Another MJCF description of JVRC-1, adapted with ``MjSpec`` to the interface our env and policies expect.
+"""Another MJCF description of a robot, adapted with ``MjSpec`` to the interface our env and policies expect.
 
-The user's file is never edited; the adapted copy has, by name, what ``envs.task`` and the env read:
+The user's file is never edited. What the adapted copy has is named by the robot's ``RobotSpec`` (``robot``,
+JVRC-1 by default), which is what ``envs.task`` and the env read:
 
-* the pelvis body ``PELVIS_S`` with a free joint (the body holding the model's free joint is renamed if needed);
-* the 12 leg joints of ``envs.robot.LEG_JOINTS``, matched by name and in that order in ``qpos``;
+* the pelvis body ``robot.pelvis`` with a free joint (the body holding the model's free joint is renamed if
+  needed);
+* the leg joints ``robot.leg_joints``, matched by name and in that order in ``qpos``;
 * every other joint *locked*: its child body turned by the joint's lock angle about the joint's axis and anchor
-  (``UPPER_BODY_POSE`` by default: our half-sitting upper body), the joint then removed, so each link keeps its
-  mass and inertia at that pose and the upper body rides on the pelvis as in our own model;
-* 12 position servos on the leg joints, in ``LEG_JOINTS`` order, with the policy's PD gains (kp, kd) run at the
-  policy's physics rate; with ``keep_actuators`` the file's own actuators on the leg joints instead, which must
-  be position servos (the policy sends joint targets);
-* the sites ``imu``, ``R_SOLE``, ``L_SOLE`` (the centre of the bottom of each foot's collision geometry at the
-  zero pose) and ``head`` (the highest upper-body link), where the file has none;
-* the sensors of our own model under their names (the file's sensors are dropped); foot forces count every
-  contact of the foot link with the world;
-* a ground plane ``floor`` if no plane is attached to the world (a one-line note is printed), geoms ``R_FOOT``
-  and ``L_FOOT`` (the lowest collision geom of each foot, for the friction randomization), and the keyframe
-  ``half_sitting`` with the soles resting on the ground.
+  (``robot.locked_pose`` by default: for JVRC-1 our half-sitting upper body), the joint then removed, so each
+  link keeps its mass and inertia at that pose and the upper body rides on the pelvis as in our own model;
+* position servos on the leg joints, in ``leg_joints`` order, with the spec's PD gains run at the policy's
+  physics rate; with ``keep_actuators`` the file's own actuators on the leg joints instead, which must be
+  position servos (the policy sends joint targets);
+* the IMU, sole and head sites of the spec (a sole is the centre of the bottom of its foot's collision geometry at
+  the zero pose, the foot being the body of the leg's last joint; the head is the highest upper-body link), where
+  the file has none;
+* the spec's sensors under its names (the file's sensors are dropped); foot forces count every contact of the
+  foot link with the world, and the leg-leg contact is between the bodies of the legs' first joints;
+* the ground plane ``robot.floor_geom`` (added with a one-line note if no plane is attached to the world), the
+  foot geoms ``robot.foot_geoms`` (the lowest collision geom of each foot, for the friction randomization), and
+  the keyframe ``robot.keyframe``: the nominal pose with the soles resting on the ground.
 
 The file's own solver, integrator, contact settings, armature, damping and collision filtering are kept: that is
 the point of running a policy on another description. Only the timestep is set to the policy's physics rate.
@@ -24,26 +27,15 @@ the point of running a policy on another description. Only the timestep is set t
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
-from envs.robot import HALF_SITTING, LEG_JOINTS, NUM_JOINTS
+from envs.robot_spec import RobotSpec
 
-UPPER_BODY_POSE: dict[str, float] = {  # rad; every other non-leg joint is locked at 0
-    "R_SHOULDER_P": -0.052, "R_SHOULDER_R": -0.17, "R_ELBOW_P": -0.524,
-    "L_SHOULDER_P": -0.052, "L_SHOULDER_R": 0.17, "L_ELBOW_P": -0.524,
-}  # fmt: skip
-"""The arm pose our own model welds its arms at (the reference's fixed arms), by the reference's joint names."""
-
-PELVIS = "PELVIS_S"
-SOLE_SITES = ("R_SOLE", "L_SOLE")
-FOOT_GEOMS = ("R_FOOT", "L_FOOT")
-SENSOR_NAMES = (
-    "imu_quat", "imu_gyro", "R_sole_pos", "L_sole_pos", "R_ankle_vel", "L_ankle_vel", "head_pos",
-    "R_foot_grf", "L_foot_grf", "leg_leg",
-)  # fmt: skip
+_SITE_SIZE = [0.01, 0.01, 0.01]
 
 
 class ModelFileError(ValueError):
@@ -105,31 +97,68 @@ def _body_of(spec: mujoco.MjSpec, joint_name: str) -> mujoco.MjsBody:
     return spec.joint(joint_name).parent
 
 
-def _check_leg_joints(path: Path, spec: mujoco.MjSpec) -> None:
+def _read(path: Path) -> mujoco.MjSpec:
+    if not path.is_file():
+        raise ModelFileError(f"model file not found: {path}")
+    try:
+        return mujoco.MjSpec.from_file(str(path))
+    except Exception as err:  # mujoco raises ValueError with the parser's message for any bad file
+        raise ModelFileError(f"model file {path} is not a valid MJCF model ({_first_line(err)})") from None
+
+
+def _check_leg_joints(path: Path, spec: mujoco.MjSpec, robot: RobotSpec) -> None:
     names = {j.name for j in spec.joints}
-    missing = [j for j in LEG_JOINTS if j not in names]
+    legs = robot.leg_joints
+    missing = [j for j in legs if j not in names]
     if missing:
         hinges = [j.name for j in spec.joints if j.type == mujoco.mjtJoint.mjJNT_HINGE]
         raise ModelFileError(
-            f"model file {path} lacks leg joint(s) {', '.join(missing)} (the policy drives {', '.join(LEG_JOINTS)}; "
+            f"model file {path} lacks leg joint(s) {', '.join(missing)} (the policy drives {', '.join(legs)}; "
             f"the file's hinge joints: {', '.join(hinges) or 'none'})"
         )
-    for name in LEG_JOINTS:
+    for name in legs:
         if spec.joint(name).type != mujoco.mjtJoint.mjJNT_HINGE:
             raise ModelFileError(f"model file {path}: leg joint {name} is not a hinge joint")
 
 
-def _pelvis(path: Path, spec: mujoco.MjSpec) -> mujoco.MjsBody:
+def _pelvis(path: Path, spec: mujoco.MjSpec, robot: RobotSpec) -> mujoco.MjsBody:
     free = [j for j in spec.joints if j.type == mujoco.mjtJoint.mjJNT_FREE]
     if len(free) != 1:
         raise ModelFileError(
             f"model file {path} has {len(free)} free joints; it needs exactly one, on the pelvis (the robot's root)"
         )
     pelvis = free[0].parent
-    if pelvis.name != PELVIS and spec.body(PELVIS) is not None:
-        raise ModelFileError(f"model file {path}: body {PELVIS} is not the body with the free joint")
-    pelvis.name = PELVIS
+    if pelvis.name != robot.pelvis and spec.body(robot.pelvis) is not None:
+        raise ModelFileError(f"model file {path}: body {robot.pelvis} is not the body with the free joint")
+    pelvis.name = robot.pelvis
     return pelvis
+
+
+def _lock_other_joints(path: Path, spec: mujoco.MjSpec, robot: RobotSpec, lock_pose: dict[str, float] | None) -> None:
+    """Lock every joint but the free joint and the legs at its pose (default the spec's ``locked_pose``)."""
+    pose = robot.locked_pose if lock_pose is None else lock_pose
+    unknown = sorted(set(pose) - {j.name for j in spec.joints})
+    if lock_pose is not None and unknown:
+        raise ModelFileError(f"model file {path} has no joint(s) {', '.join(unknown)} to lock")
+    for joint in list(spec.joints):
+        if joint.name in robot.leg_joints or joint.type == mujoco.mjtJoint.mjJNT_FREE:
+            continue
+        _lock_joint(spec, joint.parent, joint, float(pose.get(joint.name, 0.0)))
+        spec.delete(joint)
+    for group in (spec.equalities, spec.tendons):  # they would refer to locked joints
+        for element in list(group):
+            spec.delete(element)
+
+
+def _drop_sensors_and_poses(spec: mujoco.MjSpec, robot: RobotSpec) -> None:
+    """The file's sensors and keyframes go (its poses are of its own joints); ours are added later."""
+    for sensor in list(spec.sensors):
+        spec.delete(sensor)
+    for key in list(spec.keys):
+        if key.name == robot.keyframe:
+            key.qpos, key.qvel, key.act, key.ctrl, key.mpos, key.mquat = [], [], [], [], [], []
+        else:
+            spec.delete(key)
 
 
 def _servo_params(actuator: mujoco.MjsActuator) -> tuple[float, float] | None:
@@ -148,12 +177,13 @@ def _servo_params(actuator: mujoco.MjsActuator) -> tuple[float, float] | None:
     return None
 
 
-def _actuators(path: Path, spec: mujoco.MjSpec, kp: np.ndarray, kd: np.ndarray, keep: bool) -> None:
-    """Replace every actuator by the 12 leg servos, in ``LEG_JOINTS`` order (the policy's action order)."""
+def _actuators(path: Path, spec: mujoco.MjSpec, robot: RobotSpec, keep: bool) -> None:
+    """Replace every actuator by the leg servos, in ``leg_joints`` order (the policy's action order)."""
+    legs = robot.leg_joints
     kept: dict[str, tuple[float, float, np.ndarray, mujoco.mjtLimited]] = {}  # kp, kd, force range, its limit flag
     if keep:
         for actuator in spec.actuators:
-            if actuator.target in LEG_JOINTS:
+            if actuator.target in legs:
                 servo = _servo_params(actuator)
                 if servo is None:
                     raise ModelFileError(
@@ -165,14 +195,14 @@ def _actuators(path: Path, spec: mujoco.MjSpec, kp: np.ndarray, kd: np.ndarray, 
                     raise ModelFileError(f"model file {path}: leg joint {actuator.target} has more than one actuator")
                 force = np.asarray(actuator.forcerange, dtype=np.float64).copy()
                 kept[actuator.target] = (*servo, force, actuator.forcelimited)
-        missing = [j for j in LEG_JOINTS if j not in kept]
+        missing = [j for j in legs if j not in kept]
         if missing:
             raise ModelFileError(f"model file {path}: no actuator to keep on leg joint(s) {', '.join(missing)}")
     for actuator in list(spec.actuators):
         spec.delete(actuator)
-    for i, joint in enumerate(LEG_JOINTS):
+    for i, joint in enumerate(legs):
         servo = spec.add_actuator(name=joint, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
-        gain, damping = kept[joint][:2] if keep else (float(kp[i]), float(kd[i]))
+        gain, damping = kept[joint][:2] if keep else (float(robot.kp[i]), float(robot.kd[i]))
         servo.set_to_position(kp=gain, kv=damping)
         if keep:  # the file's torque limit as it wrote it (autolimits resolve "auto" as for the original)
             servo.forcelimited, servo.forcerange = kept[joint][3], kept[joint][2]
@@ -203,90 +233,44 @@ def _sole_in_body(model: mujoco.MjModel, data: mujoco.MjData, foot_body: int) ->
     return np.array([(low[0] + high[0]) / 2, (low[1] + high[1]) / 2, low[2]]), int(geoms[int(np.argmin(lowest))])
 
 
-def _has_floor(spec: mujoco.MjSpec) -> bool:
-    return any(g.type == mujoco.mjtGeom.mjGEOM_PLANE for g in spec.worldbody.geoms)
-
-
-def adapt_spec(
-    path: str | Path,
-    kp: np.ndarray,
-    kd: np.ndarray,
-    physics_dt: float,
-    keep_actuators: bool = False,
-    lock_pose: dict[str, float] | None = None,
-    log=print,
-) -> mujoco.MjSpec:
-    """The adapted ``MjSpec`` of the MJCF at ``path`` (see the module docstring).
-
-    Args:
-        kp, kd: (12,) PD gains (N·m/rad, N·m·s/rad) of the leg servos, in ``LEG_JOINTS`` order.
-        physics_dt: Timestep (s) the servos and the physics run at.
-        keep_actuators: Keep the file's leg actuators (position servos) instead of the policy's gains.
-        lock_pose: Angle (rad) or offset (m) of each other joint, by name (default ``UPPER_BODY_POSE``).
-        log: Where the note of an added floor goes.
-
-    Raises:
-        ModelFileError: No such file, not MJCF, a leg joint missing, not exactly one free joint, leg joints out of
-            order, a foot without collision geometry, an actuator that cannot be kept.
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise ModelFileError(f"model file not found: {path}")
-    try:
-        spec = mujoco.MjSpec.from_file(str(path))
-    except Exception as err:  # mujoco raises ValueError with the parser's message for any bad file
-        raise ModelFileError(f"model file {path} is not a valid MJCF model ({_first_line(err)})") from None
-    _check_leg_joints(path, spec)
-    pelvis = _pelvis(path, spec)
-    pose = UPPER_BODY_POSE if lock_pose is None else lock_pose
-    unknown = sorted(set(pose) - {j.name for j in spec.joints})
-    if lock_pose is not None and unknown:
-        raise ModelFileError(f"model file {path} has no joint(s) {', '.join(unknown)} to lock")
-    for joint in list(spec.joints):
-        if joint.name in LEG_JOINTS or joint.type == mujoco.mjtJoint.mjJNT_FREE:
-            continue
-        _lock_joint(spec, joint.parent, joint, float(pose.get(joint.name, 0.0)))
-        spec.delete(joint)
-    for group in (spec.equalities, spec.tendons):  # they would refer to locked joints
-        for element in list(group):
-            spec.delete(element)
-    for sensor in list(spec.sensors):
-        spec.delete(sensor)
-    for key in list(spec.keys):  # the file's poses are of its own joints; ours is set below
-        if key.name == "half_sitting":
-            key.qpos, key.qvel, key.act, key.ctrl, key.mpos, key.mquat = [], [], [], [], [], []
-        else:
-            spec.delete(key)
-    _actuators(path, spec, np.asarray(kp), np.asarray(kd), keep_actuators)
-    spec.option.timestep = physics_dt
-    if not _has_floor(spec):
+def _floor(path: Path, spec: mujoco.MjSpec, robot: RobotSpec, log: Callable[[str], None]) -> None:
+    """Name the world's ground plane ``robot.floor_geom``, adding one at z = 0 if there is none."""
+    planes = [g for g in spec.worldbody.geoms if g.type == mujoco.mjtGeom.mjGEOM_PLANE]
+    if not planes:
         log(f"note: model file {path} has no ground plane; a floor was added at z = 0")
-        spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05])
-    elif spec.geom("floor") is None:
-        next(g for g in spec.worldbody.geoms if g.type == mujoco.mjtGeom.mjGEOM_PLANE).name = "floor"
+        spec.worldbody.add_geom(name=robot.floor_geom, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05])
+    elif spec.geom(robot.floor_geom) is None:
+        planes[0].name = robot.floor_geom
 
-    # geometry-dependent parts need the compiled model at the zero pose, every link still its own body
+
+def _compile_unfused(path: Path, spec: mujoco.MjSpec, robot: RobotSpec) -> mujoco.MjModel:
+    """The model with every link still its own body (what the geometry-dependent parts measure), legs in order."""
     spec.compiler.fusestatic = False
     try:
         model = spec.compile()
     except ValueError as err:  # e.g. a mesh file that is not there
         raise ModelFileError(f"model file {path} does not compile ({_first_line(err)})") from None
     names = [model.joint(i).name for i in range(model.njnt)]
-    if names[1:] != list(LEG_JOINTS):
+    if names[1:] != list(robot.leg_joints):
         raise ModelFileError(
             f"model file {path}: the leg joints come in the order {', '.join(names[1:])} in the body tree; the "
-            f"policy needs {', '.join(LEG_JOINTS)}"
+            f"policy needs {', '.join(robot.leg_joints)}"
         )
-    data = mujoco.MjData(model)
-    mujoco.mj_kinematics(model, data)
-    feet = [_body_of(spec, j) for j in ("R_ANKLE_P", "L_ANKLE_P")]
-    for foot, site, geom_name in zip(feet, SOLE_SITES, FOOT_GEOMS, strict=True):
+    return model
+
+
+def _add_soles_and_foot_geoms(
+    path: Path, spec: mujoco.MjSpec, model: mujoco.MjModel, data: mujoco.MjData, robot: RobotSpec
+) -> list[mujoco.MjsBody]:
+    """The sole sites and foot geoms of the spec, where the file has none; returns the (right, left) foot bodies."""
+    feet = [_body_of(spec, leg[-1]) for leg in robot.legs]
+    for foot, site, geom_name in zip(feet, robot.sole_sites, robot.foot_geoms, strict=True):
         try:
             sole, lowest = _sole_in_body(model, data, model.body(foot.name).id)
         except ValueError:
             raise ModelFileError(f"model file {path}: foot body {foot.name} has no collision geometry") from None
         if spec.site(site) is None:
-            foot.add_site(name=site, pos=sole, size=[0.01, 0.01, 0.01])
+            foot.add_site(name=site, pos=sole, size=_SITE_SIZE)
         if spec.geom(geom_name) is None:
             target = model.geom(lowest).name
             element = spec.geom(target) if target else None
@@ -294,29 +278,77 @@ def adapt_spec(
                 index = lowest - model.body_geomadr[model.body(foot.name).id]
                 element = foot.geoms[index]
             element.name = geom_name
-    if spec.site("imu") is None:
-        pelvis.add_site(name="imu", size=[0.01, 0.01, 0.01])
-    if spec.site("head") is None:
-        legs = {model.body(_body_of(spec, j).name).id for j in LEG_JOINTS}
-        upper = [
-            b for b in range(model.nbody) if b != model.body(PELVIS).id and b != 0 and not _in_subtree(model, b, legs)
-        ]
-        top = max(upper, key=lambda b: data.xpos[b, 2]) if upper else model.body(PELVIS).id
-        spec.body(model.body(top).name).add_site(name="head", size=[0.01, 0.01, 0.01])
-    _add_sensors(spec, feet)
+    return feet
 
-    spec.compiler.fusestatic = True  # locked links merge into the bodies they ride on: same dynamics, cheaper
+
+def _add_imu_and_head(
+    spec: mujoco.MjSpec, model: mujoco.MjModel, data: mujoco.MjData, robot: RobotSpec, pelvis: mujoco.MjsBody
+) -> None:
+    """The IMU site on the pelvis and the head site on the highest upper-body link, where the file has none."""
+    if spec.site(robot.imu_site) is None:
+        pelvis.add_site(name=robot.imu_site, size=_SITE_SIZE)
+    if spec.site(robot.head_site) is None:
+        root = model.body(robot.pelvis).id
+        legs = {model.body(_body_of(spec, j).name).id for j in robot.leg_joints}
+        upper = [b for b in range(model.nbody) if b not in (0, root) and not _in_subtree(model, b, legs)]
+        top = max(upper, key=lambda b: data.xpos[b, 2]) if upper else root
+        spec.body(model.body(top).name).add_site(name=robot.head_site, size=_SITE_SIZE)
+
+
+def _set_keyframe(spec: mujoco.MjSpec, robot: RobotSpec) -> None:
+    """The keyframe ``robot.keyframe``: the nominal pose, its servo targets, the lower sole on the ground."""
     model = spec.compile()
     data = mujoco.MjData(model)
     qpos = np.zeros(model.nq)
-    qpos[3], qpos[7 : 7 + NUM_JOINTS] = 1.0, HALF_SITTING
+    qpos[3], qpos[robot.qpos_joints] = 1.0, robot.nominal_pose
     data.qpos[:] = qpos
     mujoco.mj_kinematics(model, data)
-    sole_z = min(data.site_xpos[model.site(s).id, 2] for s in SOLE_SITES)
-    qpos[2] = -sole_z  # soles on the ground (z = 0)
-    key = spec.key("half_sitting") or spec.add_key(name="half_sitting")
-    key.qpos, key.qvel, key.act, key.ctrl = qpos.tolist(), [], [], HALF_SITTING.tolist()
+    qpos[2] = -min(data.site_xpos[model.site(s).id, 2] for s in robot.sole_sites)  # soles on the ground (z = 0)
+    key = spec.key(robot.keyframe) or spec.add_key(name=robot.keyframe)
+    key.qpos, key.qvel, key.act, key.ctrl = qpos.tolist(), [], [], robot.nominal_pose.tolist()
     key.time = 0.0
+
+
+def adapt_spec(
+    path: str | Path,
+    robot: RobotSpec,
+    physics_dt: float,
+    keep_actuators: bool = False,
+    lock_pose: dict[str, float] | None = None,
+    log: Callable[[str], None] = print,
+) -> mujoco.MjSpec:
+    """The adapted ``MjSpec`` of the MJCF at ``path``, a description of ``robot`` (see the module docstring).
+
+    Args:
+        robot: The robot's spec: its names, leg joints, PD gains (of the leg servos) and poses.
+        physics_dt: Timestep (s) the servos and the physics run at.
+        keep_actuators: Keep the file's leg actuators (position servos) instead of the spec's gains.
+        lock_pose: Angle (rad) or offset (m) of each other joint, by name (default ``robot.locked_pose``).
+        log: Where the note of an added floor goes.
+
+    Raises:
+        ModelFileError: No such file, not MJCF, a leg joint missing, not exactly one free joint, leg joints out of
+            order, a foot without collision geometry, an actuator that cannot be kept.
+    """
+    path = Path(path)
+    spec = _read(path)
+    _check_leg_joints(path, spec, robot)
+    pelvis = _pelvis(path, spec, robot)
+    _lock_other_joints(path, spec, robot, lock_pose)
+    _drop_sensors_and_poses(spec, robot)
+    _actuators(path, spec, robot, keep_actuators)
+    spec.option.timestep = physics_dt
+    _floor(path, spec, robot, log)
+
+    model = _compile_unfused(path, spec, robot)
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    feet = _add_soles_and_foot_geoms(path, spec, model, data, robot)
+    _add_imu_and_head(spec, model, data, robot, pelvis)
+    _add_sensors(spec, robot, feet)
+
+    spec.compiler.fusestatic = True  # locked links merge into the bodies they ride on: same dynamics, cheaper
+    _set_keyframe(spec, robot)
     return spec
 
 
@@ -328,25 +360,25 @@ def _in_subtree(model: mujoco.MjModel, body: int, roots: set[int]) -> bool:
     return False
 
 
-def _add_sensors(spec: mujoco.MjSpec, feet: list[mujoco.MjsBody]) -> None:
-    """Our model's sensors, by name (``SENSOR_NAMES``)."""
+def _add_sensors(spec: mujoco.MjSpec, robot: RobotSpec, feet: list[mujoco.MjsBody]) -> None:
+    """The spec's sensors, by its names (``robot.sensors``), in our model's order."""
     site, xbody, body = mujoco.mjtObj.mjOBJ_SITE, mujoco.mjtObj.mjOBJ_XBODY, mujoco.mjtObj.mjOBJ_BODY
-    sensor = mujoco.mjtSensor
-    spec.add_sensor(name="imu_quat", type=sensor.mjSENS_FRAMEQUAT, objtype=site, objname="imu")
-    spec.add_sensor(name="imu_gyro", type=sensor.mjSENS_GYRO, objtype=site, objname="imu")
-    for side in "RL":
-        spec.add_sensor(name=f"{side}_sole_pos", type=sensor.mjSENS_FRAMEPOS, objtype=site, objname=f"{side}_SOLE")
-    for side, foot in zip("RL", feet, strict=True):
-        spec.add_sensor(name=f"{side}_ankle_vel", type=sensor.mjSENS_FRAMELINVEL, objtype=xbody, objname=foot.name)
-    spec.add_sensor(name="head_pos", type=sensor.mjSENS_FRAMEPOS, objtype=site, objname="head")
+    sensor, names = mujoco.mjtSensor, robot.sensors
+    spec.add_sensor(name=names.imu_quat, type=sensor.mjSENS_FRAMEQUAT, objtype=site, objname=robot.imu_site)
+    spec.add_sensor(name=names.imu_gyro, type=sensor.mjSENS_GYRO, objtype=site, objname=robot.imu_site)
+    for name, sole in zip(names.sole_pos, robot.sole_sites, strict=True):
+        spec.add_sensor(name=name, type=sensor.mjSENS_FRAMEPOS, objtype=site, objname=sole)
+    for name, foot in zip(names.foot_vel, feet, strict=True):
+        spec.add_sensor(name=name, type=sensor.mjSENS_FRAMELINVEL, objtype=xbody, objname=foot.name)
+    spec.add_sensor(name=names.head_pos, type=sensor.mjSENS_FRAMEPOS, objtype=site, objname=robot.head_site)
     found, force = (
         (1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND)),
         (1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE)),
     )
     netforce = 3  # the contact sensor's reduce="netforce"
-    for side, foot in zip("RL", feet, strict=True):
+    for name, foot in zip(names.foot_grf, feet, strict=True):
         spec.add_sensor(
-            name=f"{side}_foot_grf",
+            name=name,
             type=sensor.mjSENS_CONTACT,
             objtype=body,
             objname=foot.name,
@@ -354,9 +386,9 @@ def _add_sensors(spec: mujoco.MjSpec, feet: list[mujoco.MjsBody]) -> None:
             refname="world",
             intprm=[found | force, netforce, 1],
         )
-    hips = [_body_of(spec, j).name for j in ("R_HIP_P", "L_HIP_P")]
+    hips = [_body_of(spec, leg[0]).name for leg in robot.legs]
     spec.add_sensor(
-        name="leg_leg",
+        name=names.leg_leg,
         type=sensor.mjSENS_CONTACT,
         objtype=mujoco.mjtObj.mjOBJ_XBODY,
         objname=hips[0],

@@ -20,16 +20,8 @@ import numpy as np
 
 from envs.config import GaitConfig, SimConfig
 from envs.gait import cycle_length
-from envs.robot import (
-    HALF_SITTING,
-    LEG_JOINTS,
-    NUM_JOINTS,
-    QPOS_JOINTS,
-    QPOS_PELVIS_POS,
-    QPOS_PELVIS_QUAT,
-    QVEL_JOINTS,
-    QVEL_PELVIS_ANG,
-)
+from envs.robot import QPOS_JOINTS, QPOS_PELVIS_POS, QPOS_PELVIS_QUAT, QVEL_JOINTS, QVEL_PELVIS_ANG
+from envs.robot_spec import DEFAULT_ROBOT, load_robot
 
 Token = Literal["robot", "external", "privileged"]
 TOKENS: tuple[Token, ...] = ("robot", "external", "privileged")
@@ -116,10 +108,12 @@ def _block(
     )
 
 
-# The sagittal (x-z) mirror swaps the legs and flips every joint whose axis lies along x or z: the roll (_R)
-# and yaw (_Y) joints; pitch axes (_P, the knee) are normal to the mirror plane and keep their sign.
-_JOINT_MIRROR = tuple({"R": "L", "L": "R"}[j[0]] + j[1:] for j in LEG_JOINTS)
-_LATERAL_JOINTS = tuple(j for j in LEG_JOINTS if j.endswith(("_R", "_Y")))
+# The table is the default robot's: its joints name the q / qd values, its spec gives their mirror (the sagittal
+# x-z mirror swaps the legs and flips every joint whose axis lies in the mirror plane) and the nominal pose.
+_ROBOT = load_robot(DEFAULT_ROBOT)
+_JOINTS = _ROBOT.leg_joints
+_JOINT_MIRROR = tuple(_JOINTS[i] for i in _ROBOT.mirror_index)
+_LATERAL_JOINTS = tuple(j for j, sign in zip(_JOINTS, _ROBOT.mirror_sign, strict=True) if sign < 0)
 _CYCLE = cycle_length(GaitConfig(), SimConfig().control_dt)
 
 
@@ -133,7 +127,7 @@ def _joint_block(
 ) -> ObsBlock:
     return _block(
         key,
-        tuple(f"{prefix}_{j}" for j in LEG_JOINTS),
+        tuple(f"{prefix}_{j}" for j in _JOINTS),
         "robot",
         meaning,
         units,
@@ -159,8 +153,8 @@ OBS_TABLE: tuple[ObsBlock, ...] = (
            "pelvis angular velocity in the pelvis frame", "rad/s",
            std=1.0, noise_std=0.05, negate=("ang_vel_x", "ang_vel_z")),
     _joint_block("joint_pos", "q",
-                 f"joint positions, order {', '.join(LEG_JOINTS[: NUM_JOINTS // 2])}, then L_…", "rad",
-                 mean=tuple(HALF_SITTING), mean_text="half-sitting pose", std=0.5, noise_std=0.005),
+                 f"joint positions, order {', '.join(_ROBOT.legs[0])}, then L_…", "rad",
+                 mean=tuple(_ROBOT.nominal_pose), mean_text="half-sitting pose", std=0.5, noise_std=0.005),
     _joint_block("joint_vel", "qd",
                  "joint velocities, same order", "rad/s",
                  std=4.0, noise_std=0.1),
@@ -173,10 +167,10 @@ OBS_TABLE: tuple[ObsBlock, ...] = (
     _block("lin_vel", ("lin_vel_x", "lin_vel_y", "lin_vel_z"), "privileged",
            "pelvis linear velocity in the pelvis frame", "m/s",
            std=0.5, negate=("lin_vel_y",)),
-    # 0.80 m at half-sitting
+    # the robot's standing height: 0.80 m at half-sitting
     _block("pelvis_height", ("pelvis_height",), "privileged",
            "pelvis height above the lower sole", "m",
-           mean=0.8, std=0.05),
+           mean=_ROBOT.standing_height, std=0.05),
     # half the weight on each foot in double support
     _block("grf", ("grf_right", "grf_left"), "privileged",
            "ground-reaction force of each foot over m·g", "–",

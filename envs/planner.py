@@ -1,4 +1,4 @@
-"""A search-based footstep planner for JVRC-1 on a 2-D occupancy grid (numpy only).
+"""A search-based footstep planner for the default robot (JVRC-1) on a 2-D occupancy grid (numpy only).
 
 State: the stance foot (side, x, y, yaw). Action: where the swing foot lands, relative to the stance foot, from
 a fixed lattice of feasible JVRC-1 steps (``Lattice``). Cost per step: 1 + ``turn_cost`` |dyaw| +
@@ -29,8 +29,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-FOOT_LENGTH, FOOT_WIDTH = 0.20, 0.10
-STANCE_HALF_WIDTH = 0.096  # m, sole centres of the standing robot at y = +-0.096
+from envs.robot_spec import DEFAULT_ROBOT, load_robot
+
+# The default robot's feet (m): sole length and width, and |y| of each sole centre when standing.
+FOOT_LENGTH, FOOT_WIDTH = load_robot(DEFAULT_ROBOT).foot_size
+STANCE_HALF_WIDTH = load_robot(DEFAULT_ROBOT).stance_half_width
 
 
 @dataclass

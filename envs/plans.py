@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from envs.footsteps import STANCE_HALF_WIDTH
+from envs.robot_spec import DEFAULT_ROBOT, load_robot
 
 PLAN_SET_VERSION = 1
 DEFAULT_PLANS = Path(__file__).resolve().parent.parent / "resources" / "plans" / "curved_v1.npz"
@@ -132,7 +132,7 @@ def arc_plans(
     num_steps: int = 12,
     step_length: float = 0.25,
     spread: float = 0.12,
-    stance_half_width: float = STANCE_HALF_WIDTH,
+    stance_half_width: float = load_robot(DEFAULT_ROBOT).stance_half_width,
 ) -> list[np.ndarray]:
     """Footsteps along constant-curvature arcs, built analytically (no planner): a plan source of another kind.
 

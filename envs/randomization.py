@@ -1,4 +1,4 @@
-"""Domain randomization of a batch of JVRC-1 models: per-env physics parameters drawn at reset, pelvis pushes.
+"""Domain randomization of a batch of robot models: per-env physics parameters drawn at reset, pelvis pushes.
 
 Every draw comes from the env's generator in a fixed order, so the same seed gives the same robots and pushes.
 """
@@ -10,7 +10,7 @@ import numpy as np
 from mujoco import batch as mj_batch
 
 from envs.config import DomainRandConfig
-from envs.robot import NUM_JOINTS, QVEL_JOINTS
+from envs.robot_spec import RobotSpec
 
 PARAMETERS = ("body_mass", "body_inertia", "actuator_gainprm", "actuator_biasprm")  # scaled from their nominal
 
@@ -21,13 +21,15 @@ class ModelRandomizer:
     Args:
         model: The nominal model (its values are the reference the scales apply to).
         batch: The batch whose per-env copies are written.
-        first_robot_body: Index of the pelvis; it and every body after it are the robot's links.
+        robot: The model's spec: its pelvis and every body after it are the robot's links; the floor and foot
+            geoms get the drawn friction.
     """
 
-    def __init__(self, model: mujoco.MjModel, batch: mj_batch.Batch, first_robot_body: int) -> None:
+    def __init__(self, model: mujoco.MjModel, batch: mj_batch.Batch, robot: RobotSpec) -> None:
         self.batch = batch
-        self.robot_bodies = np.arange(first_robot_body, model.nbody)
-        self.friction_geoms = np.array([model.geom("floor").id, model.geom("R_FOOT").id, model.geom("L_FOOT").id])
+        self.robot_bodies = np.arange(model.body(robot.pelvis).id, model.nbody)
+        self.friction_geoms = np.array([model.geom(name).id for name in (robot.floor_geom, *robot.foot_geoms)])
+        self.joint_dofs = robot.qvel_joints
         self.nominal = {name: getattr(model, name).copy() for name in PARAMETERS}
         self.per_env = {name: batch.expand(name) for name in (*PARAMETERS, "geom_friction", "dof_damping")}
         self.friction = np.ones(batch.nsim)  # (n,) per-env ground friction, for the privileged critic
@@ -42,12 +44,13 @@ class ModelRandomizer:
         scale = rng.uniform(*cfg.mass_scale, size=(n, len(self.robot_bodies)))
         out["body_mass"][np.ix_(ids, self.robot_bodies)] = nom["body_mass"][self.robot_bodies] * scale
         out["body_inertia"][np.ix_(ids, self.robot_bodies)] = nom["body_inertia"][self.robot_bodies] * scale[..., None]
-        kp = rng.uniform(*cfg.kp_scale, size=(n, NUM_JOINTS))
-        kd = rng.uniform(*cfg.kd_scale, size=(n, NUM_JOINTS))
+        joints = self.joint_dofs.stop - self.joint_dofs.start
+        kp = rng.uniform(*cfg.kp_scale, size=(n, joints))
+        kd = rng.uniform(*cfg.kd_scale, size=(n, joints))
         out["actuator_gainprm"][ids, :, 0] = nom["actuator_gainprm"][:, 0] * kp
         out["actuator_biasprm"][ids, :, 1] = nom["actuator_biasprm"][:, 1] * kp
         out["actuator_biasprm"][ids, :, 2] = nom["actuator_biasprm"][:, 2] * kd
-        out["dof_damping"][ids, QVEL_JOINTS] = rng.uniform(*cfg.joint_damping, size=(n, NUM_JOINTS))
+        out["dof_damping"][ids, self.joint_dofs] = rng.uniform(*cfg.joint_damping, size=(n, joints))
         self.batch.set_const(ids)
 
 

@@ -1,41 +1,44 @@
-"""The JVRC-1 model: file location, joint order, nominal pose, and compilation with our rates."""
+"""A robot's MuJoCo model: compilation with our rates, and what is read from the compiled model (its mass).
+
+The robot's facts are its ``envs.robot_spec.RobotSpec``. The module constants below are the default robot's
+(``DEFAULT_ROBOT``), for the modules whose layout is fixed at import: the observation table and what it feeds.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import mujoco
-import numpy as np
 
 from envs.config import SimConfig
+from envs.robot_spec import DEFAULT_ROBOT, RobotSpec, load_robot
 
-MJCF_PATH = Path(__file__).resolve().parent.parent / "resources" / "robots" / "jvrc1" / "jvrc1.xml"
+_DEFAULT = load_robot(DEFAULT_ROBOT)
+MJCF_PATH = _DEFAULT.mjcf
+LEG_JOINTS: tuple[str, ...] = _DEFAULT.leg_joints
+NUM_JOINTS = _DEFAULT.num_joints  # the action size and the q / qd blocks of the observation
+HALF_SITTING = _DEFAULT.nominal_pose  # rad, LEG_JOINTS order
+KP = _DEFAULT.kp  # N·m/rad
+KD = _DEFAULT.kd  # N·m·s/rad
 
-LEG_JOINTS: tuple[str, ...] = (
-    "R_HIP_P", "R_HIP_R", "R_HIP_Y", "R_KNEE", "R_ANKLE_R", "R_ANKLE_P",
-    "L_HIP_P", "L_HIP_R", "L_HIP_Y", "L_KNEE", "L_ANKLE_R", "L_ANKLE_P",
-)  # fmt: skip
-NUM_JOINTS = len(LEG_JOINTS)  # 12 actuated leg joints: the action size and the q / qd blocks of the observation
-
-# Half-sitting pose (rad), in LEG_JOINTS order: hip pitch -30 deg, knee +50 deg, ankle pitch -24 deg.
-HALF_SITTING = np.deg2rad(np.array([-30.0, 0.0, 0.0, 50.0, 0.0, -24.0] * 2))
-PELVIS_HEIGHT = 0.81  # m, root height of the half_sitting keyframe
-KP = np.array([200.0, 200.0, 200.0, 250.0, 80.0, 80.0] * 2)  # N·m/rad
-KD = np.array([20.0, 20.0, 20.0, 25.0, 8.0, 8.0] * 2)  # N·m·s/rad
-ROBOT_MASS = 62.4  # kg, used to normalize foot forces
-
-# Layout of qpos (nq = 19) and qvel (nv = 18): the pelvis free joint (position and (w, x, y, z) quaternion;
-# linear then angular velocity, world frame), then the leg joints in LEG_JOINTS order.
+# Layout of qpos and qvel: the pelvis free joint (position and (w, x, y, z) quaternion; linear then angular
+# velocity), then the leg joints in ``leg_joints`` order (``RobotSpec.qpos_joints`` / ``qvel_joints``).
 QPOS_PELVIS_POS = slice(0, 3)
 QPOS_PELVIS_QUAT = slice(3, 7)
-QPOS_JOINTS = slice(7, 7 + NUM_JOINTS)
+QPOS_JOINTS = _DEFAULT.qpos_joints
 QVEL_PELVIS_LIN = slice(0, 3)
 QVEL_PELVIS_ANG = slice(3, 6)  # in the pelvis frame (MuJoCo free joint)
-QVEL_JOINTS = slice(6, 6 + NUM_JOINTS)
+QVEL_JOINTS = _DEFAULT.qvel_joints
 
 
-def load_model(sim: SimConfig | None = None, path: Path | str = MJCF_PATH) -> mujoco.MjModel:
-    """Compile the JVRC-1 MJCF with the rates and solver caps of ``sim``, or ``sim.model_file`` adapted.
+def robot_of(sim: SimConfig | None = None) -> RobotSpec:
+    """The spec of the robot ``sim`` simulates (``sim.robot``, default the default robot)."""
+    return load_robot((sim or SimConfig()).robot)
+
+
+def load_model(sim: SimConfig | None = None, path: Path | str | None = None) -> mujoco.MjModel:
+    """Compile the robot's MJCF (``path``, default the spec's) with the rates and solver caps of ``sim``, or
+    ``sim.model_file`` adapted to the robot's spec.
 
     Returns:
         An ``MjModel`` with ``opt.timestep = sim.physics_dt``; raises ``ValueError`` if the control period is
@@ -43,11 +46,12 @@ def load_model(sim: SimConfig | None = None, path: Path | str = MJCF_PATH) -> mu
     """
     sim = sim or SimConfig()
     sim.substeps  # noqa: B018 - validates the rate ratio before compiling
+    robot = robot_of(sim)
     if sim.model_file:
         from envs.model_adapter import adapt_spec
 
-        return adapt_spec(sim.model_file, KP, KD, sim.physics_dt, sim.keep_actuators, log=_note_once).compile()
-    model = mujoco.MjModel.from_xml_path(str(path))
+        return adapt_spec(sim.model_file, robot, sim.physics_dt, sim.keep_actuators, log=_note_once).compile()
+    model = mujoco.MjModel.from_xml_path(str(path or robot.mjcf))
     model.opt.timestep = sim.physics_dt
     model.opt.iterations = sim.solver_iterations
     model.opt.ls_iterations = sim.ls_iterations
@@ -63,6 +67,10 @@ def _note_once(message: str) -> None:
         print(message, flush=True)
 
 
-def robot_mass(model: mujoco.MjModel) -> float:
-    """Mass of the robot subtree (kg), excluding the world and any terrain."""
-    return float(model.body_subtreemass[model.body("PELVIS_S").id])
+def robot_mass(model: mujoco.MjModel, robot: RobotSpec | None = None) -> float:
+    """Mass of the robot subtree (kg), excluding the world and any terrain, to the milligram.
+
+    Rounded so that the sum's floating-point error (JVRC-1: 62.400000000000034) does not reach the rewards, which
+    normalize foot forces by it.
+    """
+    return round(float(model.body_subtreemass[model.body((robot or _DEFAULT).pelvis).id]), 6)

@@ -10,8 +10,9 @@ import numpy as np
 
 from envs import rewards
 from envs.robot import QPOS_PELVIS_POS, QPOS_PELVIS_QUAT
+from envs.robot_spec import DEFAULT_ROBOT, RobotSpec, load_robot
 
-FALL_HEIGHT = 0.60  # m, pelvis above the lower sole below which the episode ends
+FALL_HEIGHT = load_robot(DEFAULT_ROBOT).fall_height  # m, the default robot's (``RobotSpec.fall_height``)
 
 
 def sensor_slices(model: mujoco.MjModel) -> dict[str, slice]:
@@ -22,28 +23,29 @@ def sensor_slices(model: mujoco.MjModel) -> dict[str, slice]:
     }
 
 
-def read_state(qpos: np.ndarray, sensordata: np.ndarray, s: dict[str, slice]) -> dict[str, np.ndarray]:
+def read_state(
+    qpos: np.ndarray, sensordata: np.ndarray, s: dict[str, slice], robot: RobotSpec | None = None
+) -> dict[str, np.ndarray]:
     """Task-relevant quantities from (n, nq) qpos and (n, nsensordata) sensor readings.
+
+    Args:
+        s: ``sensor_slices`` of the model; robot: its spec, whose ``sensors`` names what is read (default: the
+            default robot's).
 
     Returns arrays: pelvis_pos (n, 3), pelvis_quat (n, 4), sole (n, 2, 3) right/left sole centres, ankle_speed
     (n, 2) m/s, grf (n, 2) net ground-reaction force magnitude (N), contact (n, 2), head (n, 3), leg_leg (n,).
     """
-    grf_r, grf_l = sensordata[:, s["R_foot_grf"]], sensordata[:, s["L_foot_grf"]]
+    names = (robot or load_robot(DEFAULT_ROBOT)).sensors
+    grf_r, grf_l = (sensordata[:, s[name]] for name in names.foot_grf)
     return {
         "pelvis_pos": qpos[:, QPOS_PELVIS_POS],
         "pelvis_quat": qpos[:, QPOS_PELVIS_QUAT],
-        "sole": np.stack([sensordata[:, s["R_sole_pos"]], sensordata[:, s["L_sole_pos"]]], axis=1),
-        "ankle_speed": np.stack(
-            [
-                np.linalg.norm(sensordata[:, s["R_ankle_vel"]], axis=1),
-                np.linalg.norm(sensordata[:, s["L_ankle_vel"]], axis=1),
-            ],
-            axis=1,
-        ),
+        "sole": np.stack([sensordata[:, s[name]] for name in names.sole_pos], axis=1),
+        "ankle_speed": np.stack([np.linalg.norm(sensordata[:, s[name]], axis=1) for name in names.foot_vel], axis=1),
         "grf": np.stack([np.linalg.norm(grf_r[:, 1:], axis=1), np.linalg.norm(grf_l[:, 1:], axis=1)], axis=1),
         "contact": np.stack([grf_r[:, 0] > 0, grf_l[:, 0] > 0], axis=1),
-        "head": sensordata[:, s["head_pos"]],
-        "leg_leg": sensordata[:, s["leg_leg"]][:, 0] > 0,
+        "head": sensordata[:, s[names.head_pos]],
+        "leg_leg": sensordata[:, s[names.leg_leg]][:, 0] > 0,
     }
 
 
@@ -72,6 +74,7 @@ def reward_state(
     )
 
 
-def fallen(st: dict[str, np.ndarray]) -> np.ndarray:
-    """(n,) pelvis less than ``FALL_HEIGHT`` above the lower sole."""
-    return st["pelvis_pos"][:, 2] - st["sole"][:, :, 2].min(axis=1) < FALL_HEIGHT
+def fallen(st: dict[str, np.ndarray], robot: RobotSpec | None = None) -> np.ndarray:
+    """(n,) pelvis less than the robot's ``fall_height`` above the lower sole (default: the default robot's)."""
+    height = FALL_HEIGHT if robot is None else robot.fall_height
+    return st["pelvis_pos"][:, 2] - st["sole"][:, :, 2].min(axis=1) < height

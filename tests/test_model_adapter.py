@@ -14,6 +14,7 @@ from envs.config import SimConfig
 from envs.episodes import EpisodeSampler
 from envs.model_adapter import ModelFileError, adapt_spec
 from envs.robot import KD, KP, LEG_JOINTS, MJCF_PATH, load_model
+from envs.robot_spec import load_robot
 from humam_legged.evaluation.sim2sim import VARIANTS, variant_spec, write_variant
 from humam_legged.policy.deploy import OnnxPolicy, rollout
 
@@ -22,7 +23,7 @@ MAMBA = ROOT / "resources" / "policies" / "mamba" / "policy.onnx"
 
 
 def adapted(path, **kwargs) -> mujoco.MjModel:
-    return adapt_spec(path, KP, KD, 0.001, log=lambda message: None, **kwargs).compile()
+    return adapt_spec(path, load_robot(), 0.001, log=lambda message: None, **kwargs).compile()
 
 
 def test_our_own_model_passes_through_the_adapter_unchanged():
@@ -145,7 +146,7 @@ def test_bad_model_files_get_one_line_errors(tmp_path):
 
 def test_a_missing_floor_is_added_with_a_note(tmp_path):
     notes = []
-    model = adapt_spec(write_variant("no_floor", tmp_path), KP, KD, 0.001, log=notes.append).compile()
+    model = adapt_spec(write_variant("no_floor", tmp_path), load_robot(), 0.001, log=notes.append).compile()
     assert model.geom("floor").type == mujoco.mjtGeom.mjGEOM_PLANE
     assert len(notes) == 1 and "no ground plane" in notes[0]
 

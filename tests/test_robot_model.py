@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from envs.config import SimConfig
-from envs.robot import HALF_SITTING, KD, KP, LEG_JOINTS, PELVIS_HEIGHT, load_model, robot_mass
+from envs.robot import HALF_SITTING, KD, KP, LEG_JOINTS, load_model, robot_mass
+from envs.robot_spec import load_robot
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +54,7 @@ def test_pd_gains(model):
 
 def test_half_sitting_keyframe_puts_feet_on_the_ground(model):
     key = model.key("half_sitting")
-    assert key.qpos[2] == pytest.approx(PELVIS_HEIGHT)
+    assert key.qpos[2] == pytest.approx(load_robot().nominal_height)
     np.testing.assert_allclose(key.qpos[7:], HALF_SITTING, atol=1e-6)
     np.testing.assert_allclose(key.ctrl, HALF_SITTING, atol=1e-6)
     data = mujoco.MjData(model)

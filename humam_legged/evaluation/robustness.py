@@ -34,7 +34,8 @@ import numpy as np
 
 from envs.config import EnvConfig, apply_overrides, latency_steps
 from envs.observations import NOISE_STD, quat_to_mat
-from envs.robot import MJCF_PATH
+from envs.robot import robot_of
+from envs.robot_spec import DEFAULT_ROBOT, RobotSpec, load_robot
 
 PUSH_WINDOW = (80, 280)  # control steps: 2–7 s into the 10 s episode
 PUSH_DURATION = 4  # control steps (0.1 s at 40 Hz)
@@ -65,34 +66,34 @@ SWEEPS: dict[str, Sweep] = {
 }
 
 
-def _edit_friction(spec: mujoco.MjSpec, value: float) -> None:
-    for name in ("floor", "R_FOOT", "L_FOOT"):  # contact friction is the larger of the two geoms'
+def _edit_friction(spec: mujoco.MjSpec, robot: RobotSpec, value: float) -> None:
+    for name in (robot.floor_geom, *robot.foot_geoms):  # contact friction is the larger of the two geoms'
         geom = spec.geom(name)
         geom.friction = [value, *list(geom.friction)[1:]]
 
 
-def _edit_mass(spec: mujoco.MjSpec, value: float) -> None:
+def _edit_mass(spec: mujoco.MjSpec, robot: RobotSpec, value: float) -> None:
     for body in spec.bodies[1:]:
         body.mass = body.mass * value
         body.inertia = np.asarray(body.inertia) * value
 
 
-def _edit_payload(spec: mujoco.MjSpec, value: float) -> None:
+def _edit_payload(spec: mujoco.MjSpec, robot: RobotSpec, value: float) -> None:
     if value > 0:
         side = 0.2  # m, a 20 cm cube of uniform density
-        spec.body("PELVIS_S").add_body(
+        spec.body(robot.pelvis).add_body(
             name="payload", pos=[0, 0, PAYLOAD_HEIGHT], mass=value, inertia=[value * side**2 / 6] * 3,
             explicitinertial=True,
         )  # fmt: skip
 
 
-def _edit_gains(spec: mujoco.MjSpec, value: float) -> None:
+def _edit_gains(spec: mujoco.MjSpec, robot: RobotSpec, value: float) -> None:
     for actuator in spec.actuators:
         kp, kd = actuator.gainprm[0], -actuator.biasprm[2]
         actuator.set_to_position(kp=kp * value, kv=kd * value)
 
 
-MODEL_EDITS: dict[str, Callable[[mujoco.MjSpec, float], None]] = {
+MODEL_EDITS: dict[str, Callable[[mujoco.MjSpec, RobotSpec, float], None]] = {
     "friction": _edit_friction,
     "mass_scale": _edit_mass,
     "payload_kg": _edit_payload,
@@ -100,11 +101,13 @@ MODEL_EDITS: dict[str, Callable[[mujoco.MjSpec, float], None]] = {
 }
 
 
-def model_file(name: str, value: float, out_dir: Path) -> tuple[str, bool]:
-    """Our model with disturbance ``name`` at ``value`` written to ``out_dir``: (path, keep its actuators)."""
-    spec = mujoco.MjSpec.from_file(str(MJCF_PATH))
+def model_file(name: str, value: float, out_dir: Path, robot: RobotSpec | None = None) -> tuple[str, bool]:
+    """The robot's own model (default the default robot's) with disturbance ``name`` at ``value`` written to
+    ``out_dir``: (path, keep its actuators)."""
+    robot = robot or load_robot(DEFAULT_ROBOT)
+    spec = mujoco.MjSpec.from_file(str(robot.mjcf))
     if name in MODEL_EDITS:
-        MODEL_EDITS[name](spec, value)
+        MODEL_EDITS[name](spec, robot, value)
     path = out_dir / f"{name}_{value:g}.xml"
     path.write_text(spec.to_xml())
     return str(path), name == "gain_scale"  # the gain error lives in the servos the policy does not know
@@ -119,7 +122,7 @@ def run_point(
     from envs.jvrc_env import JvrcStepEnv
     from humam_legged.evaluation.evaluate import step_pace
 
-    path, keep = model_file(name, value, model_dir)
+    path, keep = model_file(name, value, model_dir, robot_of(cfg.sim))
     latency = latency_steps(value, cfg.sim.physics_dt) if name == "latency_ms" else cfg.sim.action_latency
     changes = {"domain_rand.enabled": False, "sim.model_file": path, "sim.keep_actuators": keep}
     cfg = apply_overrides(cfg, {**changes, "sim.action_latency": latency})

@@ -1,4 +1,5 @@
-"""Sim-to-sim: variants of our JVRC-1 description, built with ``MjSpec``, to run exported policies on.
+"""Sim-to-sim: variants of a robot's own description (JVRC-1 by default), built with ``MjSpec``, to run exported
+policies on.
 
 Each variant is what a user's own MJCF of the robot might differ in: the solver, the foot geometry, the link
 masses, joints that our model welds. ``write_variant`` writes one as an MJCF file, which then goes through the
@@ -13,35 +14,35 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from envs.robot import MJCF_PATH
+from envs.robot_spec import DEFAULT_ROBOT, RobotSpec, load_robot
 
 SOLE_NARROWING = 0.84  # the mesh soles are 16 % narrower than our box feet
 MASS_CHANGE = 0.10  # ± 10 % on every link
 
 
-def _pgs_solver(spec: mujoco.MjSpec) -> None:
+def _pgs_solver(spec: mujoco.MjSpec, robot: RobotSpec) -> None:
     spec.option.solver = mujoco.mjtSolver.mjSOL_PGS
     spec.option.iterations = 50
 
 
-def _mesh_soles(spec: mujoco.MjSpec) -> None:
+def _mesh_soles(spec: mujoco.MjSpec, robot: RobotSpec) -> None:
     """Each foot box becomes a convex mesh box 16 % narrower; the sole sites and sensors are removed, so the
     adapter has to find the soles from the geometry."""
-    for side in ("R", "L"):
-        geom = spec.geom(f"{side}_FOOT")
+    for foot, sole in zip(robot.foot_geoms, robot.sole_sites, strict=True):
+        geom = spec.geom(foot)
         half = np.asarray(geom.size, dtype=np.float64) * np.array([1.0, SOLE_NARROWING, 1.0])
         corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * half
-        spec.add_mesh(name=f"{side}_sole_mesh", uservert=corners.reshape(-1).tolist())
+        spec.add_mesh(name=f"{foot}_sole_mesh", uservert=corners.reshape(-1).tolist())
         geom.type = mujoco.mjtGeom.mjGEOM_MESH
-        geom.meshname = f"{side}_sole_mesh"
-        geom.name = f"{side}_SOLE_MESH"  # the adapter names the lowest foot geom R_FOOT / L_FOOT again
-        spec.delete(spec.site(f"{side}_SOLE"))
+        geom.meshname = f"{foot}_sole_mesh"
+        geom.name = f"{foot}_SOLE_MESH"  # the adapter gives the lowest foot geom the spec's name again
+        spec.delete(spec.site(sole))
     for sensor in list(spec.sensors):
         spec.delete(sensor)
 
 
-def _scale_masses(factor: float) -> Callable[[mujoco.MjSpec], None]:
-    def scale(spec: mujoco.MjSpec) -> None:
+def _scale_masses(factor: float) -> Callable[[mujoco.MjSpec, RobotSpec], None]:
+    def scale(spec: mujoco.MjSpec, robot: RobotSpec) -> None:
         for body in spec.bodies[1:]:  # every link; the world has none
             body.mass = body.mass * factor
             body.inertia = np.asarray(body.inertia) * factor
@@ -50,33 +51,24 @@ def _scale_masses(factor: float) -> Callable[[mujoco.MjSpec], None]:
     return scale
 
 
-def _extra_joints(spec: mujoco.MjSpec) -> None:
-    """Waist, neck and arm joints as a full description has them (motors included), to be locked: the arm joints
-    carry the arm pose (the bodies' own rotation removed) that the adapter's default lock pose restores."""
-    for body, joint, axis in (
-        ("WAIST_Y_S", "WAIST_Y", (0, 0, 1)),
-        ("WAIST_P_S", "WAIST_P", (0, 1, 0)),
-        ("NECK_P_S", "NECK_P", (0, 1, 0)),
-        ("R_SHOULDER_P_S", "R_SHOULDER_P", (0, 1, 0)),
-        ("R_SHOULDER_R_S", "R_SHOULDER_R", (1, 0, 0)),
-        ("R_ELBOW_P_S", "R_ELBOW_P", (0, 1, 0)),
-        ("L_SHOULDER_P_S", "L_SHOULDER_P", (0, 1, 0)),
-        ("L_SHOULDER_R_S", "L_SHOULDER_R", (1, 0, 0)),
-        ("L_ELBOW_P_S", "L_ELBOW_P", (0, 1, 0)),
-    ):
-        element = spec.body(body)
-        if joint in ("R_SHOULDER_P", "R_SHOULDER_R", "R_ELBOW_P", "L_SHOULDER_P", "L_SHOULDER_R", "L_ELBOW_P"):
+def _extra_joints(spec: mujoco.MjSpec, robot: RobotSpec) -> None:
+    """The spec's locked joints (JVRC-1: waist, neck and arms) as a full description has them (motors included):
+    a joint locked at a non-zero angle carries that pose (its body's own welded rotation removed), which the
+    adapter's default lock pose restores."""
+    for joint in robot.locked_joints:
+        element = spec.body(joint.body)
+        if joint.angle != 0.0:
             element.alt.type = mujoco.mjtOrientation.mjORIENTATION_QUAT  # drop the welded pose; the joint holds it
             element.quat = [1, 0, 0, 0]
-        element.add_joint(name=joint, type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(axis), range=[-1.5, 1.5])
-        spec.add_actuator(name=f"{joint}_motor", target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        element.add_joint(name=joint.name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(joint.axis), range=[-1.5, 1.5])
+        spec.add_actuator(name=f"{joint.name}_motor", target=joint.name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
 
 
-def _no_floor(spec: mujoco.MjSpec) -> None:
-    spec.delete(spec.geom("floor"))
+def _no_floor(spec: mujoco.MjSpec, robot: RobotSpec) -> None:
+    spec.delete(spec.geom(robot.floor_geom))
 
 
-VARIANTS: dict[str, tuple[str, Callable[[mujoco.MjSpec], None]]] = {
+VARIANTS: dict[str, tuple[str, Callable[[mujoco.MjSpec, RobotSpec], None]]] = {
     "pgs_50": ("PGS solver, 50 iterations (ours: Newton, 5)", _pgs_solver),
     "mesh_soles": ("convex mesh soles 16 % narrower, sole sites and sensors removed", _mesh_soles),
     "mass_plus_10": ("every link 10 % heavier (mass and inertia)", _scale_masses(1 + MASS_CHANGE)),
@@ -87,18 +79,19 @@ VARIANTS: dict[str, tuple[str, Callable[[mujoco.MjSpec], None]]] = {
 """name -> (what differs from our model, the ``MjSpec`` edit that makes it)."""
 
 
-def variant_spec(name: str) -> mujoco.MjSpec:
-    """Our model with one variant's edit applied."""
+def variant_spec(name: str, robot: RobotSpec | None = None) -> mujoco.MjSpec:
+    """The robot's own model (default the default robot's) with one variant's edit applied."""
     if name not in VARIANTS:
         raise ValueError(f"unknown model variant {name!r}; valid choices: {', '.join(VARIANTS)}")
-    spec = mujoco.MjSpec.from_file(str(MJCF_PATH))
-    VARIANTS[name][1](spec)
+    robot = robot or load_robot(DEFAULT_ROBOT)
+    spec = mujoco.MjSpec.from_file(str(robot.mjcf))
+    VARIANTS[name][1](spec, robot)
     return spec
 
 
-def write_variant(name: str, out_dir: str | Path) -> Path:
+def write_variant(name: str, out_dir: str | Path, robot: RobotSpec | None = None) -> Path:
     """Write variant ``name`` as ``<out_dir>/<name>.xml`` (a self-contained MJCF); returns its path."""
     path = Path(out_dir) / f"{name}.xml"
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(variant_spec(name).to_xml())
+    path.write_text(variant_spec(name, robot).to_xml())
     return path

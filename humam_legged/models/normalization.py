@@ -4,9 +4,9 @@ The layout and its constants live in one table, ``envs.observations.OBS_TABLE`` 
 the 39-dim policy observation (``TensorDict`` group ``"policy"``, same for ``"critic"``) is the robot token
 (indices 0:29: roll, pitch, angular velocity, 12 joint positions, 12 joint velocities) then the external token
 (29:39: two footstep targets and the gait clock); the privileged critic adds 9 values (39:48). The fixed
-normalization is ``(obs - mean) / std``; the joint-position mean is the JVRC-1 half-sitting pose
-(``envs.robot.HALF_SITTING``). The clock is ``(sin, cos)`` of the gait phase, already in [-1, 1], so mean 0 /
-std 1 is the natural choice.
+normalization is ``(obs - mean) / std``; the joint-position mean is the default robot's nominal pose (JVRC-1's
+half-sitting pose, ``RobotSpec.nominal_pose``). The clock is ``(sin, cos)`` of the gait phase, already in
+[-1, 1], so mean 0 / std 1 is the natural choice.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from envs.observations import (
     ROBOT_STATE_DIM,
 )
 from envs.observations import OBS_NAMES as OBS_NAMES  # re-exported for ``humam_legged.models``
-from envs.robot import HALF_SITTING
+from envs.robot_spec import DEFAULT_ROBOT, load_robot
 
 ROBOT_OBS_DIM = ROBOT_STATE_DIM
 """Robot-state part of the observation (roll, pitch, angular velocity, q, qd): 29."""
@@ -36,8 +36,8 @@ OBS_DIM = NUM_OBS
 PRIVILEGED_OBS_DIM = NUM_PRIVILEGED
 """Extra critic inputs with ``env.critic_privileged`` (``envs.observations.PRIVILEGED_NAMES``): 9."""
 
-HALF_SITTING_POSE: tuple[float, ...] = tuple(HALF_SITTING.tolist())
-"""Half-sitting pose of both legs (right then left, ``envs.robot.LEG_JOINTS`` order), rad."""
+HALF_SITTING_POSE: tuple[float, ...] = tuple(load_robot(DEFAULT_ROBOT).nominal_pose.tolist())
+"""The default robot's nominal (half-sitting) pose of both legs (right then left, its ``leg_joints`` order), rad."""
 
 # Immutable tuples so no caller can modify the constants in place; use obs_mean()/obs_std() for tensors.
 OBS_MEAN: tuple[float, ...] = tuple(NORMALIZATION_MEAN[:OBS_DIM].tolist())

@@ -1,4 +1,4 @@
-"""Torch-free deployment loop: an exported ONNX policy in closed loop on our MuJoCo JVRC-1 model.
+"""Torch-free deployment loop: an exported ONNX policy in closed loop on the robot's MuJoCo model (JVRC-1).
 
 Only numpy, mujoco and onnxruntime are imported (the ``envs`` helpers used here are numpy/mujoco modules).
 The whole robot interface is in this file:
@@ -34,7 +34,7 @@ from envs.config import FootstepConfig, GaitConfig, RewardConfig, SimConfig
 from envs.footsteps import scored_spots, to_world, update_window
 from envs.gait import cycle_length, force_clocks
 from envs.observations import NUM_OBS, policy_observation
-from envs.robot import HALF_SITTING, NUM_JOINTS, ROBOT_MASS, load_model
+from envs.robot import NUM_JOINTS, load_model, robot_mass, robot_of
 from envs.task import fallen, read_state, reward_state, sensor_slices
 from humam_legged.policy.metadata import POLICY_ENV_FIELDS, PolicyEnv, policy_env
 from humam_legged.rl.checkpoints import first_line
@@ -121,7 +121,7 @@ def rollout(
     plan_in_world: bool = False,
     on_step=None,
 ) -> Trace:
-    """Run ``policy`` from the half-sitting keyframe until ``steps`` control steps or a fall.
+    """Run ``policy`` from the robot's keyframe (``sim.robot``) until ``steps`` control steps or a fall.
 
     Args:
         policy: Any callable (1, 39) -> (1, 12), e.g. ``OnnxPolicy``.
@@ -135,27 +135,29 @@ def rollout(
     if sim is None:
         sim = policy.sim_config() if isinstance(policy, OnnxPolicy) else SimConfig()
     gait, footsteps, reward_cfg = gait or GaitConfig(), footsteps or FootstepConfig(), reward_cfg or RewardConfig()
+    robot = robot_of(sim)
     if model is None:
         model = load_model(sim)
     if data is None:
         data = mujoco.MjData(model)
-        mujoco.mj_resetDataKeyframe(model, data, model.key("half_sitting").id)
+        mujoco.mj_resetDataKeyframe(model, data, model.key(robot.keyframe).id)
         mujoco.mj_forward(model, data)
     slices = sensor_slices(model)
+    mass = robot_mass(model, robot)
     substeps = sim.substeps
     cycle = cycle_length(gait, sim.control_dt)
     clock = force_clocks(gait, sim.control_dt)
     weights = rewards.weights(reward_cfg)
     plan = np.asarray(plan, dtype=np.float64)
-    stance = read_state(data.qpos[None], data.sensordata[None], slices)["sole"]  # (1, 2, 3)
+    stance = read_state(data.qpos[None], data.sensordata[None], slices, robot)["sole"]  # (1, 2, 3)
     if not plan_in_world:
         plan = to_world(plan[None], stance[:, :, :2].mean(axis=1), np.zeros(1))[0]
     index, hold, reached = 0, np.zeros(1, dtype=np.int64), 0
-    previous = np.zeros(NUM_JOINTS)
+    previous = np.zeros(robot.num_joints)
     # sim.action_latency physics steps: from substep latency % substeps on, the target of latency // substeps
     # control steps ago reaches the servos, the one before it until then (as JvrcStepEnv)
     switch, due = sim.action_latency % substeps, sim.action_latency // substeps
-    history = [HALF_SITTING.copy() for _ in range(due + 2)]  # PD targets, newest first
+    history = [robot.nominal_pose.copy() for _ in range(due + 2)]  # PD targets, newest first
     log: dict[str, list] = {k: [] for k in ("time", "qpos", "qvel", "torque", "action", "sole", "grf", "targets")}
     log.update(terms=[], reward=[])
     fell = False
@@ -168,7 +170,7 @@ def rollout(
         action = np.asarray(policy(obs.astype(np.float32)), dtype=np.float64)[0]
         applied = 0.5 * action + 0.5 * previous if action_smoothing else action
         previous = action
-        history = [HALF_SITTING + applied, *history[:-1]]
+        history = [robot.nominal_pose + applied, *history[:-1]]
         if switch:
             data.ctrl[:] = history[due + 1]
             mujoco.mj_step(model, data, switch)
@@ -176,13 +178,13 @@ def rollout(
         mujoco.mj_step(model, data, substeps - switch)
         mujoco.mj_step1(model, data)  # position and velocity sensors at the new state, as the batched env
         phase = (phase + 1) % cycle
-        st = read_state(data.qpos[None], data.sensordata[None], slices)
+        st = read_state(data.qpos[None], data.sensordata[None], slices, robot)
         spots = scored_spots(t1[None], stance, np.array([standing]))
         distance, on_target, hold, advance = update_window(
             st["sole"], spots, hold, footsteps.target_radius, footsteps.hold_steps
         )
         force_clock = np.ones((1, 2)) if standing else clock[phase][None]
-        state = reward_state(st, t1[None], t2[None], distance, on_target & ~advance, force_clock, ROBOT_MASS)
+        state = reward_state(st, t1[None], t2[None], distance, on_target & ~advance, force_clock, mass)
         terms = rewards.compute_terms(state, reward_cfg)
         for key, value in (
             ("time", data.time),
@@ -202,7 +204,7 @@ def rollout(
             index = min(index + 1, len(plan) - 1)
         if on_step is not None:
             on_step(model, data, np.stack([plan[index], plan[min(index + 1, len(plan) - 1)]]))
-        if fallen(st)[0] or st["leg_leg"][0]:
+        if fallen(st, robot)[0] or st["leg_leg"][0]:
             fell = True
             break
     return Trace(**{k: np.asarray(v) for k, v in log.items()}, targets_reached=reached, fell=fell)

@@ -129,7 +129,7 @@ def rollout_observations(cfg: TrainConfig, actor: torch.nn.Module, count: int, s
 
 
 UNRECORDED_DEFAULTS: dict[str, dict[str, object]] = {
-    "sim": {"model_file": "", "keep_actuators": False, "action_latency": 0},
+    "sim": {"robot": "jvrc1", "model_file": "", "keep_actuators": False, "action_latency": 0},
     "domain_rand": {"action_latency": [0, 0], "init_joint_noise_dist": "uniform"},
 }
 """Env fields an ONNX file records only when they differ from these values: where a policy runs and with what

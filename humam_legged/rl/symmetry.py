@@ -1,9 +1,11 @@
-"""Left-right mirror of JVRC-1 observations and actions, for rsl-rl's symmetry extension.
+"""Left-right mirror of the default robot's observations and actions, for rsl-rl's symmetry extension.
 
 Mirroring in the sagittal (x-z) plane swaps the legs and negates every lateral quantity: roll, angular velocity
-about x and z, hip roll, hip yaw and ankle roll, footstep y and yaw. The gait clock is shifted by half a period
-(right swing <-> left swing), which negates both sin and cos. Each mirror is a signed permutation and an
-involution: applying it twice gives back the input. The rule of each value is in ``envs.observations.OBS_TABLE``.
+about x and z, the joints whose axis lies in the mirror plane (the robot spec's ``mirror_joints`` and
+``mirror_signs``; JVRC-1: hip roll, hip yaw and ankle roll), footstep y and yaw. The gait clock is shifted by
+half a period (right swing <-> left swing), which negates both sin and cos. Each mirror is a signed permutation
+and an involution: applying it twice gives back the input. The rule of each value is in
+``envs.observations.OBS_TABLE``.
 """
 
 from __future__ import annotations
@@ -11,18 +13,17 @@ from __future__ import annotations
 import torch
 from tensordict import TensorDict
 
-from envs.observations import MIRROR_INDEX, MIRROR_SIGN, NUM_OBS, NUM_PRIVILEGED, OBS_SLICES
+from envs.observations import MIRROR_INDEX, MIRROR_SIGN, NUM_OBS, NUM_PRIVILEGED
+from envs.robot_spec import DEFAULT_ROBOT, load_robot
 
 # The policy observation is the first NUM_OBS entries of the table's mirror; it never reaches the extras.
 OBS_INDEX: list[int] = MIRROR_INDEX[:NUM_OBS].tolist()
 OBS_SIGN: list[float] = MIRROR_SIGN[:NUM_OBS].tolist()
 PRIVILEGED_INDEX: list[int] = MIRROR_INDEX.tolist()
 PRIVILEGED_SIGN: list[float] = MIRROR_SIGN.tolist()
-# Actions are offsets from the half-sitting pose, which is its own mirror image, so they mirror like the joint
-# positions of the observation.
-_Q = OBS_SLICES["joint_pos"]
-ACTION_INDEX: list[int] = (MIRROR_INDEX[_Q] - _Q.start).tolist()
-ACTION_SIGN: list[float] = MIRROR_SIGN[_Q].tolist()
+# Actions are offsets from the nominal pose, which is its own mirror image, so they mirror as the spec's joints.
+ACTION_INDEX: list[int] = load_robot(DEFAULT_ROBOT).mirror_index.tolist()
+ACTION_SIGN: list[float] = load_robot(DEFAULT_ROBOT).mirror_sign.tolist()
 
 
 def _apply(x: torch.Tensor, index: list[int], sign: list[float]) -> torch.Tensor:
@@ -30,7 +31,7 @@ def _apply(x: torch.Tensor, index: list[int], sign: list[float]) -> torch.Tensor
 
 
 def mirror_actions(actions: torch.Tensor) -> torch.Tensor:
-    """Mirror (..., NUM_JOINTS) joint-position offsets (rad), ``envs.robot.LEG_JOINTS`` order."""
+    """Mirror (..., num_joints) joint-position offsets (rad), in the robot spec's ``leg_joints`` order."""
     return _apply(actions, ACTION_INDEX, ACTION_SIGN)
 
 
