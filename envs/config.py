@@ -16,6 +16,11 @@ from envs.choices import check_choice
 WALKING_MODES = ("forward", "backward", "lateral", "standing", "curved")
 
 
+def _robot_default(attribute: str) -> Any:
+    """A field whose default, None, stands for the robot spec's ``attribute`` (see ``with_robot_defaults``)."""
+    return field(default=None, metadata={"robot": attribute})
+
+
 @dataclass
 class SimConfig:
     """Simulation rates and solver.
@@ -73,19 +78,21 @@ class FootstepConfig:
     Attributes:
         step_length: Forward distance between consecutive footsteps (paper: 0.25 m).
         spread: Lateral offset of each footstep from the walking line (paper: 0.12 m).
-        backward_step_length: Backward distance between consecutive footsteps (each foot then moves 0.3 m, more
-            than the target radius, so a target cannot be reached without stepping; the reference's 0.1 m could).
+        backward_step_length: Backward distance between consecutive footsteps (JVRC-1: each foot then moves 0.3 m,
+            more than the target radius, so a target cannot be reached without stepping; the reference's 0.1 m
+            could).
         lateral_step: Sideways move of each foot per lateral step (more than the target radius, so that each
             target needs a real step).
+        The four step sizes default (None) to the robot spec's ``steps``.
         num_steps: Footsteps per walking plan (including the first in-place step).
         target_radius: A foot sole within this 3-D distance of target 1 counts as on the target.
         hold_steps: Consecutive control steps on the target before the window advances (one single support).
     """
 
-    step_length: float = 0.25
-    spread: float = 0.12
-    backward_step_length: float = 0.15
-    lateral_step: float = 0.25
+    step_length: float | None = _robot_default("steps.step_length")
+    spread: float | None = _robot_default("steps.spread")
+    backward_step_length: float | None = _robot_default("steps.backward_step_length")
+    lateral_step: float | None = _robot_default("steps.lateral_step")
     num_steps: int = 20
     target_radius: float = 0.20
     hold_steps: int = 30
@@ -108,12 +115,13 @@ class RewardConfig(RewardWeights):
     Each term is in [0, 1] before weighting; the default weights of the six HuMam terms sum to 0.9.
 
     Attributes:
-        target_height: Pelvis height above the lowest foot contact that the ``height`` term asks for (m).
+        target_height: Pelvis height above the lowest foot contact that the ``height`` term asks for (m); None:
+            the robot spec's ``standing_height`` (JVRC-1: 0.80).
         height_deadzone: Height error (m) that the ``height`` term ignores.
         foot_speed_saturation: Ankle speed (m/s) that the ``foot_velocity`` term counts as fully moving.
     """
 
-    target_height: float = 0.80
+    target_height: float | None = _robot_default("standing_height")
     height_deadzone: float = 0.01
     foot_speed_saturation: float = 0.2
 
@@ -205,6 +213,22 @@ class EnvConfig:
         return apply_overrides(cls(), data)
 
 
+def with_robot_defaults(cfg: Any, robot: Any) -> Any:
+    """A copy of config ``cfg`` (an ``EnvConfig`` or one of its sections) with every robot-default field left at
+    None set to the value of ``robot`` (an ``envs.robot_spec.RobotSpec``) that it stands for."""
+    changes = {}
+    for f in dataclasses.fields(cfg):
+        value = getattr(cfg, f.name)
+        if value is None and "robot" in f.metadata:
+            source = robot
+            for part in f.metadata["robot"].split("."):
+                source = getattr(source, part)
+            changes[f.name] = source
+        elif dataclasses.is_dataclass(value):
+            changes[f.name] = with_robot_defaults(value, robot)
+    return dataclasses.replace(cfg, **changes)
+
+
 def to_plain(value: Any) -> Any:
     """Nested dicts, lists and tuples of a config as plain dicts and lists (for YAML)."""
     if isinstance(value, dict):
@@ -276,6 +300,9 @@ def apply_overrides(cfg: Any, overrides: dict[str, Any], prefix: str = "") -> An
             setattr(cfg, head, apply_overrides(current, value, prefix + head + "."))
         elif dataclasses.is_dataclass(current):
             raise ValueError(f"config key {prefix + head!r} is a section of keys, got {value!r}")
+        elif "robot" in fields[head].metadata:  # a number, or None for the robot's
+            none = value is None or (isinstance(value, str) and value.lower() in ("none", "null"))
+            setattr(cfg, head, None if none else _coerce(value, 0.0, prefix + head))
         else:
             setattr(cfg, head, _coerce(value, current, prefix + head))
     return cfg

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from envs.config import WALKING_MODES, EnvConfig
+from envs.config import WALKING_MODES, EnvConfig, with_robot_defaults
 from envs.footsteps import MODE_IDS, build_plans
 from envs.gait import cycle_length
 from envs.plans import load_plans
@@ -63,8 +63,9 @@ class EpisodeSampler:
 
     def __init__(self, cfg: EnvConfig) -> None:
         self.modes = sampled_modes(cfg)
-        self.footsteps = cfg.footsteps
-        self.stance_half_width = load_robot(cfg.sim.robot).stance_half_width
+        robot = load_robot(cfg.sim.robot)
+        self.footsteps = with_robot_defaults(cfg.footsteps, robot)
+        self.stance_half_width = robot.stance_half_width
         self.cycle = cycle_length(cfg.gait, cfg.sim.control_dt)
         self.mode_names = tuple(m for m in WALKING_MODES if self.modes.get(m, 0.0) > 0)
         probs = np.array([self.modes[m] for m in self.mode_names])

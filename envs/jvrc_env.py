@@ -18,7 +18,7 @@ from tensordict import TensorDict
 
 from envs import rewards
 from envs.choices import check_choice
-from envs.config import INIT_NOISE_DISTRIBUTIONS, EnvConfig, check_latency
+from envs.config import INIT_NOISE_DISTRIBUTIONS, EnvConfig, check_latency, with_robot_defaults
 from envs.episode_stats import EpisodeWindows, window_keys
 from envs.episodes import EpisodeSampler
 from envs.footsteps import MODE_IDS, scored_spots, to_world, update_window
@@ -82,11 +82,12 @@ class JvrcStepEnv(VecEnv):
         check_choice(
             "domain_rand.init_joint_noise_dist", cfg.domain_rand.init_joint_noise_dist, INIT_NOISE_DISTRIBUTIONS
         )
+        self.robot = robot_of(cfg.sim)
+        cfg = with_robot_defaults(cfg, self.robot)
         self.episodes = EpisodeSampler(cfg)
         cfg = replace(cfg, modes=self.episodes.modes)
-        self.cfg = cfg
+        self.cfg = cfg  # its robot defaults filled in
         self.num_envs = num_envs
-        self.robot = robot_of(cfg.sim)
         self.num_actions = self.robot.num_joints
         self.max_episode_length = cfg.episode_length
         self.device = torch.device(device)

@@ -45,6 +45,16 @@ class SensorNames:
 
 
 @dataclass(frozen=True)
+class StepGeometry:
+    """Footstep sizes (m) of the built-in plans (``envs.footsteps.build_plans``); see ``FootstepConfig``."""
+
+    step_length: float
+    spread: float
+    backward_step_length: float
+    lateral_step: float
+
+
+@dataclass(frozen=True)
 class RobotSpec:
     """One humanoid: model file, leg joints, gains, poses, names of what the task reads, and geometry.
 
@@ -66,9 +76,10 @@ class RobotSpec:
         floor_geom: The ground plane.
         sensors: Sensor names by role.
         nominal_height: Pelvis root height in the keyframe.
-        standing_height: Pelvis above the lower sole in the nominal pose.
+        standing_height: Pelvis above the lower sole in the nominal pose (the height reward's default target).
         fall_height: Pelvis above the lower sole below which an episode ends.
         stance_half_width: |y| of each sole centre when standing.
+        steps: Footstep sizes of the built-in plans (the defaults of ``FootstepConfig``).
         foot_size: (length, width) of a sole, for the footstep planner.
     """
 
@@ -93,6 +104,7 @@ class RobotSpec:
     standing_height: float
     fall_height: float
     stance_half_width: float
+    steps: StepGeometry
     foot_size: tuple[float, float]
 
     @property
@@ -194,6 +206,7 @@ def _from_dict(data: dict[str, Any], path: Path) -> RobotSpec:
         standing_height=float(data["standing_height"]),
         fall_height=float(data["fall_height"]),
         stance_half_width=float(data["stance_half_width"]),
+        steps=StepGeometry(**{k: float(v) for k, v in data["steps"].items()}),
         foot_size=tuple(float(v) for v in data["foot_size"]),
     )
 

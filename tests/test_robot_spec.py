@@ -15,6 +15,7 @@ import yaml
 
 import envs
 from envs.config import SimConfig
+from envs.episodes import EpisodeSampler
 from envs.robot import load_model
 from envs.robot_spec import RobotSpecError, load_robot, spec_path
 from humam_legged.policy.deploy import OnnxPolicy, rollout
@@ -160,3 +161,16 @@ def test_bad_specs_fail_in_one_line(tmp_path):
     with pytest.raises(RobotSpecError):
         envs.make("jvrc_forward", num_envs=1, **{"sim.robot": str(tmp_path / "short_kp.yaml")})
     assert SimConfig().robot == "jvrc1"
+
+
+def test_heights_and_step_sizes_default_to_the_robots_and_a_config_value_wins(tmp_path):
+    data = yaml.safe_load(spec_path("jvrc1").read_text())
+    data = {**data, "mjcf": str(load_robot().mjcf), "standing_height": 0.9, "steps": {**data["steps"], "spread": 0.2}}
+    (tmp_path / "robot.yaml").write_text(yaml.safe_dump(data))
+    env = envs.make("jvrc_forward", num_envs=2, **{"sim.robot": str(tmp_path)})
+    assert env.cfg.rewards.target_height == 0.9 and env.cfg.footsteps.spread == 0.2
+    drawn = EpisodeSampler(env.cfg).draw(np.random.default_rng(0), 4)  # plans in the start frame
+    assert np.array_equal(np.abs(drawn.plans[:, 1:, 1]), np.full((4, drawn.plans.shape[1] - 1), 0.2))
+    assert np.array_equal(np.abs(drawn.plans[:, 0, 1]), np.full(4, 0.096))  # the stance foot
+    env = envs.make("jvrc_forward", num_envs=1, **{"sim.robot": str(tmp_path), "rewards.target_height": "0.7"})
+    assert env.cfg.rewards.target_height == 0.7 and envs.make_config("jvrc_forward").rewards.target_height is None

@@ -30,7 +30,7 @@ import numpy as np
 import onnxruntime as ort
 
 from envs import rewards
-from envs.config import FootstepConfig, GaitConfig, RewardConfig, SimConfig
+from envs.config import FootstepConfig, GaitConfig, RewardConfig, SimConfig, with_robot_defaults
 from envs.footsteps import scored_spots, to_world, update_window
 from envs.gait import cycle_length, force_clocks
 from envs.observations import NUM_OBS, policy_observation
@@ -134,8 +134,10 @@ def rollout(
     """
     if sim is None:
         sim = policy.sim_config() if isinstance(policy, OnnxPolicy) else SimConfig()
-    gait, footsteps, reward_cfg = gait or GaitConfig(), footsteps or FootstepConfig(), reward_cfg or RewardConfig()
     robot = robot_of(sim)
+    gait = gait or GaitConfig()
+    footsteps = with_robot_defaults(footsteps or FootstepConfig(), robot)
+    reward_cfg = with_robot_defaults(reward_cfg or RewardConfig(), robot)
     if model is None:
         model = load_model(sim)
     if data is None:

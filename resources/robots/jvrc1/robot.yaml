@@ -46,7 +46,12 @@ sensors:
 
 # Geometry (m).
 nominal_height: 0.81  # pelvis root above the ground in the keyframe
-standing_height: 0.80  # pelvis above the lower sole in the nominal pose
+standing_height: 0.80  # pelvis above the lower sole in the nominal pose (the height reward's target)
 fall_height: 0.60  # pelvis above the lower sole below which an episode ends
 stance_half_width: 0.096  # |y| of each sole centre standing (the hip spacing)
+steps:  # the built-in footstep plans (envs.config.FootstepConfig takes these unless set)
+  step_length: 0.25  # forward, between consecutive footsteps (paper: 0.25)
+  spread: 0.12  # lateral offset of each footstep from the walking line (paper: 0.12)
+  backward_step_length: 0.15  # each foot then moves 0.3, more than the target radius
+  lateral_step: 0.25  # sideways move of each foot per lateral step
 foot_size: [0.20, 0.10]  # sole length and width, for the footstep planner
