@@ -35,19 +35,42 @@ def choose_gl_backend() -> str:
     )
 
 
-class VideoRecorder:
-    """Renders every control step from the tracking camera, with the current footstep targets as markers."""
+TRACK_CAMERA = "track"  # the model's camera following the robot, side-on to forward walking
+SIDEWAYS_VIEW = (150.0, -10.0, 3.2)  # azimuth (deg), elevation (deg), distance (m): a front view, 30 deg off
 
-    def __init__(self, model, path: str | Path, width: int = 640, height: int = 480, fps: int = 40) -> None:
+
+def camera_for(mode: str, model):
+    """The camera a video of a ``mode`` episode is shot from: the model's ``track`` camera, side-on, where the
+    robot walks along x; for lateral walking, where side-on would show it walking towards the lens, a camera
+    following the pelvis from the front and slightly to the side (``SIDEWAYS_VIEW``)."""
+    import mujoco
+
+    if mode != "lateral":
+        return TRACK_CAMERA
+    camera = mujoco.MjvCamera()
+    camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+    camera.trackbodyid = model.body("PELVIS_S").id
+    camera.azimuth, camera.elevation, camera.distance = SIDEWAYS_VIEW
+    return camera
+
+
+class VideoRecorder:
+    """Renders every control step from ``camera`` (a camera name or an ``MjvCamera``, see ``camera_for``), with the
+    current footstep targets as markers."""
+
+    def __init__(
+        self, model, path: str | Path, width: int = 640, height: int = 480, fps: int = 40, camera=TRACK_CAMERA
+    ) -> None:
         import imageio.v2 as imageio
         import mujoco
 
         self.renderer = mujoco.Renderer(model, height, width)
+        self.camera = camera
         self.writer = imageio.get_writer(str(path), fps=fps, codec="libx264", quality=7, macro_block_size=8)
         self.frames = 0
 
     def __call__(self, model, data, targets: np.ndarray) -> None:
-        self.writer.append_data(render_with_targets(self.renderer, data, targets))
+        self.writer.append_data(render_with_targets(self.renderer, data, targets, self.camera))
         self.frames += 1
 
     def close(self) -> None:
@@ -55,11 +78,11 @@ class VideoRecorder:
         self.renderer.close()
 
 
-def render_with_targets(renderer, data, targets: np.ndarray) -> np.ndarray:
-    """(H, W, 3) uint8 frame from the tracking camera, targets 1 (orange) and 2 (green) drawn as flat boxes."""
+def render_with_targets(renderer, data, targets: np.ndarray, camera=TRACK_CAMERA) -> np.ndarray:
+    """(H, W, 3) uint8 frame from ``camera``, targets 1 (orange) and 2 (green) drawn as flat boxes."""
     import mujoco as mj
 
-    renderer.update_scene(data, camera="track")
+    renderer.update_scene(data, camera=camera)
     scene = renderer.scene
     for i, (x, y, z, yaw) in enumerate(targets[:2]):
         if scene.ngeom >= scene.maxgeom:
@@ -78,10 +101,11 @@ def render_with_targets(renderer, data, targets: np.ndarray) -> np.ndarray:
 class FrameSampler:
     """Keeps one rendered frame every ``every`` control steps (with its time), for a contact sheet."""
 
-    def __init__(self, model, every: int, width: int = 240, height: int = 300) -> None:
+    def __init__(self, model, every: int, width: int = 240, height: int = 300, camera=TRACK_CAMERA) -> None:
         import mujoco
 
         self.renderer = mujoco.Renderer(model, height, width)
+        self.camera = camera
         self.every = every
         self.frames: list[np.ndarray] = []
         self.times: list[float] = []
@@ -90,7 +114,7 @@ class FrameSampler:
     def __call__(self, model, data, targets: np.ndarray) -> None:
         self._step += 1
         if self._step % self.every == 0:
-            self.frames.append(render_with_targets(self.renderer, data, targets))
+            self.frames.append(render_with_targets(self.renderer, data, targets, self.camera))
             self.times.append(float(data.time))
 
     def close(self) -> None:
