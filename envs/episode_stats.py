@@ -3,6 +3,10 @@
 The env feeds them with complete episodes only (those cut short by a staggered start would read as a drop in
 performance); the runner logs their means at the end of each iteration and saves them in its checkpoints, so the
 curve neither restarts after a resume nor hides a mode that lags in a mixture.
+
+After a resume the runner also holds the restored windows (``held``) for an episode length: every env restarts
+then, so the only episodes that can finish in that time are the short ones (falls), and their mean would read as
+a drop of a policy that did not change.
 """
 
 from __future__ import annotations
@@ -38,9 +42,12 @@ class EpisodeWindows:
 
     def __init__(self, keys: list[str], size: int = EPISODE_WINDOW) -> None:
         self.windows: dict[str, deque[float]] = {k: deque(maxlen=size) for k in keys}
+        self.held = False
 
     def add(self, key: str, values: np.ndarray) -> None:
-        """Append one value per finished episode, (k,)."""
+        """Append one value per finished episode, (k,); nothing while ``held``."""
+        if self.held:
+            return
         self.windows[key].extend(np.asarray(values, dtype=np.float64).tolist())
 
     def means(self) -> dict[str, float]:

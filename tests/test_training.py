@@ -325,6 +325,8 @@ def test_plain_command_ctrl_c_stops_its_ranks_and_exits_130(tmp_path):
     log, returncode = interrupt_and_load(cmd, tmp_path, after_iteration=3, process_group=True)
     assert returncode == 130, log[-3000:]
     assert "ChildFailedError" not in log and "KeyboardInterrupt" not in log, log[-3000:]
+    # one Ctrl-C reads as one: one notice for both ranks, and none of rsl-rl's per-rank synchronizing lines
+    assert log.count("Ctrl-C: finishing this iteration") == 1 and "Synchronizing parameters" not in log, log[-3000:]
 
 
 def test_resume_restores_the_episode_statistics_instead_of_dipping(tmp_path):
@@ -365,3 +367,32 @@ def test_a_preset_with_a_base_holds_only_what_it_changes(tmp_path, monkeypatch):
     (tmp_path / "b.yaml").write_text("base: a\n")
     with pytest.raises(ValueError, match="chain of bases comes back to 'a'"):
         config.load_preset("a")
+
+
+def test_a_resumed_curve_holds_while_only_the_short_episodes_can_have_ended(tmp_path):
+    # Every env restarts on a resume, so for an episode length only the short episodes can end: falls, here made
+    # frequent by hard pushes. Their mean must not reach the curve until a full-length episode can end as well.
+    length, steps = 24, 4
+    pushes = {
+        "env.domain_rand.enabled": True,
+        "env.domain_rand.push_force": 3000.0,
+        "env.domain_rand.push_interval": 0.05,
+    }
+    fresh = {**TINY, **pushes, "runner.max_iterations": 4, "env.episode_length": length}
+    train("jvrc_forward", "mlp", "fast", overrides=fresh, run_dir=tmp_path)
+    saved = torch.load(tmp_path / "model_3.pt", weights_only=True)["infos"]["episode_buffers"]["Episodes/return"]
+    assert saved
+    runner = train(
+        "jvrc_forward",
+        "mlp",
+        "fast",
+        overrides={"runner.max_iterations": 4 + length // steps + 2, "runner.num_steps_per_env": steps},
+        resume_from=tmp_path / "model_3.pt",
+    )
+    assert runner.held_iterations == length // steps and not runner.episode_windows.held
+    rows = list(csv.DictReader((tmp_path / "progress.csv").open()))[4:]
+    held, released = rows[: length // steps], rows[length // steps :]
+    assert all(float(r["mean_return"]) == pytest.approx(sum(saved) / len(saved)) for r in held)
+    lengths = list(runner.episode_windows.windows["Episodes/length"])
+    assert len(lengths) > len(saved) and min(lengths[len(saved) :]) < length  # falls ended all along
+    assert float(released[-1]["mean_return"]) != pytest.approx(sum(saved) / len(saved))

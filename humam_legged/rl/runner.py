@@ -6,7 +6,8 @@
   (``--shutdown_timeout``), ample for our presets.
 - Multi-process training on CPU (gloo) as well as GPU (NCCL); rsl-rl's own set-up is NCCL on CUDA only.
 - Checkpoints written whole and then renamed into place, carrying the env's episode windows, so a resumed run's
-  curve continues where it stopped; read once with torch's safe loader (``read_checkpoint``), never by rsl-rl's
+  curve continues where it stopped (held for the first ``held_iterations`` after the restart, see
+  ``envs.episode_stats``); read once with torch's safe loader (``read_checkpoint``), never by rsl-rl's
   own ``load``, which would run whatever code a crafted file names.
 
 Iteration numbering across resumes, the learning loop and the averaging of what the env reports are rsl-rl's;
@@ -17,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import math
 import os
 import signal
 import time
@@ -24,6 +26,7 @@ from pathlib import Path
 
 import torch
 from rsl_rl.runners import OnPolicyRunner
+from rsl_rl.runners import on_policy_runner as rsl_rl_runner_module
 from rsl_rl.utils.logger import Logger
 
 from envs.episode_stats import EpisodeWindows
@@ -58,6 +61,22 @@ class _QuietLogger(Logger):
             super().init_logging_writer()
 
 
+@contextlib.contextmanager
+def _without_sync_notice():
+    """Drop rsl-rl's "Synchronizing parameters for rank N..." line (one per rank at every start, saying nothing a
+    user can act on); every other line of its runner module prints as before."""
+
+    def quiet_print(*args, **kwargs) -> None:
+        if not (args and str(args[0]).startswith("Synchronizing parameters for rank")):
+            print(*args, **kwargs)
+
+    rsl_rl_runner_module.print = quiet_print  # a module global shadows the builtin for that module only
+    try:
+        yield
+    finally:
+        del rsl_rl_runner_module.print
+
+
 class HumamRunner(OnPolicyRunner):
     """On-policy runner with Ctrl-C checkpoints, CPU multi-process training and episode windows in checkpoints.
 
@@ -84,6 +103,8 @@ class HumamRunner(OnPolicyRunner):
         self.logger.git_status_repos = [str(PROJECT_ROOT)] if (PROJECT_ROOT / ".git").exists() else []
         self.iteration_callbacks += [self._log_episode_windows, self._stop_on_request]
         self.interrupted = False
+        self._restored = False  # load() restored episode windows, which the next learn() holds for a while
+        self._held_left = 0  # iterations the windows are still held for
         self._stop_requested = False
         self._stop_time = 0.0
         self._stopping = False
@@ -164,10 +185,17 @@ class HumamRunner(OnPolicyRunner):
             self.current_learning_iteration = saved["iter"]
         infos = saved.get("infos")
         self.episode_windows.load((infos or {}).get("episode_buffers") or {})
+        self._restored = True
         return infos
 
     def checkpoint_path(self, iteration: int) -> str:
         return os.path.join(self.logger.log_dir, f"model_{max(iteration, 0)}.pt")
+
+    @property
+    def held_iterations(self) -> int:
+        """Iterations after a resume whose episodes do not enter the restored windows: enough for an episode that
+        starts with the restart to time out, so that the windows take short and long episodes alike again."""
+        return math.ceil(int(self.env.max_episode_length) / self.cfg["num_steps_per_env"])
 
     # ------------------------------------------------------------------ training loop
     def learn(self, num_learning_iterations: int, init_at_random_ep_len: bool = False) -> None:
@@ -185,21 +213,29 @@ class HumamRunner(OnPolicyRunner):
                 flush=True,
             )
         self._stop_requested = self._stopping = self.interrupted = False
+        self._held_left = self.held_iterations if self._restored else 0
+        self.episode_windows.held, self._restored = self._held_left > 0, False
         save_interval = self.cfg["save_interval"]
         previous = signal.signal(signal.SIGINT, self._on_sigint)
         try:
-            super().learn(num_learning_iterations, init_at_random_ep_len=init_at_random_ep_len)
+            with _without_sync_notice():
+                super().learn(num_learning_iterations, init_at_random_ep_len=init_at_random_ep_len)
         except _StopRequested:  # rsl-rl has closed the writer (its abort path)
             self.interrupted = True
             if self.logger.writer is not None:
                 print(f"Interrupted: saved {self.checkpoint_path(self.next_iteration - 1)}; resume with --resume")
         finally:
             signal.signal(signal.SIGINT, previous)
+            self.episode_windows.held = False
             self.cfg["save_interval"] = save_interval
             self._stopping = self._stop_requested = False
 
     def _log_episode_windows(self, runner: HumamRunner, it: int, loss_dict: dict, stats_dict: dict) -> None:
-        """Iteration callback: the env's episode-window means as they stand at the end of the iteration."""
+        """Iteration callback: the env's episode-window means as they stand at the end of the iteration; after a
+        resume, releases the held windows once ``held_iterations`` have passed."""
+        if self._held_left > 0:
+            self._held_left -= 1
+            self.episode_windows.held = self._held_left > 0
         if self.logger.writer is not None:
             for key, value in self.episode_windows.means().items():
                 self.logger.writer.add_scalar(key, value, it)
@@ -230,7 +266,8 @@ class HumamRunner(OnPolicyRunner):
                 raise KeyboardInterrupt
             return
         self._stop_requested, self._stop_time = True, time.monotonic()
-        print("\nCtrl-C: finishing this iteration, then saving a checkpoint (Ctrl-C again to abort)", flush=True)
+        if self.gpu_global_rank == 0:  # every rank gets the signal; one line says it was seen
+            print("\nCtrl-C: finishing this iteration, then saving a checkpoint (Ctrl-C again to abort)", flush=True)
 
     # ------------------------------------------------------------------ distributed
     def _configure_multi_gpu(self) -> None:

@@ -204,7 +204,8 @@ def _train(
         if rank == 0:
             print(
                 f"Resuming {resume_from} at iteration {runner.next_iteration}: {restored} episodes' statistics "
-                "restored from the checkpoint, episode starts staggered"
+                f"restored from the checkpoint and held for {runner.held_iterations} iterations (an episode length; "
+                "the first episodes to end after a restart are the falls), episode starts staggered"
             )
     remaining = cfg.runner.max_iterations - runner.next_iteration
     if remaining <= 0:
