@@ -111,8 +111,8 @@ class JvrcStepEnv(VecEnv):
         self._xfrc = self.batch.bind("xfrc_applied")
         self._sensordata = self.batch.bind("sensordata")
         self.record_substeps = record_substeps
+        self._actuator_force = self.batch.bind("actuator_force")
         if record_substeps:
-            self._actuator_force = self.batch.bind("actuator_force")
             self.substep_torque = np.zeros((self.substeps, num_envs, NUM_JOINTS))
             self.substep_joint_vel = np.zeros((self.substeps, num_envs, NUM_JOINTS))
         self._sensor = sensor_slices(self.model)
@@ -201,7 +201,7 @@ class JvrcStepEnv(VecEnv):
         bad_action = ~np.isfinite(action).all(axis=1)
         action = np.where(bad_action[:, None], 0.0, action)  # such an env is reset below, like a failed sim
         applied = 0.5 * action + 0.5 * self.prev_action if self.cfg.action_smoothing else action
-        self.prev_action = action.copy()
+        previous_action, self.prev_action = self.prev_action, action.copy()
         self._target_history[1:] = self._target_history[:-1]
         self._target_history[0] = HALF_SITTING + applied
         dr = self.cfg.domain_rand
@@ -216,7 +216,7 @@ class JvrcStepEnv(VecEnv):
         self._warn_seen = warn
 
         self.phase = (self.phase + 1) % self.cycle
-        terms, fall, self_collision, advance = self._task_step()
+        terms, fall, self_collision, advance = self._task_step(action, previous_action)
         reward = terms @ self._weights
         reward[nan] = 0.0
         terms[nan] = 0.0
@@ -376,8 +376,11 @@ class JvrcStepEnv(VecEnv):
         t2 = self.plans[self._arange, np.minimum(self.target_idx + 1, self.plan_len - 1)]
         return t1, t2
 
-    def _task_step(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Rewards, footstep window and termination after the physics.
+    def _task_step(
+        self, action: np.ndarray, previous_action: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Rewards, footstep window and termination after the physics; ``action`` and ``previous_action`` (n, 12)
+        are this step's and the last step's policy actions.
 
         Returns:
             (n, num_terms) unweighted reward terms, and (n,) fall, self-collision and window-advance flags.
@@ -393,7 +396,13 @@ class JvrcStepEnv(VecEnv):
 
         force_clock = self._clock[self.phase]
         force_clock[standing] = 1.0
-        state = reward_state(st, t1, t2, dist, on_target & ~advance, force_clock, self.mass)
+        state = replace(
+            reward_state(st, t1, t2, dist, on_target & ~advance, force_clock, self.mass),
+            torque=self._actuator_force,
+            joint_vel=self._qvel[:, QVEL_JOINTS],
+            action=action,
+            previous_action=previous_action,
+        )
         terms = rewards.compute_terms(state, self.cfg.rewards)
 
         self.last_reached = advance & (self.target_idx < self.plan_len - 1)

@@ -8,7 +8,8 @@ the foot-force normalizer uses the robot's own mass (the reference counted stati
 ``RewardState`` and its default weight. Everything else derives from it: ``TERMS`` (the column order of
 ``last_terms``, episode sums and the ``Reward/<term>`` logs), the weight fields of ``envs.config.RewardConfig``
 (``env.rewards.<term>`` in YAML and ``--set``) and the stacking order of ``compute_terms``. Adding a term is one
-``RewardTerm`` entry; the fields it reads must be in ``RewardState``.
+``RewardTerm`` entry reading the fields of ``RewardState``, which holds the robot's state, the footstep window
+and the step's torques, joint velocities and actions (docs/adding_a_reward_term.md works one example through).
 """
 
 from __future__ import annotations
@@ -106,6 +107,14 @@ class RewardState:
         hit: (n,) a sole is on target 1 this step (and the window does not advance on it).
         force_clock: (n, 2) force clocks in [-1, 1]; the velocity clocks are their negatives.
         mass: Robot mass (kg).
+        torque: (n, 12) actuator torque of each leg joint (N·m) in the step's last physics step, ``LEG_JOINTS``
+            order.
+        joint_vel: (n, 12) leg joint velocities (rad/s) at the end of the step.
+        action: (n, 12) the policy's action of this step (rad, offsets from half-sitting, before smoothing).
+        previous_action: (n, 12) its action of the step before (zeros at an episode's first step).
+
+    The last four are filled by the env and by the deploy loop; a ``RewardState`` built by hand may leave them
+    None. Arrays may be views of the simulation's buffers, valid while the step's terms are computed.
     """
 
     pelvis_pos: np.ndarray
@@ -121,6 +130,10 @@ class RewardState:
     hit: np.ndarray
     force_clock: np.ndarray
     mass: float
+    torque: np.ndarray | None = None
+    joint_vel: np.ndarray | None = None
+    action: np.ndarray | None = None
+    previous_action: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

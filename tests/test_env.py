@@ -475,3 +475,41 @@ assert abs(float(extras["log"]["Reward/alive"]) - 0.2) < 1e-6 and env.cfg.to_dic
 """
     env = {**os.environ, "PYTHONPATH": str(tmp_path)}
     subprocess.run([sys.executable, "-c", code], check=True, cwd=tmp_path, env=env)
+
+
+def test_a_torque_term_reads_the_torques_the_servos_apply(monkeypatch):
+    # The worked example of docs/adding_a_reward_term.md, added as a registry entry would add it. With one physics
+    # step per control step, the servos' torque is the PD law at the state before the step, computed here apart.
+    import dataclasses
+
+    from envs.config import RewardConfig
+    from envs.robot import KD, KP, QVEL_JOINTS
+
+    scale, weight, seen = 50.0, 0.05, []
+
+    def low_torque(state, cfg):
+        seen.append(state)
+        return np.exp(-np.mean(np.square(state.torque), axis=1) / scale**2)
+
+    monkeypatch.setattr(rewards, "REGISTRY", (*rewards.REGISTRY, rewards.RewardTerm("low_torque", low_torque, weight)))
+    monkeypatch.setattr(rewards, "TERMS", (*rewards.TERMS, "low_torque"))
+    with_torque = dataclasses.make_dataclass(
+        "WithTorque", [("low_torque", float, dataclasses.field(default=weight))], bases=(RewardConfig,)
+    )
+    cfg = envs.make_config("jvrc_forward", **CLEAN, sim={"control_dt": 0.001}, action_smoothing=False)
+    env = JvrcStepEnv(dataclasses.replace(cfg, rewards=with_torque()), num_envs=3, seed=0)
+    rng = np.random.default_rng(1)
+    for _ in range(3):
+        action = rng.uniform(-0.2, 0.2, size=(3, NUM_JOINTS))
+        q, qd, previous = env.joint_pos, env.joint_vel, env.prev_action.copy()
+        env.step(torch.from_numpy(action))
+        state = seen[-1]
+        torque = KP * (HALF_SITTING + action - q) - KD * qd
+        np.testing.assert_allclose(state.torque, torque, rtol=1e-9, atol=1e-9)
+        expected = weight * np.exp(-np.mean(torque**2, axis=1) / scale**2)
+        np.testing.assert_allclose(env.last_terms[:, -1], expected, rtol=1e-9)
+        assert expected.min() > 0 and expected.max() < weight  # the random actions load the servos
+        np.testing.assert_array_equal(state.action, action)
+        np.testing.assert_array_equal(state.previous_action, previous)
+        np.testing.assert_array_equal(state.joint_vel, env.qvel[:, QVEL_JOINTS])
+    assert env.term_sums.shape == (3, len(rewards.TERMS)) and rewards.TERMS[-1] == "low_torque"

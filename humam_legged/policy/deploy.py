@@ -23,7 +23,7 @@ On another MJCF of the robot, adapted by ``envs.model_adapter``:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import mujoco
 import numpy as np
@@ -34,7 +34,7 @@ from envs.config import FootstepConfig, GaitConfig, RewardConfig, SimConfig
 from envs.footsteps import scored_spots, to_world, update_window
 from envs.gait import cycle_length, force_clocks
 from envs.observations import NUM_OBS, policy_observation
-from envs.robot import HALF_SITTING, NUM_JOINTS, ROBOT_MASS, load_model
+from envs.robot import HALF_SITTING, NUM_JOINTS, QVEL_JOINTS, ROBOT_MASS, load_model
 from envs.task import fallen, read_state, reward_state, sensor_slices
 from humam_legged.policy.metadata import POLICY_ENV_FIELDS, PolicyEnv, policy_env
 from humam_legged.rl.checkpoints import first_line
@@ -167,7 +167,7 @@ def rollout(
         )
         action = np.asarray(policy(obs.astype(np.float32)), dtype=np.float64)[0]
         applied = 0.5 * action + 0.5 * previous if action_smoothing else action
-        previous = action
+        previous_action, previous = previous, action
         history = [HALF_SITTING + applied, *history[:-1]]
         if switch:
             data.ctrl[:] = history[due + 1]
@@ -182,7 +182,13 @@ def rollout(
             st["sole"], spots, hold, footsteps.target_radius, footsteps.hold_steps
         )
         force_clock = np.ones((1, 2)) if standing else clock[phase][None]
-        state = reward_state(st, t1[None], t2[None], distance, on_target & ~advance, force_clock, ROBOT_MASS)
+        state = replace(
+            reward_state(st, t1[None], t2[None], distance, on_target & ~advance, force_clock, ROBOT_MASS),
+            torque=data.actuator_force[None],
+            joint_vel=data.qvel[None, QVEL_JOINTS],
+            action=action[None],
+            previous_action=previous_action[None],
+        )
         terms = rewards.compute_terms(state, reward_cfg)
         for key, value in (
             ("time", data.time),
