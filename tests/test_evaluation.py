@@ -115,3 +115,23 @@ def test_evaluate_and_play_take_a_fixed_latency_in_whole_physics_steps(exported,
         bad = subprocess.run([*script, "--latency-ms", value], capture_output=True, text=True, timeout=300)
         lines = bad.stderr.strip().splitlines()
         assert bad.returncode == 2 and len(lines) == 1 and f"latency {value} ms is not a whole" in lines[0], bad.stderr
+
+
+def test_an_evaluation_in_which_no_episode_ends_says_so(exported, tmp_path, capsys):
+    from humam_legged.evaluation.command import EvaluateSettings, evaluate
+
+    _, onnx_path = exported
+    short = EvaluateSettings(
+        [str(onnx_path)], tasks=["jvrc_standing"], steps=40, num_envs=2, output=str(tmp_path / "a")
+    )
+    report = evaluate(short, "test").read_text()
+    out, err = capsys.readouterr()
+    assert "warning: mlp on jvrc_standing: no episode ended within the 20 steps each of the 2 envs ran" in err
+    assert "targets/episode    – of    – reachable  ep len     –" in out and "nan" not in out
+    assert "**No episode ended** within the 20 steps per env in: jvrc_standing (mlp)" in report
+    # 10-step episodes end inside the same window: figures, no warning, no note
+    ended = EvaluateSettings(**{**vars(short), "episode_length": 10, "output": str(tmp_path / "b")})
+    report = evaluate(ended, "test").read_text()
+    out, err = capsys.readouterr()
+    assert "warning" not in err and "No episode ended" not in report
+    assert "ep len  10.0" in out
