@@ -267,3 +267,45 @@ def test_a_resume_checks_the_values_it_overrides(tmp_path):
     shutil.copy(MLP_CHECKPOINT, run_dir / MLP_CHECKPOINT.name)
     args = ["--task", "jvrc_mixed", "--policy", "mlp", "--resume", "--load-run", run_dir, "--ranks", "1"]
     one_error_line(run("train.py", *args, "--set", "algorithm.schedule=bogus"), "unknown algorithm.schedule 'bogus'")
+
+
+def play_in(cwd: Path, *args: str) -> subprocess.CompletedProcess:
+    """play.py run from ``cwd`` (no logs/ there), as a new user runs it."""
+    cmd = [sys.executable, str(ROOT / "scripts" / "play.py"), "--steps", "2", *map(str, args)]
+    return subprocess.run(cmd, capture_output=True, text=True, cwd=cwd, timeout=600)
+
+
+def test_play_loads_a_checkpoint_path_and_writes_one_replay_beside_it(tmp_path):
+    run_dir = make_run(tmp_path)
+    checkpoint = run_dir / MLP_CHECKPOINT.name
+    shutil.copy(MLP_CHECKPOINT, checkpoint)
+    cwd = tmp_path / "elsewhere"
+    cwd.mkdir()
+    first = play_in(cwd, "--checkpoint", checkpoint, "--episodes", "3")
+    assert first.returncode == 0, first.stderr
+    assert f"policy: {checkpoint} (mlp)" in first.stdout
+    out = run_dir / "play" / "jvrc_mixed"  # the run's own task
+    assert sorted(p.name for p in out.glob("trace_*.npz")) == ["trace_0.npz", "trace_1.npz", "trace_2.npz"]
+    # a second, shorter replay leaves only its own files: no trace of the first one's episodes 1 and 2
+    second = play_in(cwd, "--checkpoint", checkpoint, "--episodes", "1")
+    assert second.returncode == 0, second.stderr
+    assert f"removed 5 files of an older replay from {out}" in second.stdout
+    assert sorted(p.name for p in out.iterdir()) == ["foot_trajectory.png", "joint_torques.png", "trace_0.npz"]
+    # an iteration still selects within the run
+    within = play_in(cwd, "--load-run", run_dir, "--checkpoint", MLP_CHECKPOINT.stem.removeprefix("model_"))
+    assert within.returncode == 0 and f"policy: {checkpoint} (mlp)" in within.stdout, within.stderr
+    loose = shutil.copy(MLP_CHECKPOINT, cwd / "other.pt")
+    one_error_line(play_in(cwd, "--checkpoint", "other.pt"), "other.pt", "no config.yaml beside it", "--load-run")
+    assert not (cwd / "play").exists() and Path(loose).is_file()
+
+
+@pytest.mark.parametrize(
+    "source",
+    [["--pretrained", "mlp"], ["--onnx", MLP / "policy.onnx"], ["--checkpoint", MLP_CHECKPOINT]],
+    ids=["pretrained", "onnx", "checkpoint"],
+)
+def test_a_shipped_policy_replays_into_the_working_directory_not_into_resources(source, tmp_path):
+    result = play_in(tmp_path, *source)
+    assert result.returncode == 0, result.stderr
+    assert list((tmp_path / "play" / "pretrained_mlp").glob("jvrc_*/trace_0.npz"))
+    assert not (MLP / "play").exists()
