@@ -23,7 +23,7 @@ On another MJCF of the robot, adapted by ``envs.model_adapter``:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import mujoco
 import numpy as np
@@ -171,7 +171,7 @@ def rollout(
         )
         action = np.asarray(policy(obs.astype(np.float32)), dtype=np.float64)[0]
         applied = 0.5 * action + 0.5 * previous if action_smoothing else action
-        previous = action
+        previous_action, previous = previous, action
         history = [robot.nominal_pose + applied, *history[:-1]]
         if switch:
             data.ctrl[:] = history[due + 1]
@@ -186,7 +186,13 @@ def rollout(
             st["sole"], spots, hold, footsteps.target_radius, footsteps.hold_steps
         )
         force_clock = np.ones((1, 2)) if standing else clock[phase][None]
-        state = reward_state(st, t1[None], t2[None], distance, on_target & ~advance, force_clock, mass)
+        state = replace(
+            reward_state(st, t1[None], t2[None], distance, on_target & ~advance, force_clock, mass),
+            torque=data.actuator_force[None],
+            joint_vel=data.qvel[None, robot.qvel_joints],
+            action=action[None],
+            previous_action=previous_action[None],
+        )
         terms = rewards.compute_terms(state, reward_cfg)
         for key, value in (
             ("time", data.time),
