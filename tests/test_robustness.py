@@ -13,6 +13,7 @@ from envs.config import SimConfig
 from envs.robot import KP, load_model
 from humam_legged.evaluation.evaluate import OnnxActor
 from humam_legged.evaluation.robustness import SWEEPS, limits, model_file, run_point, write_report
+from humam_legged.evaluation.sim2sim import scale_link_masses
 
 ROOT = Path(__file__).resolve().parent.parent
 MAMBA = ROOT / "resources" / "policies" / "mamba" / "policy.onnx"
@@ -30,8 +31,23 @@ def test_model_side_disturbances_reach_the_compiled_model(tmp_path):
         assert slippery.geom(geom).friction[0] == pytest.approx(0.2)
         assert nominal.geom(geom).friction[0] == pytest.approx(1.0)
     assert compiled("payload_kg", 20, tmp_path).body_subtreemass[1] == pytest.approx(62.4 + 20)
-    assert compiled("mass_scale", 1.2, tmp_path).body_subtreemass[1] == pytest.approx(62.4 * 1.2)
+    heavy = compiled("mass_scale", 1.2, tmp_path)
+    assert heavy.body_subtreemass[1] == pytest.approx(62.4 * 1.2)
+    np.testing.assert_allclose(heavy.body_inertia, 1.2 * nominal.body_inertia, rtol=1e-5)  # the MJCF has 6 digits
     np.testing.assert_allclose(compiled("gain_scale", 0.5, tmp_path).actuator_gainprm[:, 0], 0.5 * KP)
+
+
+def test_mass_scaling_scales_a_full_inertia_too():
+    xml = """<mujoco><worldbody><body name="link"><freejoint/><geom size="0.1"/>
+    <inertial pos="0 0 0" mass="2" fullinertia="0.3 0.25 0.2 0.02 0 0"/></body></worldbody></mujoco>"""
+    models = []
+    for factor in (1.0, 1.3):
+        spec = mujoco.MjSpec.from_string(xml)
+        scale_link_masses(spec, factor)
+        models.append(spec.compile())
+    assert models[1].body_mass[1] == pytest.approx(2.6)
+    np.testing.assert_allclose(models[1].body_inertia[1], 1.3 * models[0].body_inertia[1], rtol=1e-12)
+    assert models[0].body_inertia[1].max() > 0.3  # the off-diagonal term is in: its principal axes are rotated
 
 
 def test_a_hard_push_makes_the_shipped_policy_fall_where_none_does_not(tmp_path):

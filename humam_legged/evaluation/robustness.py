@@ -35,6 +35,7 @@ import numpy as np
 from envs.config import EnvConfig, apply_overrides, latency_steps
 from envs.observations import NOISE_STD, quat_to_mat
 from envs.robot import MJCF_PATH
+from humam_legged.evaluation.sim2sim import scale_link_masses
 
 PUSH_WINDOW = (80, 280)  # control steps: 2–7 s into the 10 s episode
 PUSH_DURATION = 4  # control steps (0.1 s at 40 Hz)
@@ -71,12 +72,6 @@ def _edit_friction(spec: mujoco.MjSpec, value: float) -> None:
         geom.friction = [value, *list(geom.friction)[1:]]
 
 
-def _edit_mass(spec: mujoco.MjSpec, value: float) -> None:
-    for body in spec.bodies[1:]:
-        body.mass = body.mass * value
-        body.inertia = np.asarray(body.inertia) * value
-
-
 def _edit_payload(spec: mujoco.MjSpec, value: float) -> None:
     if value > 0:
         side = 0.2  # m, a 20 cm cube of uniform density
@@ -94,7 +89,7 @@ def _edit_gains(spec: mujoco.MjSpec, value: float) -> None:
 
 MODEL_EDITS: dict[str, Callable[[mujoco.MjSpec, float], None]] = {
     "friction": _edit_friction,
-    "mass_scale": _edit_mass,
+    "mass_scale": scale_link_masses,
     "payload_kg": _edit_payload,
     "gain_scale": _edit_gains,
 }

@@ -8,6 +8,7 @@ same adapter (``envs.model_adapter``) as any user-supplied file (``--model PATH.
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import mujoco
@@ -40,14 +41,13 @@ def _mesh_soles(spec: mujoco.MjSpec) -> None:
         spec.delete(sensor)
 
 
-def _scale_masses(factor: float) -> Callable[[mujoco.MjSpec], None]:
-    def scale(spec: mujoco.MjSpec) -> None:
-        for body in spec.bodies[1:]:  # every link; the world has none
-            body.mass = body.mass * factor
-            body.inertia = np.asarray(body.inertia) * factor
-            body.fullinertia = np.asarray(body.fullinertia) * factor
-
-    return scale
+def scale_link_masses(spec: mujoco.MjSpec, factor: float) -> None:
+    """Every link ``factor`` times as heavy, its inertia scaled with it (the same shape, denser), whether the MJCF
+    gives it as ``diaginertia`` or ``fullinertia`` (the unused one is NaN and stays NaN)."""
+    for body in spec.bodies[1:]:  # every link; the world has none
+        body.mass = body.mass * factor
+        body.inertia = np.asarray(body.inertia) * factor
+        body.fullinertia = np.asarray(body.fullinertia) * factor
 
 
 def _extra_joints(spec: mujoco.MjSpec) -> None:
@@ -79,8 +79,8 @@ def _no_floor(spec: mujoco.MjSpec) -> None:
 VARIANTS: dict[str, tuple[str, Callable[[mujoco.MjSpec], None]]] = {
     "pgs_50": ("PGS solver, 50 iterations (ours: Newton, 5)", _pgs_solver),
     "mesh_soles": ("convex mesh soles 16 % narrower, sole sites and sensors removed", _mesh_soles),
-    "mass_plus_10": ("every link 10 % heavier (mass and inertia)", _scale_masses(1 + MASS_CHANGE)),
-    "mass_minus_10": ("every link 10 % lighter (mass and inertia)", _scale_masses(1 - MASS_CHANGE)),
+    "mass_plus_10": ("every link 10 % heavier (mass and inertia)", partial(scale_link_masses, factor=1 + MASS_CHANGE)),
+    "mass_minus_10": ("every link 10 % lighter (mass and inertia)", partial(scale_link_masses, factor=1 - MASS_CHANGE)),
     "extra_joints": ("waist, neck and arm joints with motors, to be locked", _extra_joints),
     "no_floor": ("no ground plane (the adapter adds one)", _no_floor),
 }
