@@ -102,7 +102,8 @@ RewardWeights.__doc__ = "Weight of each term of ``envs.rewards.REGISTRY``, one f
 class RewardConfig(RewardWeights):
     """Reward weights (one field per registered term, see ``envs.rewards.REGISTRY``) and the terms' parameters.
 
-    Each term is in [0, 1] before weighting; the default weights of the six HuMam terms sum to 0.9.
+    Each term is in [0, 1] before weighting; the default weights of the six HuMam terms sum to
+    ``envs.rewards.MAX_STEP_REWARD``.
 
     Attributes:
         target_height: Pelvis height above the lowest foot contact that the ``height`` term asks for (m).

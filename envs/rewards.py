@@ -13,6 +13,8 @@ the foot-force normalizer uses the robot's own mass (the reference counted stati
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -20,7 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:  # envs.config builds RewardConfig's weight fields from REGISTRY, so it imports this module
-    from envs.config import RewardConfig
+    from envs.config import EnvConfig, RewardConfig
 
 GRAVITY = 9.81  # m/s²
 
@@ -131,11 +133,13 @@ class RewardTerm:
         name: Identifier: the ``RewardConfig`` weight field, the ``last_terms`` column and ``Reward/<name>``.
         func: ``func(state, cfg) -> (n,)`` unweighted values in [0, 1]; ``cfg`` carries the shared parameters.
         weight: Default weight.
+        definition: What the term scores, for the README (see ``markdown_table``).
     """
 
     name: str
     func: Callable[[RewardState, RewardConfig], np.ndarray]
     weight: float
+    definition: str
 
 
 def _contact_height(s: RewardState) -> np.ndarray:
@@ -145,24 +149,52 @@ def _contact_height(s: RewardState) -> np.ndarray:
     return s.pelvis_pos[:, 2] - z_contact
 
 
-# The HuMam terms; the weights sum to 0.9, so a step's reward lies in [0, 0.9].
+# The HuMam terms. A definition is the README's text of the term, ``str.format``-ed with the fields of
+# ``RewardConfig`` and ``FootstepConfig`` and the robot's ``mass`` (kg) by ``markdown_table``.
 REGISTRY: tuple[RewardTerm, ...] = (
-    RewardTerm("foot_force", lambda s, cfg: foot_force(s.grf, s.force_clock, s.mass), 0.15),
+    RewardTerm(
+        "foot_force",
+        lambda s, cfg: foot_force(s.grf, s.force_clock, s.mass),
+        0.15,
+        "clock score of each foot's ground-reaction force (no load in swing, ≥ m·g/2 in stance), m = {mass:g} kg",
+    ),
     RewardTerm(
         "foot_velocity",
         lambda s, cfg: foot_velocity(s.ankle_speed, -s.force_clock, cfg.foot_speed_saturation),
         0.15,
+        "clock score of each ankle's speed (≥ {foot_speed_saturation:g} m/s in swing, still in stance)",
     ),
     RewardTerm(
         "step",
         lambda s, cfg: step(s.distance, s.hit, s.pelvis_pos[:, :2], 0.5 * (s.target_1[:, :2] + s.target_2[:, :2])),
         0.45,
+        "0.8·exp(−d/0.25) while a sole is within {target_radius:g} m of target 1, "
+        "plus 0.2·exp(−‖pelvis − mid(t1, t2)‖/2)",
     ),
-    RewardTerm("orientation", lambda s, cfg: orientation(s.pelvis_quat, s.target_1[:, 3]), 0.05),
-    RewardTerm("height", lambda s, cfg: height(_contact_height(s), cfg.target_height, cfg.height_deadzone), 0.05),
-    RewardTerm("upper_body", lambda s, cfg: upper_body(s.head[:, :2], s.pelvis_pos[:, :2]), 0.05),
+    RewardTerm(
+        "orientation",
+        lambda s, cfg: orientation(s.pelvis_quat, s.target_1[:, 3]),
+        0.05,
+        "exp(−10 (1 − ⟨q_target, q_pelvis⟩²)), q_target the yaw of target 1",
+    ),
+    RewardTerm(
+        "height",
+        lambda s, cfg: height(_contact_height(s), cfg.target_height, cfg.height_deadzone),
+        0.05,
+        "exp(−40 e²), e = \\|pelvis − lowest foot contact − {target_height:.2f} m\\| outside a {height_deadzone:g} m "
+        "dead zone",
+    ),
+    RewardTerm(
+        "upper_body",
+        lambda s, cfg: upper_body(s.head[:, :2], s.pelvis_pos[:, :2]),
+        0.05,
+        "exp(−10 ‖head_xy − pelvis_xy‖²)",
+    ),
 )
 TERMS: tuple[str, ...] = tuple(term.name for term in REGISTRY)
+# Every term is at most 1, so with the default weights a step's reward lies in [0, MAX_STEP_REWARD] (0.9). fsum: the
+# exactly rounded sum, so that 0.15 + 0.15 + 0.45 + 3 · 0.05 is 0.9 and not 0.9000000000000001.
+MAX_STEP_REWARD: float = math.fsum(term.weight for term in REGISTRY)
 
 
 def compute_terms(state: RewardState, cfg: RewardConfig) -> np.ndarray:
@@ -173,3 +205,16 @@ def compute_terms(state: RewardState, cfg: RewardConfig) -> np.ndarray:
 def weights(cfg: RewardConfig) -> np.ndarray:
     """(len(TERMS),) weights of ``cfg`` in registry order."""
     return np.array([getattr(cfg, name) for name in TERMS], dtype=np.float64)
+
+
+def markdown_table(cfg: EnvConfig | None = None) -> str:
+    """The README's reward table: one row per registered term, its default weight and its definition with the
+    parameters of ``cfg`` (default: ``EnvConfig()``) and ``ROBOT_MASS``."""
+    from envs.config import EnvConfig
+    from envs.robot import ROBOT_MASS
+
+    cfg = cfg or EnvConfig()
+    values = {**dataclasses.asdict(cfg.footsteps), **dataclasses.asdict(cfg.rewards), "mass": ROBOT_MASS}
+    lines = ["| term | weight | definition |", "|---|---|---|"]
+    lines += [f"| `{t.name}` | {t.weight:g} | {t.definition.format(**values)} |" for t in REGISTRY]
+    return "\n".join(lines) + "\n"

@@ -1,6 +1,7 @@
 """The batched JVRC-1 env on a real MuJoCo model: layout, frames, rewards, footsteps, termination, resets."""
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -100,7 +101,7 @@ def test_roll_and_pitch_signs():
 def test_reward_terms_in_unit_range_and_weighted_sum_at_most_0_9():
     env = envs.make("jvrc_mixed", 16, seed=1)  # randomization on, all modes
     weights = env.reward_weights
-    assert weights.sum() == pytest.approx(0.9)
+    assert weights.sum() == pytest.approx(0.9) and rewards.MAX_STEP_REWARD == 0.9
     gen = torch.Generator().manual_seed(0)
     seen = 0
     for _ in range(60):
@@ -435,6 +436,17 @@ def test_presets_and_set_overrides_reach_the_reward_weights(preset):
         resolve("jvrc_forward", "mlp", preset, {"env.rewards.stepp": 0.3})
 
 
+def test_readme_reward_table_is_the_rendered_one():
+    """If this fails, paste ``python -c 'from envs.rewards import markdown_table; print(markdown_table())'`` between
+    the README's reward-table markers."""
+    text = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
+    table = re.search(r"<!-- reward-table:start -->\n(.*?)<!-- reward-table:end -->", text, flags=re.S)
+    assert table is not None and table.group(1) == rewards.markdown_table()
+    narrow = rewards.markdown_table(envs.make_config("jvrc_forward", footsteps={"target_radius": 0.15}))
+    assert "within 0.15 m of target 1" in narrow and "within 0.2 m of target 1" in rewards.markdown_table()
+    assert "| `height` | 0.05 |" in narrow and "0.80 m\\| outside a 0.01 m dead zone" in narrow
+
+
 def test_public_state_api_shapes_and_copies():
     env = make(num_envs=3)
     shapes = {
@@ -459,13 +471,17 @@ def test_a_new_reward_term_is_one_registry_entry(tmp_path):
     root = Path(__file__).resolve().parent.parent
     shutil.copytree(root / "envs", tmp_path / "envs", ignore=shutil.ignore_patterns("__pycache__"))
     (tmp_path / "resources").symlink_to(root / "resources")
-    with (tmp_path / "envs" / "rewards.py").open("a") as f:
-        f.write('REGISTRY = (*REGISTRY, RewardTerm("alive", lambda s, cfg: np.ones(len(s.distance)), 0.1))\n')
-        f.write("TERMS = tuple(term.name for term in REGISTRY)\n")
+    source = (tmp_path / "envs" / "rewards.py").read_text()
+    end = source.index("\n)\n", source.index("REGISTRY: tuple"))  # the closing parenthesis of REGISTRY
+    entry = '\n    RewardTerm("alive", lambda s, cfg: np.ones(len(s.distance)), 0.1, "1 while alive"),'
+    (tmp_path / "envs" / "rewards.py").write_text(source[:end] + entry + source[end:])
     code = """
 import numpy as np
 import torch
 import envs
+from envs import rewards
+assert rewards.TERMS[-1] == "alive" and rewards.MAX_STEP_REWARD == 1.0
+assert rewards.markdown_table().endswith("| `alive` | 0.1 | 1 while alive |\\n")
 assert envs.make_config("jvrc_forward").rewards.alive == 0.1
 env = envs.make("jvrc_forward", 2, episode_length=3, domain_rand={"enabled": False}, rewards={"alive": 0.2})
 for _ in range(3):

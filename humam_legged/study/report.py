@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from envs.rewards import TERMS
+from envs.rewards import MAX_STEP_REWARD, TERMS
 from envs.robot import LEG_JOINTS
 from humam_legged.evaluation.metrics import percent_change
 from humam_legged.study import paper
@@ -426,7 +426,7 @@ def write_report(
     write_csvs(out_dir, groups, labels, tasks)
     parts += _section(
         "Reward decomposition (Table 4)",
-        "Mean weighted reward per control step of each term (total in [0, 0.9]).",
+        f"Mean weighted reward per control step of each term (total in [0, {MAX_STEP_REWARD:g}]).",
         reward_table(groups, tasks),
     )
     if "jvrc_forward" in tasks:

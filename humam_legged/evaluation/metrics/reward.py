@@ -15,7 +15,8 @@ def reward_decomposition(weighted_terms: np.ndarray) -> dict[str, float]:
             step, in the order of ``envs.rewards.TERMS``; any leading shape, e.g. (T, N).
 
     Returns:
-        ``{term: mean}`` for the six terms plus ``"total"`` (their sum, in [0, 0.9] with the default weights).
+        ``{term: mean}`` for the six terms plus ``"total"`` (their sum, in [0, ``envs.rewards.MAX_STEP_REWARD``]
+        with the default weights).
     """
     weighted_terms = np.asarray(weighted_terms, dtype=np.float64)
     if weighted_terms.ndim < 1 or weighted_terms.shape[-1] != len(TERMS):
