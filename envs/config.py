@@ -232,6 +232,8 @@ def task_configs() -> dict[str, EnvConfig]:
 
 
 TASKS: tuple[str, ...] = tuple(task_configs())
+EVAL_TASKS: tuple[str, ...] = tuple(name for name, cfg in task_configs().items() if len(cfg.modes) == 1)
+"""The single-mode tasks, in ``TASKS`` order: what the evaluation runs by default."""
 
 
 def get_task_config(task: str) -> EnvConfig:

@@ -10,13 +10,24 @@ import torch
 from tiny import TINY
 
 import envs
+from envs.config import EVAL_TASKS
 from envs.jvrc_env import JvrcStepEnv
+from humam_legged.evaluation.acceptance import PLAN_END_TASKS, WALKING_TASKS
 from humam_legged.evaluation.evaluate import evaluate_policy, resolve_policy
 from humam_legged.rl.training import train
-from humam_legged.study.report import write_report
+from humam_legged.study.report import task_label, write_report
 
 ROOT = Path(__file__).resolve().parent.parent
 TASKS = ("jvrc_forward", "jvrc_standing")
+
+
+def test_the_task_lists_derived_from_the_registry():
+    assert EVAL_TASKS == ("jvrc_forward", "jvrc_backward", "jvrc_lateral", "jvrc_curved", "jvrc_standing")
+    assert WALKING_TASKS == ("jvrc_forward", "jvrc_backward", "jvrc_lateral", "jvrc_curved")
+    assert PLAN_END_TASKS == ("jvrc_forward", "jvrc_backward", "jvrc_lateral")
+    assert [task_label(t) for t in (*envs.TASKS, "average")] == [
+        "Forward", "Backward", "Lateral", "Curved", "Standing", "Mixed", "Average"
+    ]  # fmt: skip
 
 
 def test_recording_substeps_keeps_the_trajectory_and_records_the_physics():

@@ -20,13 +20,14 @@ from pathlib import Path
 
 import numpy as np
 
-from humam_legged.evaluation.evaluate import EVAL_TASKS, evaluate_policy
+from envs.config import EVAL_TASKS
+from humam_legged.evaluation.evaluate import evaluate_policy
 
 RESOURCES = Path(__file__).resolve().parents[2] / "resources" / "plans"
 HELDOUT_PLANS = RESOURCES / "curved_heldout_seed1.npz"  # scripts/make_plans.py --num 100 --seed 1
 ARC_PLANS = RESOURCES / "arcs_v1.txt"  # scripts/make_plans.py --arcs
 WALKING_TASKS = tuple(t for t in EVAL_TASKS if t != "jvrc_standing")
-PLAN_END_TASKS = ("jvrc_forward", "jvrc_backward", "jvrc_lateral")  # the 20-step built-in plans
+PLAN_END_TASKS = tuple(t for t in WALKING_TASKS if t != "jvrc_curved")  # the 20-step built-in plans
 
 MIN_REACHED_FRACTION = 0.90
 STANDING_SLACK = 2  # standing episodes must last at least episode_length - 2 steps (398 of 400)

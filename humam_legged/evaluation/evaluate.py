@@ -14,14 +14,12 @@ import numpy as np
 
 import envs
 from envs.choices import check_choice
-from envs.config import EnvConfig, apply_overrides, latency_steps
+from envs.config import EVAL_TASKS, EnvConfig, apply_overrides, latency_steps
 from envs.gait import swing_steps
 from envs.observations import roll_pitch
 from envs.rewards import TERMS
 from envs.robot import NUM_JOINTS
 from humam_legged.evaluation import metrics
-
-EVAL_TASKS: tuple[str, ...] = ("jvrc_forward", "jvrc_backward", "jvrc_lateral", "jvrc_curved", "jvrc_standing")
 
 
 @dataclass

@@ -20,14 +20,6 @@ from envs.robot import LEG_JOINTS
 from humam_legged.evaluation.metrics import percent_change
 from humam_legged.study import paper
 
-TASK_LABELS = {
-    "jvrc_standing": "Standing",
-    "jvrc_lateral": "Lateral",
-    "jvrc_curved": "Curved",
-    "jvrc_forward": "Forward",
-    "jvrc_backward": "Backward",
-    "jvrc_mixed": "Mixed",
-}
 LEARNING_ROWS = (  # key, label, lower is better, scale, format
     ("samples_to_240", "Samples to reach 240 returns (M)", True, 1e-6, "{:.2f}"),
     ("samples_to_260", "Samples to reach 260 returns (M)", True, 1e-6, "{:.2f}"),
@@ -36,6 +28,11 @@ LEARNING_ROWS = (  # key, label, lower is better, scale, format
     ("peak", "Peak performance", False, 1.0, "{:.2f}"),
     ("final", "Final performance (last 10%)", False, 1.0, "{:.2f}"),
 )
+
+
+def task_label(task: str) -> str:
+    """``jvrc_forward`` -> ``Forward``: a task's name in the report's tables and plot titles."""
+    return task.removeprefix("jvrc_").capitalize()
 
 
 def _member_values(members: list[dict], task: str, section: str, key: str, field: str | None = None) -> np.ndarray:
@@ -76,7 +73,7 @@ def reward_table(groups: dict[str, list[dict]], tasks: list[str]) -> str:
                     cells.append(f"{v.mean():.3f}")
                 else:
                     cells.append(_fmt(_member_values(groups[g], task, "reward", term), spread=term == "total"))
-        lines.append(f"| {TASK_LABELS.get(task, task.capitalize())} | " + " | ".join(cells) + " |")
+        lines.append(f"| {task_label(task)} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
@@ -106,7 +103,7 @@ def energy_table(groups: dict[str, list[dict]], tasks: list[str]) -> str:
     header = ["Task", *(f"{label} ({g})" for _, label, _ in cols for g in names)]
     lines = ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
     for task in tasks:
-        row = [TASK_LABELS.get(task, task)]
+        row = [task_label(task)]
         for key, _, fmt in cols:
             row += [_fmt(_member_values(groups[g], task, "energy", key), fmt) for g in names]
         lines.append("| " + " | ".join(row) + " |")
@@ -127,7 +124,7 @@ def success_table(groups: dict[str, list[dict]], tasks: list[str]) -> str:
     header = ["Task", *(f"{label} ({g})" for _, label, _ in SUCCESS_COLUMNS for g in names)]
     lines = ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
     for task in tasks:
-        row = [TASK_LABELS.get(task, task)]
+        row = [task_label(task)]
         for key, _, fmt in SUCCESS_COLUMNS:
             row += [_fmt(_member_values(groups[g], task, "success", key), fmt) for g in names]
         lines.append("| " + " | ".join(row) + " |")
@@ -160,7 +157,7 @@ def paper_table(groups: dict[str, list[dict]], tasks: list[str]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
     rows = [*tasks, "mean"] if set(paper.REWARD_TERMS) <= set(tasks) else list(tasks)
     for task in rows:
-        row = ["Mean of the five tasks" if task == "mean" else TASK_LABELS.get(task, task)]
+        row = ["Mean of the five tasks" if task == "mean" else task_label(task)]
         for _, section, key, fmt in columns:
             row += [fmt.format(v) if np.isfinite(v) else "–" for v in (ours(g, task, section, key) for g in names)]
             published = theirs(task, section, key)
@@ -462,7 +459,7 @@ def write_report(
     parts += ["## Foot trajectories", ""]
     for task in tasks:
         name = f"feet_{task.removeprefix('jvrc_')}.png"
-        plot_foot_trajectories(out_dir / name, {g: t[task] for g, t in traces.items()}, TASK_LABELS.get(task, task))
+        plot_foot_trajectories(out_dir / name, {g: t[task] for g, t in traces.items()}, task_label(task))
         parts += [f"![{task}]({name})", ""]
     csvs = ["reward", "torque", "energy", "success"] + (["learning"] if learning else [])
     parts += ["CSV files: " + ", ".join(f"`{name}.csv`" for name in csvs) + "."]
