@@ -11,7 +11,6 @@ Usage:
 from __future__ import annotations
 
 import argparse
-import csv
 from pathlib import Path
 
 import matplotlib
@@ -19,16 +18,13 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
+from humam_legged.evaluation.metrics import read_progress
+
 MODES = ("forward", "backward", "lateral", "curved", "standing")
 MODE_PANELS = (("return", "return per mode"), ("episode_length", "episode length per mode"))
 MODE_PANELS += (("targets_reached", "targets reached per mode"),)
 X_AXES = {"wall": ("wall_s", 1 / 60, "wall-clock (min)"), "samples": ("env_samples", 1e-6, "env samples (M)")}
 X_AXES["iteration"] = ("iteration", 1, "iteration")
-
-
-def read(path: Path) -> dict[str, list[float]]:
-    rows = list(csv.DictReader((path / "progress.csv").open()))
-    return {k: [float(r[k]) if r[k] not in ("", "nan") else float("nan") for r in rows] for k in rows[0]}
 
 
 def _optional_float(text: str) -> float | None:
@@ -53,7 +49,7 @@ def main() -> None:
     axes = grid[0]
     styles = ("-", "--", ":", "-.")
     for r, run in enumerate(args.runs):
-        data = read(run)
+        data = read_progress(run / "progress.csv")
         x = [v * scale for v in data[key]]
         axes[0].plot(x, data["mean_return"], label=run.name)
         axes[1].plot(x, data["mean_episode_length"], label=run.name)
@@ -77,7 +73,7 @@ def main() -> None:
         ax.set_xlabel(label)
         ax.grid(alpha=0.3)
     if args.modes:
-        data = read(args.runs[0])
+        data = read_progress(args.runs[0] / "progress.csv")
         x = [v * scale for v in data[key]]
         for ax, (stat, title) in zip(grid[1], MODE_PANELS, strict=True):
             for mode in MODES:

@@ -134,3 +134,20 @@ def test_permutation_p_value_samples_splits_of_large_groups():
     sampled = metrics.permutation_p_value(a, b, max_splits=4000)
     assert 0.0 < exact < 1.0 and sampled == pytest.approx(exact, abs=0.03)
     assert metrics.permutation_p_value([0.0, 0.1, 0.2], [5.0, 5.1, 5.2], max_splits=4) >= 1 / 5  # counts itself
+
+
+def test_progress_reader_rows_and_columns(tmp_path):
+    path = tmp_path / "progress.csv"
+    assert metrics.read_progress_rows(path) == []
+    with pytest.raises(FileNotFoundError, match="progress.csv"):
+        metrics.read_progress(path)
+    path.write_text("iteration,env_samples,mean_return,Reward/step\n0,4096,,nan\n1,8192,12.5,0.25\n")
+    assert metrics.read_progress_rows(path)[0] == {"iteration": "0", "env_samples": "4096", "mean_return": "",
+                                                   "Reward/step": "nan"}  # fmt: skip
+    cols = metrics.read_progress(path)
+    np.testing.assert_array_equal(cols["env_samples"], [4096.0, 8192.0])
+    np.testing.assert_array_equal(cols["mean_return"], [np.nan, 12.5])
+    np.testing.assert_array_equal(cols["Reward/step"], [np.nan, 0.25])
+    (tmp_path / "other.csv").write_text("a,b\n1,2\n")
+    with pytest.raises(ValueError, match="not a training progress file"):
+        metrics.read_progress(tmp_path / "other.csv")

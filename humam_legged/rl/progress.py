@@ -22,6 +22,7 @@ from envs.choices import check_choice
 from envs.config import WALKING_MODES
 from envs.episode_stats import mode_keys
 from envs.rewards import TERMS
+from humam_legged.evaluation.metrics.learning import read_progress_rows
 from humam_legged.rl.config import LOG_BACKENDS
 
 MODE_KEYS = mode_keys(WALKING_MODES)
@@ -50,14 +51,6 @@ COLUMNS: tuple[tuple[str, str | None], ...] = (
 PROGRESS_FIELDS = [column for column, _ in COLUMNS]
 ETA_WINDOW = 20  # iterations behind the ETA (a moving mean)
 WARMUP_ITERATIONS = 2  # the first iterations of a session compile and allocate: kept out of the ETA
-
-
-def read_progress_rows(path: Path) -> list[dict]:
-    """The rows of a ``progress.csv`` (empty when there is none)."""
-    if not path.exists():
-        return []
-    with path.open() as f:
-        return list(csv.DictReader(f))
 
 
 def write_progress_rows(path: Path, rows: list[dict]) -> None:

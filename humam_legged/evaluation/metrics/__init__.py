@@ -14,6 +14,7 @@ from humam_legged.evaluation.metrics.learning import (
     learning_statistics,
     permutation_p_value,
     read_progress,
+    read_progress_rows,
     samples_to_threshold,
     seed_statistics,
 )
@@ -33,6 +34,7 @@ __all__ = [
     "percent_change",
     "permutation_p_value",
     "read_progress",
+    "read_progress_rows",
     "reward_decomposition",
     "samples_to_threshold",
     "seed_statistics",

@@ -20,6 +20,15 @@ from pathlib import Path
 import numpy as np
 
 
+def read_progress_rows(path: str | Path) -> list[dict[str, str]]:
+    """The rows of a ``progress.csv`` as written, column -> text (empty when there is no file)."""
+    path = Path(path)
+    if not path.exists():
+        return []
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
 def read_progress(path: str | Path) -> dict[str, np.ndarray]:
     """Columns of a ``progress.csv`` as float arrays (empty cells are NaN).
 
@@ -27,8 +36,9 @@ def read_progress(path: str | Path) -> dict[str, np.ndarray]:
         FileNotFoundError: ``path`` does not exist. ValueError: it lacks ``env_samples`` or ``mean_return``.
     """
     path = Path(path)
-    with path.open(newline="") as f:
-        rows = list(csv.DictReader(f))
+    if not path.exists():
+        raise FileNotFoundError(f"no such progress file: {path}")
+    rows = read_progress_rows(path)
     if not rows or not {"env_samples", "mean_return"} <= set(rows[0]):
         raise ValueError(f"{path} is not a training progress file (needs env_samples and mean_return columns)")
     return {k: np.array([float(r[k]) if r[k] not in ("", None) else np.nan for r in rows]) for k in rows[0]}
