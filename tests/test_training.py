@@ -127,6 +127,28 @@ def test_the_safe_load_restores_what_rsl_rl_load_does_and_resumes_bit_for_bit(tm
     assert all(torch.equal(x, y) for x, y in zip(*after, strict=True))
 
 
+# What paper.yaml wrote out before it left the values that equal the defaults to them: the paper's settings.
+PAPER_SETTINGS_FROM_DEFAULTS = {
+    "algorithm.learning_rate": 1.0e-4, "algorithm.schedule": "fixed", "algorithm.num_learning_epochs": 3,
+    "algorithm.num_mini_batches": 75, "algorithm.clip_param": 0.2, "algorithm.gamma": 0.99, "algorithm.lam": 0.95,
+    "algorithm.entropy_coef": 0.005, "algorithm.value_loss_coef": 1.0, "algorithm.max_grad_norm": 0.5,
+    "algorithm.symmetry": "off",
+}  # fmt: skip
+PAPER_MODEL_FROM_DEFAULTS = {
+    "mamba": {"model.shared_encoder": True, "model.critic_model": "mamba", "model.learn_std": False},
+    "mlp": {"model.learn_std": False},
+}
+
+
+@pytest.mark.parametrize("policy", ["mamba", "mlp"])
+def test_the_paper_preset_resolves_as_when_it_wrote_the_defaults_out(policy):
+    for task in envs.TASKS:
+        written_out = {**PAPER_SETTINGS_FROM_DEFAULTS, **PAPER_MODEL_FROM_DEFAULTS[policy]}
+        assert resolve(task, policy, "paper") == resolve(task, policy, "paper", written_out)
+    cfg = resolve("jvrc_forward", policy, "paper")
+    assert (cfg.algorithm.learning_rate, cfg.algorithm.adam_eps, cfg.runner.num_envs) == (1.0e-4, 1.0e-5, 12)
+
+
 @pytest.mark.parametrize("preset", ["paper", "fast"])
 def test_the_fused_adam_update_is_rsl_rl_ppo_to_float_rounding(preset, tmp_path):
     runner = make_runner(resolve("jvrc_mixed", "mamba", preset, {**TINY, "algorithm.num_mini_batches": 4}), None)
