@@ -180,9 +180,7 @@ def replay(args: argparse.Namespace) -> int:
             sheet = FrameSampler(model, every) if args.contact_sheet else None
         hooks = [h for h in (recorder, sheet, viewer and viewer_hook(viewer, env_cfg.sim.control_dt)) if h]
         trace = rollout(
-            policy, plan, phase=phase, steps=steps, standing=mode == "standing", sim=env_cfg.sim,
-            gait=env_cfg.gait, footsteps=env_cfg.footsteps, reward_cfg=env_cfg.rewards,
-            action_smoothing=env_cfg.action_smoothing, model=model,
+            policy, plan, env=env_cfg, phase=phase, steps=steps, standing=mode == "standing", model=model,
             on_step=(lambda m, d, t, hooks=hooks: [h(m, d, t) for h in hooks]) if hooks else None,
         )  # fmt: skip
         if recorder is not None:

@@ -1,6 +1,5 @@
 """Export, torch-free deployment and replay on real trained checkpoints, a real onnxruntime session and MuJoCo."""
 
-import dataclasses
 import json
 import shutil
 import subprocess
@@ -92,8 +91,11 @@ def test_deploy_loop_reproduces_the_torch_rollout(trained, latency):
                 break
             qpos.append(env.qpos[0])
     onnx_policy = OnnxPolicy(str(onnx_path))
-    sim = dataclasses.replace(onnx_policy.sim_config(), action_latency=latency)
-    trace = rollout(lambda o: 0.1 * onnx_policy(o), plan, phase=phase, steps=len(qpos), sim=sim, plan_in_world=True)
+    deployed = onnx_policy.env().env  # the env the metadata restores, with the same latency
+    deployed.sim.action_latency = latency
+    trace = rollout(
+        lambda o: 0.1 * onnx_policy(o), plan, env=deployed, phase=phase, steps=len(qpos), plan_in_world=True
+    )
     n = min(len(qpos), len(trace.qpos))
     assert n >= 10
     np.testing.assert_allclose(trace.qpos[:n], np.array(qpos)[:n], atol=1e-4)

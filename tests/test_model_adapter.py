@@ -2,6 +2,7 @@
 ``humam_legged.evaluation.sim2sim`` with the shipped policy walking on them, and the one-line errors of bad model
 files."""
 
+import dataclasses
 import subprocess
 import sys
 from pathlib import Path
@@ -68,7 +69,8 @@ def test_the_shipped_policy_walks_on_every_variant(tmp_path, variant):
     sim = SimConfig(model_file=str(write_variant(variant, tmp_path)))
     cfg = OnnxPolicy(str(MAMBA)).env("jvrc_forward").env
     drawn = EpisodeSampler(cfg).draw(np.random.default_rng(0), 1)
-    trace = rollout(OnnxPolicy(str(MAMBA)), drawn.plans[0, : drawn.lengths[0]], int(drawn.phase[0]), 240, sim=sim)
+    plan, phase, env = drawn.plans[0, : drawn.lengths[0]], int(drawn.phase[0]), dataclasses.replace(cfg, sim=sim)
+    trace = rollout(OnnxPolicy(str(MAMBA)), plan, env=env, phase=phase, steps=240)
     assert not trace.fell and trace.targets_reached >= 3, (variant, trace.targets_reached)
     if variant == "pgs_50":
         assert load_model(sim).opt.solver == mujoco.mjtSolver.mjSOL_PGS and load_model(sim).opt.iterations == 50

@@ -17,8 +17,9 @@ Usage (episodes drawn as the training env draws them, ``envs.episodes.EpisodeSam
     trace = rollout(policy, episode.plans[0, : episode.lengths[0]], phase=int(episode.phase[0]), steps=400)
 
 On another MJCF of the robot, adapted by ``envs.model_adapter``:
-    sim = dataclasses.replace(policy.sim_config(), model_file="other_jvrc1.xml")
-    trace = rollout(policy, plan, steps=400, sim=sim)
+    env = policy.env().env
+    env.sim.model_file = "other_jvrc1.xml"
+    trace = rollout(policy, plan, env=env, steps=400)
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ import numpy as np
 import onnxruntime as ort
 
 from envs import rewards
-from envs.config import FootstepConfig, GaitConfig, RewardConfig, SimConfig
+from envs.config import EnvConfig
 from envs.footsteps import scored_spots, to_world, update_window
 from envs.gait import cycle_length, force_clocks
 from envs.observations import NUM_OBS, policy_observation
@@ -76,10 +77,6 @@ class OnnxPolicy:
         """The env to run the policy in on ``task`` (default: its own), from its metadata (``policy_env``)."""
         return policy_env(self.metadata, task, source=f"ONNX file {self.path}")
 
-    def sim_config(self) -> SimConfig:
-        """Physics and control periods the policy was trained with (from the metadata)."""
-        return self.env().env.sim
-
 
 @dataclass
 class Trace:
@@ -108,14 +105,11 @@ class Trace:
 def rollout(
     policy: OnnxPolicy,
     plan: np.ndarray,
+    *,
+    env: EnvConfig | None = None,
     phase: int = 0,
     steps: int = 400,
     standing: bool = False,
-    sim: SimConfig | None = None,
-    gait: GaitConfig | None = None,
-    footsteps: FootstepConfig | None = None,
-    reward_cfg: RewardConfig | None = None,
-    action_smoothing: bool = True,
     model: mujoco.MjModel | None = None,
     data: mujoco.MjData | None = None,
     plan_in_world: bool = False,
@@ -127,14 +121,16 @@ def rollout(
         policy: Any callable (1, 39) -> (1, 12), e.g. ``OnnxPolicy``.
         plan: (K, 4) footstep targets (x, y, z, yaw), in the start frame (origin at the midpoint of the soles)
             unless ``plan_in_world``.
+        env: The env to run it in: its ``sim``, ``gait``, ``footsteps``, ``rewards`` and ``action_smoothing`` are
+            read (default: ``policy.env().env`` for an ``OnnxPolicy``, else ``EnvConfig()``).
         phase: Initial gait phase (0: right foot swings first, half a cycle: left first).
         standing: Standing mode (targets observed as zero, constant stance clocks for the reward).
         model, data: Use these instead of a freshly compiled model and a keyframe reset (e.g. for rendering).
         on_step: Optional callback ``on_step(model, data, targets)`` after every control step.
     """
-    if sim is None:
-        sim = policy.sim_config() if isinstance(policy, OnnxPolicy) else SimConfig()
-    gait, footsteps, reward_cfg = gait or GaitConfig(), footsteps or FootstepConfig(), reward_cfg or RewardConfig()
+    if env is None:
+        env = policy.env().env if isinstance(policy, OnnxPolicy) else EnvConfig()
+    sim, gait, footsteps, reward_cfg = env.sim, env.gait, env.footsteps, env.rewards
     if model is None:
         model = load_model(sim)
     if data is None:
@@ -166,7 +162,7 @@ def rollout(
             data.qpos[None], data.qvel[None], targets, np.array([phase]), cycle, np.array([standing])
         )
         action = np.asarray(policy(obs.astype(np.float32)), dtype=np.float64)[0]
-        applied = 0.5 * action + 0.5 * previous if action_smoothing else action
+        applied = 0.5 * action + 0.5 * previous if env.action_smoothing else action
         previous = action
         history = [HALF_SITTING + applied, *history[:-1]]
         if switch:
