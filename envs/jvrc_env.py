@@ -19,6 +19,7 @@ from tensordict import TensorDict
 from envs import rewards
 from envs.choices import check_choice
 from envs.config import INIT_NOISE_DISTRIBUTIONS, EnvConfig, check_latency
+from envs.control import latency_split, push_target, smooth_action
 from envs.episode_stats import EpisodeWindows, window_keys
 from envs.episodes import EpisodeSampler
 from envs.footsteps import MODE_IDS, scored_spots, to_world, update_window
@@ -200,10 +201,9 @@ class JvrcStepEnv(VecEnv):
             raise ValueError(f"actions must have shape {(self.num_envs, self.num_actions)}, got {action.shape}")
         bad_action = ~np.isfinite(action).all(axis=1)
         action = np.where(bad_action[:, None], 0.0, action)  # such an env is reset below, like a failed sim
-        applied = 0.5 * action + 0.5 * self.prev_action if self.cfg.action_smoothing else action
+        applied = smooth_action(action, self.prev_action, self.cfg.action_smoothing)
         self.prev_action = action.copy()
-        self._target_history[1:] = self._target_history[:-1]
-        self._target_history[0] = HALF_SITTING + applied
+        push_target(self._target_history, HALF_SITTING + applied)
         dr = self.cfg.domain_rand
         if dr.enabled and dr.push_force > 0:
             update_pushes(self._push_force, self._push_left, dr, self.step_dt, self.rng)
@@ -250,7 +250,7 @@ class JvrcStepEnv(VecEnv):
         substeps are stepped in chunks between the envs' switch points (one chunk without latency).
         """
         failed = np.zeros(self.num_envs, dtype=bool)
-        switch, due = self.latency % self.substeps, self.latency // self.substeps
+        switch, due = latency_split(self.latency, self.substeps)
         self._ctrl[:] = self._target_history[due + (switch > 0), self._arange]
         ends = range(1, self.substeps + 1) if self.record_substeps else [*np.unique(switch[switch > 0]), self.substeps]
         start = 0

@@ -18,6 +18,7 @@ from tensordict import TensorDict
 import envs
 from envs import rewards
 from envs.config import EnvConfig
+from envs.control import latency_split, push_target, smooth_action
 from envs.footsteps import MODE_IDS, scored_spots, update_window
 from envs.gait import force_clocks
 from envs.jvrc_env import JvrcStepEnv
@@ -396,6 +397,18 @@ def test_a_latency_switches_the_servo_targets_at_its_physics_step():
     for action in (first, second):  # stepped one substep at a time, the same trajectory
         recorded.step(torch.as_tensor(action, dtype=torch.float32))
     assert np.array_equal(recorded.qpos, env.qpos)
+
+
+def test_the_action_path_smooths_keeps_the_history_and_splits_the_latency():
+    history = np.zeros((3, 2))
+    for k in (1.0, 2.0, 3.0):
+        push_target(history, np.full(2, k))
+    np.testing.assert_array_equal(history[:, 0], [3.0, 2.0, 1.0])  # newest first
+    np.testing.assert_array_equal(smooth_action(np.ones(2), np.full(2, 3.0), True), [2.0, 2.0])
+    np.testing.assert_array_equal(smooth_action(np.ones(2), np.full(2, 3.0), False), [1.0, 1.0])
+    assert latency_split(32, 25) == (7, 1) and latency_split(25, 25) == (0, 1)  # 25 ms: one whole control step
+    switch, due = latency_split(np.array([0, 7, 40]), 25)
+    np.testing.assert_array_equal(np.stack([switch, due]), [[0, 7, 15], [0, 0, 1]])
 
 
 def test_randomized_latency_is_drawn_per_episode_in_its_range():

@@ -32,6 +32,7 @@ import onnxruntime as ort
 
 from envs import rewards
 from envs.config import EnvConfig
+from envs.control import latency_split, push_target, smooth_action
 from envs.footsteps import scored_spots, to_world, update_window
 from envs.gait import cycle_length, force_clocks
 from envs.observations import NUM_OBS, policy_observation
@@ -148,10 +149,8 @@ def rollout(
         plan = to_world(plan[None], stance[:, :, :2].mean(axis=1), np.zeros(1))[0]
     index, hold, reached = 0, np.zeros(1, dtype=np.int64), 0
     previous = np.zeros(NUM_JOINTS)
-    # sim.action_latency physics steps: from substep latency % substeps on, the target of latency // substeps
-    # control steps ago reaches the servos, the one before it until then (as JvrcStepEnv)
-    switch, due = sim.action_latency % substeps, sim.action_latency // substeps
-    history = [HALF_SITTING.copy() for _ in range(due + 2)]  # PD targets, newest first
+    switch, due = latency_split(sim.action_latency, substeps)
+    history = np.tile(HALF_SITTING, (due + 2, 1))  # PD targets, newest first
     log: dict[str, list] = {k: [] for k in ("time", "qpos", "qvel", "torque", "action", "sole", "grf", "targets")}
     log.update(terms=[], reward=[])
     fell = False
@@ -162,9 +161,9 @@ def rollout(
             data.qpos[None], data.qvel[None], targets, np.array([phase]), cycle, np.array([standing])
         )
         action = np.asarray(policy(obs.astype(np.float32)), dtype=np.float64)[0]
-        applied = 0.5 * action + 0.5 * previous if env.action_smoothing else action
+        applied = smooth_action(action, previous, env.action_smoothing)
         previous = action
-        history = [HALF_SITTING + applied, *history[:-1]]
+        push_target(history, HALF_SITTING + applied)
         if switch:
             data.ctrl[:] = history[due + 1]
             mujoco.mj_step(model, data, switch)
