@@ -7,6 +7,10 @@ returns (Table 3).
 
 from __future__ import annotations
 
+POLICIES: dict[str, str] = {"mamba": "Mamba", "mlp": "MLP"}
+"""Our names of the paper's two policies (HuMam, then its MLP baseline: the order of every pair below) and how
+the report labels them."""
+
 REWARD_TERMS: dict[str, dict[str, tuple[float, float]]] = {  # Table 4: task -> term -> (HuMam, baseline)
     "jvrc_standing": {
         "foot_force": (0.131, 0.102), "foot_velocity": (0.143, 0.134), "step": (0.423, 0.413),

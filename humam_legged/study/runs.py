@@ -388,117 +388,165 @@ CLAIMS = (  # metric, what the paper claims of HuMam against the MLP, lower is b
 
 
 def _verdict(low: float, high: float, lower_better: bool, censored: tuple[int, int] = (0, 0)) -> str:
-    """``holds`` / ``contradicted`` when the interval of Mamba − MLP excludes 0 in the claim's / the other direction.
+    """``holds`` / ``contradicted`` when the interval of HuMam − baseline excludes 0 in the claim's / the other
+    direction.
 
-    ``censored``: (Mamba, MLP) seeds that never reached a threshold (entered at their budget, a lower bound). Those
-    of the side the verdict favours make it unsafe: Mamba's for *holds*, the MLP's for *contradicted*.
+    ``censored``: (HuMam, baseline) seeds that never reached a threshold (entered at their budget, a lower bound).
+    Those of the side the verdict favours make it unsafe: HuMam's for *holds*, the baseline's for *contradicted*.
     """
+    humam, baseline = paper.POLICIES.values()
     if not (np.isfinite(low) and np.isfinite(high)):
         return "not testable (fewer than 2 finished seeds per policy)"
     if (high < 0) if lower_better else (low > 0):
-        return "holds" if not censored[0] else "not resolved (Mamba seeds censored at the budget)"
+        return "holds" if not censored[0] else f"not resolved ({humam} seeds censored at the budget)"
     if (low > 0) if lower_better else (high < 0):
-        return "contradicted" if not censored[1] else "not resolved (MLP seeds censored at the budget)"
+        return "contradicted" if not censored[1] else f"not resolved ({baseline} seeds censored at the budget)"
     return "not resolved (the interval contains 0)"
 
 
-def _p_text(p_value: float, censored: int = 0) -> str:
-    """A permutation p for the claims table; none where a seed entered at its budget (a lower bound, not a value)."""
-    return f"{p_value:.2f}" if np.isfinite(p_value) and not censored else "–"
-
-
-def _p_floor(mamba_seeds: int, mlp_seeds: int) -> str:
+def _p_floor(humam_seeds: int, baseline_seeds: int) -> str:
     """What the permutation test can say with these seed counts: its smallest two-sided p.
 
     With equal counts a split and its mirror image give the same |difference|, so the smallest p is 2 / C(n, k),
     the value of two groups that do not overlap; with unequal counts it is 1 / C(n, k).
     """
-    if min(mamba_seeds, mlp_seeds) < 2:
+    if min(humam_seeds, baseline_seeds) < 2:
         return "it needs 2 finished seeds per policy."
-    equal = mamba_seeds == mlp_seeds
-    floor = (2 if equal else 1) / math.comb(mamba_seeds + mlp_seeds, mamba_seeds)
+    equal = humam_seeds == baseline_seeds
+    floor = (2 if equal else 1) / math.comb(humam_seeds + baseline_seeds, humam_seeds)
     where = ", reached only when the two policies' seeds do not overlap at all" if equal else ""
     verdict = ", so no claim can pass a 5 % test here" if floor > 0.05 else ""
-    return f"with {mamba_seeds} and {mlp_seeds} seeds its smallest value is {floor:.2f}{where}{verdict}."
+    return f"with {humam_seeds} and {baseline_seeds} seeds its smallest value is {floor:.2f}{where}{verdict}."
 
 
-def claims_section(learning: dict[str, dict], groups: dict[str, list[dict]]) -> str:
-    """The paper's claims, each with our Mamba − MLP difference, its 95 % bootstrap CI and a verdict (``learning``
-    of the finished runs only; until both policies have one, the section says so)."""
-    if not {"mamba", "mlp"} <= set(learning):
-        return "## The paper's claims, tested\n\nNot yet: the claims are tested on finished runs of both policies."
-    rows = [
-        "| the paper: HuMam ... | paper Mamba − MLP | ours Mamba − MLP [95 % CI] | permutation p | here |",
-        "|---|---|---|---|---|",
-    ]
-    sizes = [int(np.isfinite(learning[g]["final"]["values"]).sum()) for g in ("mamba", "mlp")]
+@dataclass(frozen=True)
+class ClaimTest:
+    """One of the paper's claims against our runs: differences are HuMam − baseline (``paper.POLICIES``).
+
+    Attributes:
+        claim: What the paper claims of HuMam. paper: The paper's difference, ``paper_format`` its text.
+        ours: Our difference of the means over seeds (NaN: none). unit: Its unit suffix (" M": million samples).
+        interval: 95 % percentile-bootstrap interval of ``ours`` (NaN: none). p_value: Exact permutation p (NaN:
+            none, e.g. a seed entered at its budget). verdict: What the interval says. relative: ``ours`` as a
+            percent change of the baseline's mean (None: not given). note: Said after ``ours``.
+    """
+
+    claim: str
+    paper: float
+    paper_format: str
+    ours: float
+    unit: str = ""
+    interval: tuple[float, float] = (float("nan"), float("nan"))
+    p_value: float = float("nan")
+    verdict: str = ""
+    relative: float | None = None
+    note: str = ""
+
+
+def _learning_claims(learning: dict[str, dict]) -> list[ClaimTest]:
+    humam, baseline = (learning[g] for g in paper.POLICIES)
+    tests = []
     for key, claim, lower_better in CLAIMS:
-        a, b = (np.asarray(learning[g][key]["values"], dtype=np.float64) for g in ("mamba", "mlp"))
+        a, b = (np.asarray(stats[key]["values"], dtype=np.float64) for stats in (humam, baseline))
         scale = 1e-6 if key.startswith("samples_to") else 1.0
         low, high = metrics.bootstrap_difference_ci(a * scale, b * scale)
-        p_value = metrics.permutation_p_value(a, b)
-        theirs = (paper.LEARNING[key][0] - paper.LEARNING[key][1]) * scale
-        censored = (learning["mamba"][key].get("censored", 0), learning["mlp"][key].get("censored", 0))
+        censored = (humam[key].get("censored", 0), baseline[key].get("censored", 0))
         verdict = _verdict(low, high, lower_better, censored)
         if sum(censored) and not verdict.startswith("not testable"):
             verdict += f"; {sum(censored)} seed(s) never reached it, entered at the budget"
-        unit = " M" if scale != 1.0 else ""
         with np.errstate(all="ignore"):
             ours = (
                 np.nanmean(a * scale) - np.nanmean(b * scale)
                 if np.isfinite(a).any() and np.isfinite(b).any()
                 else np.nan
             )
-        interval = f" [{low:+.2f}, {high:+.2f}]" if np.isfinite(low) else ""
-        ours_text = f"{ours:+.2f}{unit}{interval}" if np.isfinite(ours) else "–"
-        rows.append(f"| {claim} | {theirs:+.2f}{unit} | {ours_text} | {_p_text(p_value, sum(censored))} | {verdict} |")
-    deviation = [learning[g]["curve_deviation"]["value"] for g in ("mamba", "mlp")]
-    paper_dev = paper.LEARNING["curve_deviation"]
-    gap = deviation[0] - deviation[1]
-    ours_gap, verdict = (
-        (f"{gap:+.2f} (one value per policy: no interval)", f"{'lower' if gap < 0 else 'higher'} for Mamba")
-        if np.isfinite(gap)
-        else ("–", "not testable (fewer than 2 seeds per policy)")
+        unit = " M" if scale != 1.0 else ""
+        theirs = (paper.LEARNING[key][0] - paper.LEARNING[key][1]) * scale
+        p_value = metrics.permutation_p_value(a, b) if not sum(censored) else float("nan")
+        tests.append(ClaimTest(claim, theirs, "{:+.2f}" + unit, ours, unit, (low, high), p_value, verdict))
+    gap = humam["curve_deviation"]["value"] - baseline["curve_deviation"]["value"]
+    theirs = paper.LEARNING["curve_deviation"][0] - paper.LEARNING["curve_deviation"][1]
+    claim = "deviates less across seeds (learning-curve deviation)"
+    if np.isfinite(gap):
+        verdict = f"{'lower' if gap < 0 else 'higher'} for {next(iter(paper.POLICIES.values()))}"
+        note = " (one value per policy: no interval)"
+        tests.append(ClaimTest(claim, theirs, "{:+.2f}", gap, verdict=verdict, note=note))
+    else:
+        tests.append(ClaimTest(claim, theirs, "{:+.2f}", gap, verdict="not testable (fewer than 2 seeds per policy)"))
+    return tests
+
+
+def _forward_claims(groups: dict[str, list[dict]]) -> list[ClaimTest]:
+    j_per_m = paper.ENERGY["jvrc_forward"]["j_per_m"]
+    forward = (  # claim, the paper's difference and its format, the per-run value
+        (
+            "uses less torque walking forward (mean abs torque, N·m)",
+            paper.TORQUE_FORWARD_MEAN_CHANGE,
+            "{:+.1f} %",
+            lambda m: m["torque"]["total"]["mean"],
+        ),
+        (
+            "uses less energy walking forward (J/m)",
+            j_per_m[0] - j_per_m[1],
+            "{:+.0f}",
+            lambda m: m["energy"]["j_per_m"],
+        ),
     )
-    rows.append(
-        f"| deviates less across seeds (learning-curve deviation) | {paper_dev[0] - paper_dev[1]:+.2f} | "
-        f"{ours_gap} | – | {verdict} |"
-    )
-    if {"mamba", "mlp"} <= set(groups) and "jvrc_forward" in groups["mamba"][0]:
-        paper_j_per_m = paper.ENERGY["jvrc_forward"]["j_per_m"]
-        forward = (  # claim, the paper's difference, the per-run value
-            (
-                "uses less torque walking forward (mean abs torque, N·m)",
-                f"{paper.TORQUE_FORWARD_MEAN_CHANGE:+.1f} %",
-                lambda m: m["torque"]["total"]["mean"],
-            ),
-            (
-                "uses less energy walking forward (J/m)",
-                f"{paper_j_per_m[0] - paper_j_per_m[1]:+.0f}",
-                lambda m: m["energy"]["j_per_m"],
-            ),
-        )
-        for claim, theirs, value in forward:
-            a, b = (np.array([value(m["jvrc_forward"]) for m in groups[g]]) for g in ("mamba", "mlp"))
-            low, high = metrics.bootstrap_difference_ci(a, b)
-            p_value = metrics.permutation_p_value(a, b)
-            interval = f" [{low:+.2f}, {high:+.2f}]" if np.isfinite(low) else ""
-            relative = metrics.percent_change(float(np.mean(a)), float(np.mean(b)))
-            rows.append(
-                f"| {claim} | {theirs} | {np.mean(a) - np.mean(b):+.2f}{interval} ({relative:+.1f} %) | "
-                f"{_p_text(p_value)} | {_verdict(low, high, True)} |"
-            )
+    tests = []
+    for claim, theirs, paper_format, value in forward:
+        a, b = (np.array([value(m["jvrc_forward"]) for m in groups[g]]) for g in paper.POLICIES)
+        low, high = metrics.bootstrap_difference_ci(a, b)
+        relative = metrics.percent_change(float(np.mean(a)), float(np.mean(b)))
+        ours, p_value = np.mean(a) - np.mean(b), metrics.permutation_p_value(a, b)
+        verdict = _verdict(low, high, True)
+        tests.append(ClaimTest(claim, theirs, paper_format, ours, "", (low, high), p_value, verdict, relative))
+    return tests
+
+
+def claim_tests(learning: dict[str, dict], groups: dict[str, list[dict]]) -> list[ClaimTest] | None:
+    """Every claim of the paper that the study can test: the learning claims on ``learning`` (of the finished runs),
+    the forward-walking ones on the evaluation ``groups`` where both policies walked forward. None until both of
+    ``paper.POLICIES`` have finished runs."""
+    if not set(paper.POLICIES) <= set(learning):
+        return None
+    tests = _learning_claims(learning)
+    humam = next(iter(paper.POLICIES))
+    if set(paper.POLICIES) <= set(groups) and "jvrc_forward" in groups[humam][0]:
+        tests += _forward_claims(groups)
+    return tests
+
+
+def _claim_row(test: ClaimTest) -> str:
+    interval = f" [{test.interval[0]:+.2f}, {test.interval[1]:+.2f}]" if np.isfinite(test.interval[0]) else ""
+    relative = f" ({test.relative:+.1f} %)" if test.relative is not None else ""
+    ours = f"{test.ours:+.2f}{test.unit}{interval}{relative}{test.note}" if np.isfinite(test.ours) else "–"
+    p_value = f"{test.p_value:.2f}" if np.isfinite(test.p_value) else "–"
+    return f"| {test.claim} | {test.paper_format.format(test.paper)} | {ours} | {p_value} | {test.verdict} |"
+
+
+def claims_section(learning: dict[str, dict], groups: dict[str, list[dict]]) -> str:
+    """The paper's claims (``claim_tests``), each with our HuMam − baseline difference, its 95 % bootstrap CI, a
+    permutation p and a verdict, as the report's Markdown section; until both policies have finished runs, it
+    says so."""
+    tests = claim_tests(learning, groups)
+    if tests is None:
+        return "## The paper's claims, tested\n\nNot yet: the claims are tested on finished runs of both policies."
+    humam, baseline = paper.POLICIES.values()
+    sizes = [int(np.isfinite(learning[g]["final"]["values"]).sum()) for g in paper.POLICIES]
     return "\n".join(
         [
             "## The paper's claims, tested",
             "",
-            "Finished runs only. Each row: the difference of the means over seeds (Mamba − MLP), with a 95 % "
+            f"Finished runs only. Each row: the difference of the means over seeds ({humam} − {baseline}), with a 95 % "
             "percentile-bootstrap interval that resamples each policy's seeds on its own. *Holds* and "
             "*contradicted* mean the interval excludes 0; with at most three seeds per policy a bootstrap interval is "
             "coarse and tends to be too narrow, so read a verdict as a strong hint, not a test at the 5 % level. "
             "*Permutation p* is the exact two-sided permutation test of the same difference over every split of the "
             f"pooled seeds (none where a seed never reached the threshold); {_p_floor(*sizes)}",
             "",
-            *rows,
+            f"| the paper: HuMam ... | paper {humam} − {baseline} | ours {humam} − {baseline} [95 % CI] "
+            "| permutation p | here |",
+            "|---|---|---|---|---|",
+            *(_claim_row(test) for test in tests),
         ]
     )
