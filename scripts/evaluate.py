@@ -23,7 +23,7 @@ from humam_legged.evaluation.evaluate import EVAL_TASKS, check_tasks, evaluate_p
 from humam_legged.evaluation.robustness import SWEEPS
 from humam_legged.rl.checkpoints import add_trust_argument
 from humam_legged.rl.training import TrainingError, parse_set
-from humam_legged.study.report import write_report
+from humam_legged.study.report import EvaluationResults, write_report
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -124,7 +124,8 @@ def run(args: argparse.Namespace, command: str) -> int:
         + (f", model `{args.model}` (adapted{', its own servos' if args.keep_actuators else ''})" if args.model else "")
         + f". Command: `{command}`"
     )
-    path = write_report(out, groups, {g: [g] for g in groups}, traces, list(args.tasks), "Policy evaluation", preamble)
+    evaluation = EvaluationResults(groups, {g: [g] for g in groups}, traces, list(args.tasks))
+    path = write_report(out, "Policy evaluation", evaluation, preamble=preamble)
     print(f"report: {path}")
     if args.acceptance:
         from humam_legged.evaluation.acceptance import acceptance_report, run_checks

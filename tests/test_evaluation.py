@@ -15,7 +15,7 @@ from envs.jvrc_env import JvrcStepEnv
 from humam_legged.evaluation.acceptance import PLAN_END_TASKS, WALKING_TASKS
 from humam_legged.evaluation.evaluate import evaluate_policy, resolve_policy
 from humam_legged.rl.training import train
-from humam_legged.study.report import task_label, write_report
+from humam_legged.study.report import EvaluationResults, task_label, write_report
 
 ROOT = Path(__file__).resolve().parent.parent
 TASKS = ("jvrc_forward", "jvrc_standing")
@@ -87,7 +87,8 @@ def test_report_contains_every_table(exported, tmp_path):
     _, onnx_path = exported
     results, traces = evaluate_policy(onnx_path, TASKS, total_steps=60, num_envs=2)
     groups = {"a": [results], "b": [results]}
-    path = write_report(tmp_path, groups, {"a": ["a"], "b": ["b"]}, {"a": traces, "b": traces}, list(TASKS), "T")
+    evaluation = EvaluationResults(groups, {"a": ["a"], "b": ["b"]}, {"a": traces, "b": traces}, list(TASKS))
+    path = write_report(tmp_path, "T", evaluation)
     text = path.read_text()
     for heading in ("Reward decomposition (Table 4)", "Joint torques, forward walking (Table 5)", "Energy (Table 6)",
                     "Task success", "Foot trajectories"):  # fmt: skip

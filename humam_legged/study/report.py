@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -368,60 +369,99 @@ def _section(title: str, caption: str, body: str) -> list[str]:
     return [f"## {title}", "", caption, "", body, ""]
 
 
+@dataclass
+class EvaluationResults:
+    """What the evaluation part of a report (Tables 4–6, success, the figures) reads.
+
+    Attributes:
+        groups: ``{group: [member metrics {task: evaluation.trace_metrics(...)}]}``.
+        labels: ``{group: [member label]}`` (e.g. run names), same order as ``groups``.
+        traces: ``{group: {task: EvalTrace}}`` of one member per group, for the figures.
+        tasks: The evaluated tasks, in table order.
+    """
+
+    groups: dict[str, list[dict]]
+    labels: dict[str, list[str]]
+    traces: dict[str, dict[str, object]]
+    tasks: list[str]
+
+
+@dataclass
+class LearningResults:
+    """What the learning part of a report (Table 3, the learning curves) reads.
+
+    Attributes:
+        statistics: ``{group: metrics.learning_statistics(...)}``.
+        curves: ``{group: [progress columns]}`` for the learning-curve figures (against samples and wall-clock).
+        with_paper: Put the paper's Table 3 figures beside ours.
+    """
+
+    statistics: dict[str, dict]
+    curves: dict[str, list[dict[str, np.ndarray]]] | None = None
+    with_paper: bool = False
+
+
 def write_report(
     out_dir: str | Path,
-    groups: dict[str, list[dict]],
-    labels: dict[str, list[str]],
-    traces: dict[str, dict[str, object]],
-    tasks: list[str],
     title: str,
+    evaluation: EvaluationResults | None = None,
+    learning: LearningResults | None = None,
     preamble: str = "",
-    learning: dict[str, dict] | None = None,
-    curves: dict[str, list[dict[str, np.ndarray]]] | None = None,
-    with_paper: bool = False,
     after_learning: str = "",
 ) -> Path:
     """Write ``report.md`` with every table, the CSVs and the PNGs into ``out_dir``; returns the report path.
 
     Args:
-        groups: ``{group: [member metrics {task: evaluation.trace_metrics(...)}]}``; empty for a report of the
-            training curves only (Tables 4–6 and the evaluation figures are then left out).
-        labels: ``{group: [member label]}`` (e.g. run names), same order as ``groups``.
-        traces: ``{group: {task: EvalTrace}}`` of one member per group, for the figures.
-        learning: ``{group: metrics.learning_statistics(...)}`` for Table 3, if training curves exist.
-        curves: ``{group: [progress columns]}`` for the learning-curve figures (against samples and wall-clock).
-        with_paper: Put the paper's Table 3 figures beside ours.
-        after_learning: Markdown placed after Table 3 and the curves.
+        evaluation: The evaluated policies; None or no groups for a report of the training curves only.
+        learning: The training curves, if there are any (Table 3).
+        preamble: Markdown placed under the title. after_learning: Markdown placed after Table 3 and the curves.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    evaluated = evaluation is not None and bool(evaluation.groups)
+    learned = learning is not None and bool(learning.statistics)
     parts = [f"# {title}", ""]
     if preamble:
         parts += [preamble.strip(), ""]
-    if groups:
-        parts += ["Policies: " + "; ".join(f"**{g}**: {', '.join(labels[g])}" for g in groups), ""]
-    if learning:
-        write_learning_csv(out_dir, learning)
-        parts += _section(
-            "Learning efficiency and stability (Table 3)",
-            "Mean ± std across seeds [95% bootstrap CI of the mean]; returns are rsl-rl's training means. "
-            "Improvement is positive where the first policy is better (fewer samples, less deviation or variance, "
-            "higher return).",
-            learning_table(learning, with_paper),
-        )
-        if curves:
-            plot_learning_curves(out_dir / "learning_curves.png", curves)
-            plot_learning_curves(out_dir / "learning_curves_wallclock.png", curves, x="wall_s")
-            parts += ["![learning curves](learning_curves.png)", ""]
-            parts += ["![learning curves against wall-clock](learning_curves_wallclock.png)", ""]
+    if evaluated:
+        members = {g: ", ".join(evaluation.labels[g]) for g in evaluation.groups}
+        parts += ["Policies: " + "; ".join(f"**{g}**: {labels}" for g, labels in members.items()), ""]
+    if learned:
+        parts += _learning_parts(out_dir, learning)
     if after_learning:
         parts += [after_learning.strip(), ""]
-    if not groups:
-        path = out_dir / "report.md"
-        path.write_text("\n".join(parts) + "\n")
-        return path
-    write_csvs(out_dir, groups, labels, tasks)
-    parts += _section(
+    if evaluated:
+        parts += _evaluation_parts(out_dir, evaluation)
+        csvs = ["reward", "torque", "energy", "success"] + (["learning"] if learned else [])
+        parts += ["CSV files: " + ", ".join(f"`{name}.csv`" for name in csvs) + "."]
+    path = out_dir / "report.md"
+    path.write_text("\n".join(parts) + "\n")
+    return path
+
+
+def _learning_parts(out_dir: Path, learning: LearningResults) -> list[str]:
+    """Table 3 (and ``learning.csv``) and the learning-curve figures."""
+    write_learning_csv(out_dir, learning.statistics)
+    parts = _section(
+        "Learning efficiency and stability (Table 3)",
+        "Mean ± std across seeds [95% bootstrap CI of the mean]; returns are rsl-rl's training means. "
+        "Improvement is positive where the first policy is better (fewer samples, less deviation or variance, "
+        "higher return).",
+        learning_table(learning.statistics, learning.with_paper),
+    )
+    if learning.curves:
+        plot_learning_curves(out_dir / "learning_curves.png", learning.curves)
+        plot_learning_curves(out_dir / "learning_curves_wallclock.png", learning.curves, x="wall_s")
+        parts += ["![learning curves](learning_curves.png)", ""]
+        parts += ["![learning curves against wall-clock](learning_curves_wallclock.png)", ""]
+    return parts
+
+
+def _evaluation_parts(out_dir: Path, evaluation: EvaluationResults) -> list[str]:
+    """Tables 4–6, the paper's figures beside ours, task success and the figures (and their CSVs)."""
+    groups, traces, tasks = evaluation.groups, evaluation.traces, evaluation.tasks
+    write_csvs(out_dir, groups, evaluation.labels, tasks)
+    parts = _section(
         "Reward decomposition (Table 4)",
         f"Mean weighted reward per control step of each term (total in [0, {MAX_STEP_REWARD:g}]).",
         reward_table(groups, tasks),
@@ -432,8 +472,7 @@ def write_report(
             "Absolute torque (N·m), every physics step.",
             torque_table(groups, "jvrc_forward"),
         )
-        first = {g: t["jvrc_forward"] for g, t in traces.items()}
-        plot_torque_profiles(out_dir / "torque_forward.png", first)
+        plot_torque_profiles(out_dir / "torque_forward.png", {g: t["jvrc_forward"] for g, t in traces.items()})
         parts += ["![torque profiles](torque_forward.png)", ""]
     parts += _section(
         "Energy (Table 6)",
@@ -461,11 +500,7 @@ def write_report(
         name = f"feet_{task.removeprefix('jvrc_')}.png"
         plot_foot_trajectories(out_dir / name, {g: t[task] for g, t in traces.items()}, task_label(task))
         parts += [f"![{task}]({name})", ""]
-    csvs = ["reward", "torque", "energy", "success"] + (["learning"] if learning else [])
-    parts += ["CSV files: " + ", ".join(f"`{name}.csv`" for name in csvs) + "."]
-    path = out_dir / "report.md"
-    path.write_text("\n".join(parts) + "\n")
-    return path
+    return parts
 
 
 def policy_summary(name: str, results: dict[str, dict], total_steps: int, num_envs: int) -> str:

@@ -263,7 +263,7 @@ def report_study(
     checkpoint of every finished run (exported to ``policies/<run>.onnx`` once), deterministic, randomization off.
     """
     from humam_legged.evaluation.evaluate import evaluate_policy, resolve_policy
-    from humam_legged.study.report import write_report
+    from humam_legged.study.report import EvaluationResults, LearningResults, write_report
 
     iterations = spec.iterations()
     curves: dict[str, list[dict[str, np.ndarray]]] = {}
@@ -315,7 +315,9 @@ def report_study(
         title += f" (in progress: {done} of {len(spec.members())} runs finished)"
     preamble = study_preamble(out, spec, total_steps, num_envs, best, per_run)
     claims = claims_section(finished_learning, groups)
-    return write_report(out, groups, labels, traces, list(tasks), title, preamble, learning, curves, True, claims)
+    evaluation = EvaluationResults(groups, labels, traces, list(tasks))
+    learned = LearningResults(learning, curves, with_paper=True)
+    return write_report(out, title, evaluation, learned, preamble=preamble, after_learning=claims)
 
 
 def study_preamble(
