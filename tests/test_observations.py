@@ -35,11 +35,18 @@ OLD_PRIVILEGED_INDEX = OLD_OBS_INDEX + [39, 40, 41, 42, 44, 43, 45, 46, 47]
 OLD_PRIVILEGED_SIGN = OLD_OBS_SIGN + [1.0, -1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, -1.0]
 
 
+def legs_in_order() -> list[str]:
+    """The 12 leg joints as the observation, the action and the README order them: right leg, then left, each
+    hip pitch, roll, yaw, knee, ankle roll, pitch."""
+    return [f"{side}_{joint}" for side in "RL" for joint in ("HIP_P", "HIP_R", "HIP_Y", "KNEE", "ANKLE_R", "ANKLE_P")]
+
+
 def test_names_dims_and_token_split():
+    legs = legs_in_order()
     names = (
         ("roll", "pitch", "ang_vel_x", "ang_vel_y", "ang_vel_z")
-        + tuple(f"q_{j}" for j in LEG_JOINTS)
-        + tuple(f"qd_{j}" for j in LEG_JOINTS)
+        + tuple(f"q_{j}" for j in legs)
+        + tuple(f"qd_{j}" for j in legs)
         + ("t1_x", "t1_y", "t1_z", "t1_yaw", "t2_x", "t2_y", "t2_z", "t2_yaw", "clock_sin", "clock_cos")
     )
     privileged = (
@@ -51,7 +58,8 @@ def test_names_dims_and_token_split():
     tokens = {"robot": slice(0, 29), "external": slice(29, 39), "privileged": slice(39, 48)}
     assert tokens == obs.TOKEN_SLICES
     assert obs.OBS_SLICES["joint_pos"] == slice(5, 17) and obs.OBS_SLICES["clock"] == slice(37, 39)
-    m = normalization
+    m = normalization  # its vectors have the length of the blocks they normalize
+    assert (len(m.OBS_MEAN), len(m.OBS_STD), len(m.PRIVILEGED_MEAN), len(m.PRIVILEGED_STD)) == (39, 39, 9, 9)
     assert (m.ROBOT_OBS_DIM, m.EXTERNAL_OBS_DIM, m.OBS_DIM, m.PRIVILEGED_OBS_DIM) == (29, 10, 39, 9)
 
 
@@ -59,10 +67,12 @@ def test_noise_and_normalization_equal_the_old_constants():
     np.testing.assert_array_equal(obs.NOISE_STD, OLD_NOISE_STD)
     assert normalization.OBS_STD == OLD_OBS_STD and normalization.PRIVILEGED_STD == OLD_PRIVILEGED_STD
     assert normalization.PRIVILEGED_MEAN == OLD_PRIVILEGED_MEAN
-    # the joint-position mean is now the exact pose of envs.robot instead of a 4-decimal copy
-    pose = tuple(HALF_SITTING.tolist())
-    assert pose == normalization.HALF_SITTING_POSE
-    np.testing.assert_array_equal(np.array(normalization.OBS_MEAN)[obs.OBS_SLICES["joint_pos"]], HALF_SITTING)
+    # the joint-position mean is now the exact half-sitting pose instead of a 4-decimal copy: hip pitch -30 deg,
+    # knee +50 deg, ankle pitch -24 deg (the README's pose)
+    pose = np.radians([-30.0, 0.0, 0.0, 50.0, 0.0, -24.0] * 2)
+    np.testing.assert_allclose(normalization.HALF_SITTING_POSE, pose, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(np.array(normalization.OBS_MEAN)[obs.OBS_SLICES["joint_pos"]], pose, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(LEG_JOINTS, legs_in_order())
     diff = np.abs(np.array(normalization.OBS_MEAN) - np.array(OLD_OBS_MEAN))
     assert diff.max() < 5e-5 and diff[5:17].argmax() == 3  # the knee: 0.8727 for 50 deg = 0.872665 rad
     torch.testing.assert_close(
