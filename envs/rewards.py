@@ -7,7 +7,8 @@ the foot-force normalizer uses the robot's own mass (the reference counted stati
 ``REGISTRY`` is the one list of terms: a term's name, the function that scores it from the step's
 ``RewardState`` and its default weight. Everything else derives from it: ``TERMS`` (the column order of
 ``last_terms``, episode sums and the ``Reward/<term>`` logs), the weight fields of ``envs.config.RewardConfig``
-(``env.rewards.<term>`` in YAML and ``--set``) and the stacking order of ``compute_terms``. Adding a term is one
+(``env.rewards.<term>`` in YAML and ``--set``), the stacking order of ``compute_terms``, the largest step reward
+``MAX_STEP_REWARD`` and the README's reward table (``markdown_table``). Adding a term is one
 ``RewardTerm`` entry; the fields it reads must be in ``RewardState``.
 """
 
