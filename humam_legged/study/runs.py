@@ -171,6 +171,10 @@ def _logged_since(run_dir: Path, since: float) -> bool:
     return path.exists() and path.stat().st_mtime > since
 
 
+Active = list[tuple[str, Path, Any, float]]
+"""The running runs: name, run directory, its process, its start (wall-clock time)."""
+
+
 def train_all(
     out: Path,
     spec: StudySpec,
@@ -190,25 +194,19 @@ def train_all(
     """
     started = time.monotonic()
     iterations = spec.iterations()
-    pending = []
-    for policy, seed in spec.members():
-        run_dir = out / "runs" / member_name(policy, seed)
-        state, checkpoint = run_state(run_dir, iterations)
-        if state == "done":
-            log(f"{member_name(policy, seed)}: finished, skipped")
-            continue
-        if state == "new" and run_dir.exists():
-            shutil.rmtree(run_dir)  # started but never checkpointed: nothing to keep
-        run_dir.mkdir(parents=True, exist_ok=True)
-        pending.append((policy, seed, run_dir, str(checkpoint) if checkpoint else None))
+    pending = _pending_runs(out, spec, iterations, log)
     threads = max(1, (os.cpu_count() or 1) // jobs) if jobs > 1 else 0
     ctx = multiprocessing.get_context("spawn")
-    active: list[tuple[str, Path, Any, float]] = []  # name, run dir, process, its start (wall-clock time)
+    active: Active = []
     stopping = False
     stop_sent: set[str] = set()
+
+    def time_is_up() -> bool:
+        return stop_after_s is not None and time.monotonic() - started >= stop_after_s
+
     try:
         while pending or active:
-            if stop_after_s is not None and time.monotonic() - started >= stop_after_s and not stopping:
+            if time_is_up() and not stopping:
                 stopping = True
                 log(f"time limit ({stop_after_s / 60:.1f} min): stopping the running runs at their next checkpoint")
             while pending and len(active) < jobs and not stopping:
@@ -220,37 +218,68 @@ def train_all(
                 proc.start()
             if stopping:
                 pending.clear()
-                for name, run_dir, proc, since in active:
-                    # SIGINT is the runner's stop request once it is in its loop (it logs each iteration); one that
-                    # comes before costs nothing either: the run has done nothing since its last checkpoint
-                    if proc.is_alive() and name not in stop_sent and _logged_since(run_dir, since):
-                        os.kill(proc.pid, signal.SIGINT)
-                        stop_sent.add(name)
+                _send_stops(active, stop_sent)
             deadline = time.monotonic() + (1.0 if stopping else poll_s)
             while time.monotonic() < deadline and all(p.is_alive() for _, _, p, _ in active):
-                if stop_after_s is not None and not stopping and time.monotonic() - started >= stop_after_s:
+                if not stopping and time_is_up():
                     break
                 time.sleep(0.5)
-            for entry in list(active):
-                name, run_dir, proc, _ = entry
-                if proc.is_alive():
-                    if not stopping:
-                        log(_progress_line(name, run_dir, iterations, spec.budget_samples))
-                    continue
-                active.remove(entry)
-                state = run_state(run_dir, iterations)[0]
-                line = _progress_line(name, run_dir, iterations, spec.budget_samples)
-                if state == "done":  # a stop that came after the last iteration changes nothing
-                    log(line + " (finished)")
-                elif name in stop_sent:
-                    log(line + " (stopped at the time limit; rerun to resume)")
-                else:
-                    raise RuntimeError(f"training {name} failed (exit code {proc.exitcode}); see {run_dir}/train.log")
+            _collect_ended(active, spec, iterations, stopping, stop_sent, log)
     except KeyboardInterrupt:
         for _, _, proc, _ in active:
             proc.join()
         raise KeyboardInterrupt("study interrupted: every running run saved a checkpoint; rerun to resume") from None
     return all(run_state(out / "runs" / member_name(p, s), iterations)[0] == "done" for p, s in spec.members())
+
+
+def _pending_runs(out: Path, spec: StudySpec, iterations: int, log) -> list[tuple[str, int, Path, str | None]]:
+    """(policy, seed, run directory, checkpoint to resume from) of every unfinished run, its directory ready."""
+    pending = []
+    for policy, seed in spec.members():
+        run_dir = out / "runs" / member_name(policy, seed)
+        state, checkpoint = run_state(run_dir, iterations)
+        if state == "done":
+            log(f"{member_name(policy, seed)}: finished, skipped")
+            continue
+        if state == "new" and run_dir.exists():
+            shutil.rmtree(run_dir)  # started but never checkpointed: nothing to keep
+        run_dir.mkdir(parents=True, exist_ok=True)
+        pending.append((policy, seed, run_dir, str(checkpoint) if checkpoint else None))
+    return pending
+
+
+def _send_stops(active: Active, stop_sent: set[str]) -> None:
+    """Ask every running run that is in its loop to stop (once each); ``stop_sent`` collects their names."""
+    for name, run_dir, proc, since in active:
+        # SIGINT is the runner's stop request once it is in its loop (it logs each iteration); one that
+        # comes before costs nothing either: the run has done nothing since its last checkpoint
+        if proc.is_alive() and name not in stop_sent and _logged_since(run_dir, since):
+            os.kill(proc.pid, signal.SIGINT)
+            stop_sent.add(name)
+
+
+def _collect_ended(active: Active, spec: StudySpec, iterations: int, stopping: bool, stop_sent: set[str], log) -> None:
+    """Log a progress line per running run (unless stopping), remove the ended ones from ``active`` and say how
+    each ended.
+
+    Raises:
+        RuntimeError: A run failed (it neither finished nor was stopped).
+    """
+    for entry in list(active):
+        name, run_dir, proc, _ = entry
+        if proc.is_alive():
+            if not stopping:
+                log(_progress_line(name, run_dir, iterations, spec.budget_samples))
+            continue
+        active.remove(entry)
+        state = run_state(run_dir, iterations)[0]
+        line = _progress_line(name, run_dir, iterations, spec.budget_samples)
+        if state == "done":  # a stop that came after the last iteration changes nothing
+            log(line + " (finished)")
+        elif name in stop_sent:
+            log(line + " (stopped at the time limit; rerun to resume)")
+        else:
+            raise RuntimeError(f"training {name} failed (exit code {proc.exitcode}); see {run_dir}/train.log")
 
 
 def report_study(
