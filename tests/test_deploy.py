@@ -11,28 +11,21 @@ import onnx
 import onnxruntime as ort
 import pytest
 import torch
-from tiny import TINY as TINY_RUN
 
 from envs.jvrc_env import JvrcStepEnv
 from envs.observations import OBS_NAMES
 from humam_legged.policy.deploy import OnnxPolicy, rollout
 from humam_legged.policy.metadata import export_run, load_run
 from humam_legged.rl.config import from_yaml
-from humam_legged.rl.training import train
 
 ROOT = Path(__file__).resolve().parent.parent
-TINY = {
-    **TINY_RUN,
-    "runner.max_iterations": 1,
-    "model.head_init": "torch",  # default torch init: actions of a useful size, so comparisons are not trivial
-}
+# default torch init: actions of a useful size, so comparisons are not trivial
+TORCH_INIT = {"model.head_init": "torch"}
 
 
 @pytest.fixture(scope="module", params=["mamba", "mlp"])
-def trained(request, tmp_path_factory):
-    run_dir = tmp_path_factory.mktemp(f"run_{request.param}")
-    overrides = dict(TINY)
-    train("jvrc_forward", request.param, "fast", overrides=overrides, run_dir=run_dir)
+def trained(request, tiny_run):
+    run_dir = tiny_run(request.param, TORCH_INIT)
     onnx_path = run_dir / "policy.onnx"
     report = export_run(run_dir, onnx_path)
     return request.param, run_dir, onnx_path, report
@@ -130,15 +123,14 @@ def test_play_writes_video_trace_and_plots(trained, tmp_path):
     assert (tmp_path / "onnx" / "trace_0.npz").is_file()
 
 
-def test_bad_checkpoint_and_policy_mismatch_give_clear_errors(trained, tmp_path):
+def test_bad_checkpoint_and_policy_mismatch_give_clear_errors(trained, tiny_run, tmp_path):
     policy, run_dir, _, _ = trained
     result = play("--load-run", str(run_dir), "--checkpoint", "999", "--steps", "2")
     assert result.returncode == 2 and "checkpoint '999' not found" in result.stderr
     result = play("--onnx", str(tmp_path / "missing.onnx"))
     assert result.returncode == 2 and "ONNX file not found" in result.stderr
     other = "mlp" if policy == "mamba" else "mamba"
-    other_dir = tmp_path / other
-    train("jvrc_forward", other, "fast", overrides=TINY, run_dir=other_dir)
+    other_dir = tiny_run(other, TORCH_INIT)
     mixed = tmp_path / "mixed"
     shutil.copytree(run_dir, mixed)
     shutil.copy(other_dir / "model_0.pt", mixed / "model_7.pt")

@@ -7,14 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from tiny import TINY
 
 import envs
 from envs.config import EVAL_TASKS
 from envs.jvrc_env import JvrcStepEnv
 from humam_legged.evaluation.acceptance import PLAN_END_TASKS, WALKING_TASKS
 from humam_legged.evaluation.evaluate import evaluate_policy, resolve_policy
-from humam_legged.rl.training import train
 from humam_legged.study.report import EvaluationResults, task_label, write_report
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -48,9 +46,8 @@ def test_recording_substeps_keeps_the_trajectory_and_records_the_physics():
 
 
 @pytest.fixture(scope="module")
-def exported(tmp_path_factory):
-    run_dir = tmp_path_factory.mktemp("run")
-    train("jvrc_forward", "mlp", "fast", overrides={**TINY, "runner.max_iterations": 1}, run_dir=run_dir)
+def exported(tiny_run):
+    run_dir = tiny_run("mlp")
     onnx_path = resolve_policy(run_dir, run_dir / "export", "mlp")
     return run_dir, onnx_path
 

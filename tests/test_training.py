@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 import torch
 from rsl_rl.runners import OnPolicyRunner
-from tiny import TINY
+from tiny import TINY, train_tiny
 
 import envs
 from humam_legged.rl import config
@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 @pytest.mark.parametrize("policy", ["mamba", "mlp"])
 def test_real_runner_trains_two_iterations_and_writes_a_checkpoint(tmp_path, policy):
-    runner = train("jvrc_forward", policy, "fast", overrides={**TINY, "runner.max_iterations": 2}, run_dir=tmp_path)
+    runner = train_tiny(tmp_path, policy, iterations=2)
     assert (tmp_path / "model_1.pt").is_file() and (tmp_path / "config.yaml").is_file()
     rows = list(csv.DictReader((tmp_path / "progress.csv").open()))
     assert [int(r["iteration"]) for r in rows] == [0, 1]
@@ -44,14 +44,12 @@ def test_real_runner_trains_two_iterations_and_writes_a_checkpoint(tmp_path, pol
 
 def test_privileged_mlp_critic_trains_on_the_real_env(tmp_path):
     overrides = {
-        **TINY,
-        "runner.max_iterations": 2,
         "env.critic_privileged": True,
         "model.shared_encoder": False,
         "model.critic_model": "mlp",
         "model.critic_hidden_dims": [256, 256],
     }
-    runner = train("jvrc_forward", "mamba", "fast", overrides=overrides, run_dir=tmp_path)
+    runner = train_tiny(tmp_path, "mamba", iterations=2, overrides=overrides)
     critic = runner.alg.critic
     critic = getattr(critic, "_orig_mod", critic)
     assert type(critic).__name__ == "MLPCritic" and critic.obs_dim == 48
@@ -64,7 +62,7 @@ def test_privileged_mlp_critic_trains_on_the_real_env(tmp_path):
 
 
 def test_fast_preset_learns_the_action_std_in_log_space(tmp_path):
-    runner = train("jvrc_forward", "mlp", "fast", overrides={**TINY, "runner.max_iterations": 2}, run_dir=tmp_path)
+    runner = train_tiny(tmp_path, "mlp", iterations=2)
     actor = runner.alg.get_policy()
     ((name, param),) = [(n, p) for n, p in actor.named_parameters() if "std" in n]
     assert name.endswith("log_std_param") and any(
@@ -75,7 +73,7 @@ def test_fast_preset_learns_the_action_std_in_log_space(tmp_path):
 
 
 def test_save_load_reproduces_actions_bit_for_bit(tmp_path):
-    train("jvrc_forward", "mamba", "fast", overrides={**TINY, "runner.max_iterations": 1}, run_dir=tmp_path)
+    train_tiny(tmp_path, "mamba")
     cfg = from_yaml(tmp_path / "config.yaml")
     a, b = make_runner(cfg, None), make_runner(cfg, None)
     a.load(str(tmp_path / "model_0.pt"))
@@ -90,7 +88,7 @@ def test_save_load_reproduces_actions_bit_for_bit(tmp_path):
 
 
 def test_resume_continues_numbering_and_progress(tmp_path):
-    train("jvrc_forward", "mlp", "fast", overrides={**TINY, "runner.max_iterations": 2}, run_dir=tmp_path)
+    train_tiny(tmp_path, "mlp", iterations=2)
     runner = train(
         "jvrc_forward",
         "mlp",
@@ -179,7 +177,7 @@ def test_the_fused_adam_update_is_rsl_rl_ppo_to_float_rounding(preset, tmp_path)
 
 
 def test_loading_another_policy_type_fails_clearly(tmp_path):
-    train("jvrc_forward", "mlp", "fast", overrides={**TINY, "runner.max_iterations": 1}, run_dir=tmp_path)
+    train_tiny(tmp_path, "mlp")
     runner = make_runner(resolve("jvrc_forward", "mamba", "fast", TINY), None)
     with pytest.raises(ValueError, match="does not match this policy"):
         runner.load(str(tmp_path / "model_0.pt"))
