@@ -112,7 +112,8 @@ RewardWeights.__doc__ = "Weight of each term of ``envs.rewards.REGISTRY``, one f
 class RewardConfig(RewardWeights):
     """Reward weights (one field per registered term, see ``envs.rewards.REGISTRY``) and the terms' parameters.
 
-    Each term is in [0, 1] before weighting; the default weights of the six HuMam terms sum to 0.9.
+    Each term is in [0, 1] before weighting; the default weights of the six HuMam terms sum to
+    ``envs.rewards.MAX_STEP_REWARD``.
 
     Attributes:
         target_height: Pelvis height above the lowest foot contact that the ``height`` term asks for (m); None:
@@ -258,6 +259,8 @@ def task_configs() -> dict[str, EnvConfig]:
 
 
 TASKS: tuple[str, ...] = tuple(task_configs())
+EVAL_TASKS: tuple[str, ...] = tuple(name for name, cfg in task_configs().items() if len(cfg.modes) == 1)
+"""The single-mode tasks, in ``TASKS`` order: what the evaluation runs by default."""
 
 
 def get_task_config(task: str) -> EnvConfig:

@@ -7,16 +7,25 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from tiny import TINY
 
 import envs
+from envs.config import EVAL_TASKS
 from envs.jvrc_env import JvrcStepEnv
+from humam_legged.evaluation.acceptance import PLAN_END_TASKS, WALKING_TASKS
 from humam_legged.evaluation.evaluate import evaluate_policy, resolve_policy
-from humam_legged.rl.training import train
-from humam_legged.study.report import write_report
+from humam_legged.study.report import EvaluationResults, task_label, write_report
 
 ROOT = Path(__file__).resolve().parent.parent
 TASKS = ("jvrc_forward", "jvrc_standing")
+
+
+def test_the_task_lists_derived_from_the_registry():
+    assert EVAL_TASKS == ("jvrc_forward", "jvrc_backward", "jvrc_lateral", "jvrc_curved", "jvrc_standing")
+    assert WALKING_TASKS == ("jvrc_forward", "jvrc_backward", "jvrc_lateral", "jvrc_curved")
+    assert PLAN_END_TASKS == ("jvrc_forward", "jvrc_backward", "jvrc_lateral")
+    assert [task_label(t) for t in (*envs.TASKS, "average")] == [
+        "Forward", "Backward", "Lateral", "Curved", "Standing", "Mixed", "Average"
+    ]  # fmt: skip
 
 
 def test_recording_substeps_keeps_the_trajectory_and_records_the_physics():
@@ -37,9 +46,8 @@ def test_recording_substeps_keeps_the_trajectory_and_records_the_physics():
 
 
 @pytest.fixture(scope="module")
-def exported(tmp_path_factory):
-    run_dir = tmp_path_factory.mktemp("run")
-    train("jvrc_forward", "mlp", "fast", overrides={**TINY, "runner.max_iterations": 1}, run_dir=run_dir)
+def exported(tiny_run):
+    run_dir = tiny_run("mlp")
     onnx_path = resolve_policy(run_dir, run_dir / "export", "mlp")
     return run_dir, onnx_path
 
@@ -76,7 +84,8 @@ def test_report_contains_every_table(exported, tmp_path):
     _, onnx_path = exported
     results, traces = evaluate_policy(onnx_path, TASKS, total_steps=60, num_envs=2)
     groups = {"a": [results], "b": [results]}
-    path = write_report(tmp_path, groups, {"a": ["a"], "b": ["b"]}, {"a": traces, "b": traces}, list(TASKS), "T")
+    evaluation = EvaluationResults(groups, {"a": ["a"], "b": ["b"]}, {"a": traces, "b": traces}, list(TASKS))
+    path = write_report(tmp_path, "T", evaluation)
     text = path.read_text()
     for heading in ("Reward decomposition (Table 4)", "Joint torques, forward walking (Table 5)", "Energy (Table 6)",
                     "Task success", "Foot trajectories"):  # fmt: skip
@@ -117,6 +126,12 @@ def test_evaluate_and_play_take_a_fixed_latency_in_whole_physics_steps(exported,
         assert bad.returncode == 2 and len(lines) == 1 and f"latency {value} ms is not a whole" in lines[0], bad.stderr
 
 
+def _section_text(report: str, title: str) -> str:
+    """The text of the report's section whose heading starts with ``title`` (empty if it has none)."""
+    sections = [s for s in report.split("\n#") if s.lstrip("# ").startswith(title)]
+    return sections[0] if sections else ""
+
+
 def test_an_evaluation_in_which_no_episode_ends_says_so(exported, tmp_path, capsys):
     from humam_legged.evaluation.command import EvaluateSettings, evaluate
 
@@ -129,9 +144,11 @@ def test_an_evaluation_in_which_no_episode_ends_says_so(exported, tmp_path, caps
     assert "warning: mlp on jvrc_standing: no episode ended within the 20 steps each of the 2 envs ran" in err
     assert "targets/episode    – of    – reachable  ep len     –" in out and "nan" not in out
     assert "**No episode ended** within the 20 steps per env in: jvrc_standing (mlp)" in report
+    assert "| Standing |" not in _section_text(report, "Beside the paper")  # start-up figures are not the paper's
     # 10-step episodes end inside the same window: figures, no warning, no note
     ended = EvaluateSettings(**{**vars(short), "episode_length": 10, "output": str(tmp_path / "b")})
     report = evaluate(ended, "test").read_text()
     out, err = capsys.readouterr()
     assert "warning" not in err and "No episode ended" not in report
+    assert "| Standing |" in _section_text(report, "Beside the paper")
     assert "ep len  10.0" in out

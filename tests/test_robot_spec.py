@@ -116,13 +116,14 @@ def test_the_renamed_robot_steps_bit_for_bit_as_jvrc1(renamed, task, overrides):
 def test_the_renamed_robot_deploys_and_adapts_bit_for_bit(renamed):
     policy = OnnxPolicy(str(MAMBA))
     plan = np.array([[0.0, -0.096, 0.0, 0.0], [0.25, 0.12, 0.0, 0.0], [0.5, -0.12, 0.0, 0.0], [0.75, 0.12, 0, 0]])
-    ours, spec = policy.sim_config(), load_robot(renamed)
+    own_env, spec = policy.env().env, load_robot(renamed)
+    ours = own_env.sim
     for adapted in (False, True):  # each robot's own model, then its MJCF through the model adapter
         sims = [
             dataclasses.replace(ours, model_file=str(load_robot().mjcf) if adapted else ""),
             dataclasses.replace(ours, robot=str(renamed), model_file=str(spec.mjcf) if adapted else ""),
         ]
-        a, b = (rollout(policy, plan, steps=80, sim=sim) for sim in sims)
+        a, b = (rollout(policy, plan, steps=80, env=dataclasses.replace(own_env, sim=sim)) for sim in sims)
         for name in ("qpos", "torque", "action", "sole", "grf", "terms", "reward"):
             assert np.array_equal(getattr(a, name), getattr(b, name)), (adapted, name)
         assert a.fell == b.fell and a.targets_reached == b.targets_reached

@@ -121,7 +121,7 @@ def evaluate(s: EvaluateSettings, command: str) -> Path:
         ValueError, FileNotFoundError: Bad settings or files (one line naming them).
     """
     from humam_legged.rl.training import parse_set
-    from humam_legged.study.report import write_report
+    from humam_legged.study.report import EvaluationResults, write_report
 
     if s.latency_ms and (s.sweep is not None or s.acceptance):
         raise ValueError("--latency-ms applies to the evaluation, not to --sweep or --acceptance (their own settings)")
@@ -152,7 +152,8 @@ def evaluate(s: EvaluateSettings, command: str) -> Path:
             )
         groups[label], traces[label] = [results], task_traces
     intro = preamble(s, command) + unfinished_note(unfinished, per_env)
-    path = write_report(out, groups, {g: [g] for g in groups}, traces, list(s.tasks), "Policy evaluation", intro)
+    evaluation = EvaluationResults(groups, {g: [g] for g in groups}, traces, list(s.tasks))
+    path = write_report(out, "Policy evaluation", evaluation, preamble=intro)
     print(f"report: {path}")
     if s.acceptance:
         run_acceptance(s, labels, command)

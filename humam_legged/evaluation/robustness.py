@@ -36,6 +36,7 @@ from envs.config import EnvConfig, apply_overrides, latency_steps
 from envs.observations import NOISE_STD, quat_to_mat
 from envs.robot import robot_of
 from envs.robot_spec import DEFAULT_ROBOT, RobotSpec, load_robot
+from humam_legged.evaluation.sim2sim import scale_link_masses
 
 PUSH_WINDOW = (80, 280)  # control steps: 2–7 s into the 10 s episode
 PUSH_DURATION = 4  # control steps (0.1 s at 40 Hz)
@@ -73,9 +74,7 @@ def _edit_friction(spec: mujoco.MjSpec, robot: RobotSpec, value: float) -> None:
 
 
 def _edit_mass(spec: mujoco.MjSpec, robot: RobotSpec, value: float) -> None:
-    for body in spec.bodies[1:]:
-        body.mass = body.mass * value
-        body.inertia = np.asarray(body.inertia) * value
+    scale_link_masses(spec, value)
 
 
 def _edit_payload(spec: mujoco.MjSpec, robot: RobotSpec, value: float) -> None:

@@ -41,12 +41,18 @@ def _mesh_soles(spec: mujoco.MjSpec, robot: RobotSpec) -> None:
         spec.delete(sensor)
 
 
+def scale_link_masses(spec: mujoco.MjSpec, factor: float) -> None:
+    """Every link ``factor`` times as heavy, its inertia scaled with it (the same shape, denser), whether the MJCF
+    gives it as ``diaginertia`` or ``fullinertia`` (the unused one is NaN and stays NaN)."""
+    for body in spec.bodies[1:]:  # every link; the world has none
+        body.mass = body.mass * factor
+        body.inertia = np.asarray(body.inertia) * factor
+        body.fullinertia = np.asarray(body.fullinertia) * factor
+
+
 def _scale_masses(factor: float) -> Callable[[mujoco.MjSpec, RobotSpec], None]:
     def scale(spec: mujoco.MjSpec, robot: RobotSpec) -> None:
-        for body in spec.bodies[1:]:  # every link; the world has none
-            body.mass = body.mass * factor
-            body.inertia = np.asarray(body.inertia) * factor
-            body.fullinertia = np.asarray(body.fullinertia) * factor
+        scale_link_masses(spec, factor)
 
     return scale
 

@@ -213,9 +213,7 @@ def play(settings: PlaySettings) -> Path:
             sheet = FrameSampler(model, every, camera=camera_for(mode, model)) if s.contact_sheet else None
         hooks = [h for h in (recorder, sheet, viewer and viewer_hook(viewer, env_cfg.sim.control_dt)) if h]
         trace = rollout(
-            policy, plan, phase=phase, steps=steps, standing=mode == "standing", sim=env_cfg.sim,
-            gait=env_cfg.gait, footsteps=env_cfg.footsteps, reward_cfg=env_cfg.rewards,
-            action_smoothing=env_cfg.action_smoothing, model=model,
+            policy, plan, env=env_cfg, phase=phase, steps=steps, standing=mode == "standing", model=model,
             on_step=step_hooks(hooks),
         )  # fmt: skip
         if recorder is not None:
