@@ -520,7 +520,8 @@ def test_a_torque_term_reads_the_torques_the_servos_apply(monkeypatch):
         seen.append(state)
         return np.exp(-np.mean(np.square(state.torque), axis=1) / scale**2)
 
-    monkeypatch.setattr(rewards, "REGISTRY", (*rewards.REGISTRY, rewards.RewardTerm("low_torque", low_torque, weight)))
+    term = rewards.RewardTerm("low_torque", low_torque, weight, "low torque")
+    monkeypatch.setattr(rewards, "REGISTRY", (*rewards.REGISTRY, term))
     monkeypatch.setattr(rewards, "TERMS", (*rewards.TERMS, "low_torque"))
     with_torque = dataclasses.make_dataclass(
         "WithTorque", [("low_torque", float, dataclasses.field(default=weight))], bases=(RewardConfig,)

@@ -205,12 +205,13 @@ def play(settings: PlaySettings) -> Path:
         model = randomized_model(env_cfg, s.seed + episode) if s.domain_rand else None
         recorder = sheet = None
         if (s.video or s.contact_sheet) and episode == 0:
-            from envs.robot import load_model
+            from envs.robot import load_model, robot_of
 
             model = model if model is not None else load_model(env_cfg.sim)
-            recorder = VideoRecorder(model, s.video, camera=camera_for(mode, model)) if s.video else None
+            camera = camera_for(mode, model, robot_of(env_cfg.sim).pelvis)
+            recorder = VideoRecorder(model, s.video, camera=camera) if s.video else None
             every = int(round(1.0 / env_cfg.sim.control_dt))
-            sheet = FrameSampler(model, every, camera=camera_for(mode, model)) if s.contact_sheet else None
+            sheet = FrameSampler(model, every, camera=camera) if s.contact_sheet else None
         hooks = [h for h in (recorder, sheet, viewer and viewer_hook(viewer, env_cfg.sim.control_dt)) if h]
         trace = rollout(
             policy, plan, env=env_cfg, phase=phase, steps=steps, standing=mode == "standing", model=model,

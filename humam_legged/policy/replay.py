@@ -39,7 +39,7 @@ TRACK_CAMERA = "track"  # the model's camera following the robot, side-on to for
 SIDEWAYS_VIEW = (150.0, -10.0, 3.2)  # azimuth (deg), elevation (deg), distance (m): a front view, 30 deg off
 
 
-def camera_for(mode: str, model):
+def camera_for(mode: str, model, pelvis: str):
     """The camera a video of a ``mode`` episode is shot from: the model's ``track`` camera, side-on, where the
     robot walks along x; for lateral walking, where side-on would show it walking towards the lens, a camera
     following the pelvis from the front and slightly to the side (``SIDEWAYS_VIEW``)."""
@@ -49,7 +49,7 @@ def camera_for(mode: str, model):
         return TRACK_CAMERA
     camera = mujoco.MjvCamera()
     camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-    camera.trackbodyid = model.body("PELVIS_S").id
+    camera.trackbodyid = model.body(pelvis).id
     camera.azimuth, camera.elevation, camera.distance = SIDEWAYS_VIEW
     return camera
 
