@@ -27,14 +27,14 @@ import torch
 from mujoco import batch as mj_batch
 
 import envs
-from envs.robot import HALF_SITTING
-from envs.task import FALL_HEIGHT, sensor_slices
+from envs.task import sensor_slices
 
 ACTION_STD = 0.1  # rad, random actions for both loops
 
 
 def time_env(env: envs.JvrcStepEnv, steps: int, rng: np.random.Generator) -> float:
-    actions = torch.from_numpy(rng.normal(0.0, ACTION_STD, size=(steps, env.num_envs, 12)).astype(np.float32))
+    shape = (steps, env.num_envs, env.num_actions)
+    actions = torch.from_numpy(rng.normal(0.0, ACTION_STD, size=shape).astype(np.float32))
     start = time.perf_counter()
     for i in range(steps):
         env.step(actions[i])
@@ -44,17 +44,18 @@ def time_env(env: envs.JvrcStepEnv, steps: int, rng: np.random.Generator) -> flo
 def time_physics(env: envs.JvrcStepEnv, batch: mj_batch.Batch, steps: int, rng: np.random.Generator) -> float:
     ctrl, qpos, sensordata = batch.bind("ctrl"), batch.bind("qpos"), batch.bind("sensordata")
     sensors = sensor_slices(env.model)  # addresses in this batch's sensordata, the same model as the env's
-    sole_z = [sensors["R_sole_pos"].start + 2, sensors["L_sole_pos"].start + 2]
-    leg_leg = sensors["leg_leg"].start
-    key = env.model.key("half_sitting").id
+    robot = env.robot
+    sole_z = [sensors[name].start + 2 for name in robot.sensors.sole_pos]
+    leg_leg = sensors[robot.sensors.leg_leg].start
+    key = env.model.key(robot.keyframe).id
     age = np.zeros(batch.nsim, dtype=np.int64)
-    actions = rng.normal(0.0, ACTION_STD, size=(steps, batch.nsim, 12))
+    actions = rng.normal(0.0, ACTION_STD, size=(steps, batch.nsim, env.num_actions))
     start = time.perf_counter()
     for i in range(steps):
-        ctrl[:] = HALF_SITTING + actions[i]
+        ctrl[:] = robot.nominal_pose + actions[i]
         batch.step(None, nstep=env.substeps, stage=mujoco.mjtStage.mjSTAGE_VEL)
         age += 1
-        ended = (qpos[:, 2] - sensordata[:, sole_z].min(axis=1) < FALL_HEIGHT) | (sensordata[:, leg_leg] > 0)
+        ended = (qpos[:, 2] - sensordata[:, sole_z].min(axis=1) < robot.fall_height) | (sensordata[:, leg_leg] > 0)
         ended = np.flatnonzero(ended | (age >= env.max_episode_length))
         if len(ended):
             batch.reset(ended, keyframe=key)
