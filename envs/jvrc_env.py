@@ -389,13 +389,10 @@ class JvrcStepEnv(VecEnv):
 
         force_clock = self._clock[self.phase]
         force_clock[standing] = 1.0
-        state = replace(
-            reward_state(st, t1, t2, dist, on_target & ~advance, force_clock, self.mass),
-            torque=self._actuator_force,
-            joint_vel=self._qvel[:, self.robot.qvel_joints],
-            action=action,
-            previous_action=previous_action,
-        )
+        state = reward_state(
+            st, t1, t2, dist, on_target & ~advance, force_clock, self.mass, torque=self._actuator_force,
+            joint_vel=self._qvel[:, self.robot.qvel_joints], action=action, previous_action=previous_action,
+        )  # fmt: skip
         terms = rewards.compute_terms(state, self.cfg.rewards)
 
         self.last_reached = advance & (self.target_idx < self.plan_len - 1)

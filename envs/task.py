@@ -57,6 +57,11 @@ def reward_state(
     hit: np.ndarray,
     force_clock: np.ndarray,
     mass: float,
+    *,
+    torque: np.ndarray,
+    joint_vel: np.ndarray,
+    action: np.ndarray,
+    previous_action: np.ndarray,
 ) -> rewards.RewardState:
     """The step's ``RewardState`` from the ``read_state`` output and the footstep window.
 
@@ -67,11 +72,14 @@ def reward_state(
         hit: (n,) a sole is on target 1 this step (and the window does not advance on it).
         force_clock: (n, 2) force clocks; the velocity clocks are their negatives.
         mass: Robot mass (kg).
+        torque, joint_vel, action, previous_action: (n, num_joints) the step's actuator torques (N·m), joint
+            velocities (rad/s), policy action and the one before it (rad), for the terms that penalize effort.
     """
     robot = {k: st[k] for k in ("pelvis_pos", "pelvis_quat", "sole", "ankle_speed", "grf", "contact", "head")}
     return rewards.RewardState(
-        **robot, target_1=t1, target_2=t2, distance=distance, hit=hit, force_clock=force_clock, mass=mass
-    )
+        **robot, target_1=t1, target_2=t2, distance=distance, hit=hit, force_clock=force_clock, mass=mass,
+        torque=torque, joint_vel=joint_vel, action=action, previous_action=previous_action,
+    )  # fmt: skip
 
 
 def fallen(st: dict[str, np.ndarray], robot: RobotSpec | None = None) -> np.ndarray:

@@ -24,7 +24,7 @@ On another MJCF of the robot, adapted by ``envs.model_adapter``:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -181,13 +181,11 @@ def rollout(
             st["sole"], spots, hold, footsteps.target_radius, footsteps.hold_steps
         )
         force_clock = np.ones((1, 2)) if standing else clock[phase][None]
-        state = replace(
-            reward_state(st, t1[None], t2[None], distance, on_target & ~advance, force_clock, mass),
-            torque=data.actuator_force[None],
-            joint_vel=data.qvel[None, robot.qvel_joints],
-            action=action[None],
+        state = reward_state(
+            st, t1[None], t2[None], distance, on_target & ~advance, force_clock, mass,
+            torque=data.actuator_force[None], joint_vel=data.qvel[None, robot.qvel_joints], action=action[None],
             previous_action=previous_action[None],
-        )
+        )  # fmt: skip
         terms = rewards.compute_terms(state, reward_cfg)
         for key, value in (
             ("time", data.time),
