@@ -161,6 +161,34 @@ def test_a_jobs_2_study_stopped_at_its_time_limit_resumes_both_runs_from_a_fresh
     assert "in progress" not in (clone / "study" / "report.md").read_text()
 
 
+def test_a_sigint_sent_to_the_study_alone_stops_its_runs_with_a_checkpoint(tmp_path):
+    """``kill -INT <study pid>`` (a background study, a scheduler) reaches no run by itself: the study passes it on,
+    so the run saves and stops instead of training on to its budget (here hours away) while the study waits."""
+    import os
+    import signal
+    import time
+
+    out = tmp_path / "study"
+    command = [sys.executable, str(ROOT / "scripts" / "study.py"), "--out", str(out), "--task", "jvrc_forward"]
+    command += ["--policies", "mlp", "--seeds", "0", "--budget-samples", str(64 * 100_000), *SETS]
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 300
+        progress = [out / "runs" / "mlp_seed0" / "progress.csv"]
+        while not all(p.exists() for p in progress):  # the run is in its loop
+            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+            time.sleep(0.5)
+        os.kill(proc.pid, signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, stdout + stderr
+    assert "every running run saved a checkpoint" in stderr
+    for path in progress:
+        [checkpoint] = path.parent.glob("model_*.pt")
+        assert int(checkpoint.stem.removeprefix("model_")) == read_progress(path)["iteration"][-1]
+
+
 def load_script(name: str):
     spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
     module = importlib.util.module_from_spec(spec)

@@ -187,7 +187,8 @@ def train_all(
 
     With ``stop_after_s``, once that much time has passed, no further run starts and every running run is
     stopped as a Ctrl-C stops it (it finishes its iteration and saves a checkpoint; a run still setting up is
-    stopped at its first iteration). A Ctrl-C reaches the children too. Either way, rerunning resumes.
+    stopped at its first iteration). A Ctrl-C, or a SIGINT sent to this process alone, stops the runs the same
+    way. Either way, rerunning resumes.
 
     Returns:
         True when every run has reached the budget, False when the time limit stopped the study first.
@@ -226,6 +227,11 @@ def train_all(
                 time.sleep(0.5)
             _collect_ended(active, spec, iterations, stopping, stop_sent, log)
     except KeyboardInterrupt:
+        # A terminal's Ctrl-C has reached the runs already (the runner ignores a second one within a second); a
+        # SIGINT sent to this process alone (``kill -INT``, a scheduler) has not: pass it on, or they train on
+        for _, _, proc, _ in active:
+            if proc.is_alive():
+                os.kill(proc.pid, signal.SIGINT)
         for _, _, proc, _ in active:
             proc.join()
         raise KeyboardInterrupt("study interrupted: every running run saved a checkpoint; rerun to resume") from None
