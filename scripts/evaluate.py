@@ -10,6 +10,7 @@ Examples:
     python scripts/evaluate.py policy.onnx --tasks jvrc_curved --plans-file my_plans.txt
     python scripts/evaluate.py policy.onnx --model other_jvrc1.xml        # on another MJCF of the robot
     python scripts/evaluate.py mamba.onnx mlp.onnx --sweep push_side friction --output eval/robustness
+    python scripts/evaluate.py mamba.onnx --deployment --output eval/deployment   # latency, pushes, friction goals
 """
 
 from __future__ import annotations
@@ -61,6 +62,15 @@ def main(argv: list[str] | None = None) -> int:
     )  # fmt: skip
     p.add_argument("--sweep-task", default="jvrc_forward", help="task of the sweep (default jvrc_forward)")
     p.add_argument("--sweep-episodes", type=int, default=20, help="episodes per sweep point (default 20)")
+    p.add_argument(
+        "--deployment", action="store_true", help="instead: the deployment checks (20 ms latency, 30 N·s pushes, "
+        "friction 0.3 on forward and curved walking; the training randomization on every task; "
+        "humam_legged/evaluation/deployment.py), deployment_<label>.md"
+    )  # fmt: skip
+    p.add_argument(
+        "--randomized-episodes", type=int, default=100, help="with --deployment: episodes per task under the "
+        "training randomization (default 100)"
+    )  # fmt: skip
     p.add_argument("--output", default="eval", help="report directory (default: eval)")
     args = p.parse_args(argv)
     command = "python scripts/evaluate.py " + " ".join(sys.argv[1:] if argv is None else argv)

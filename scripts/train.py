@@ -5,6 +5,7 @@ Examples:
     python scripts/train.py --task jvrc_mixed --policy mlp --preset paper --seed 1
     python scripts/train.py --task jvrc_forward --set algorithm.learning_rate=3e-4 --set env.domain_rand.enabled=false
     python scripts/train.py --task jvrc_forward --resume                # newest run of the task, newest checkpoint
+    python scripts/train.py --task jvrc_mixed --preset robust --init-from resources/policies/mamba/model_3305.pt
     torchrun --nproc_per_node=2 scripts/train.py --task jvrc_forward   # one batched env per rank, gloo on CPU
 """
 
@@ -35,6 +36,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--load-run", help="run directory name or path to resume (default: newest of the task)")
     p.add_argument("--checkpoint", help="checkpoint file name or iteration (default: newest)")
     add_trust_argument(p)
+    p.add_argument(
+        "--init-from", metavar="PATH.pt", help="start a new run from this checkpoint's actor, critic and optimizer "
+        "(a fine-tune, e.g. of a shipped policy under another preset; same policy and observations)"
+    )  # fmt: skip
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override any config field")
     p.add_argument("--verbose", action="store_true", help="print rsl-rl's summary of the actor and critic models")
     p.add_argument(

@@ -1,5 +1,6 @@
 """Robustness sweeps: the disturbances reach the physics, a push makes the shipped policy fall, the limits and
-the report are read off the points, and bad arguments get one-line errors."""
+the report are read off the points, the deployment checks follow their points, and bad arguments get one-line
+errors."""
 
 import subprocess
 import sys
@@ -11,6 +12,8 @@ import pytest
 
 from envs.config import SimConfig
 from envs.robot import KP, load_model
+from humam_legged.evaluation import deployment
+from humam_legged.evaluation.deployment import points_to
 from humam_legged.evaluation.evaluate import OnnxActor
 from humam_legged.evaluation.robustness import SWEEPS, limits, model_file, run_point, write_report
 from humam_legged.evaluation.sim2sim import scale_link_masses
@@ -86,6 +89,52 @@ def test_bad_sweep_arguments_get_one_line_errors(tmp_path):
                            (["--sweep", "--sweep-task", "jvrc_moon"], "unknown task 'jvrc_moon'"),
                            (["--tasks", "jvrc_forward", "--steps", "8", "--num-envs", "1", "--set",
                              "domain_rand.gusts=3"], "gusts")):  # fmt: skip
+        result = subprocess.run([*command, *extra], capture_output=True, text=True, timeout=300)
+        assert result.returncode == 2 and message in result.stderr, result.stderr
+        assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_deployment_goals_run_the_sweep_points_up_to_each_goal():
+    assert points_to("latency_ms", 20.0) == [0.0, 5.0, 10.0, 15.0, 20.0]
+    assert points_to("friction", 0.3) == [1.0, 0.6, 0.4, 0.3]  # harder downwards: from the nominal 1.0
+    assert points_to("push_side", 25.0) == [0.0, 10.0, 20.0, 25.0]  # a goal between grid points is measured too
+    with pytest.raises(ValueError, match="goal 1.5 of friction is easier than its nominal value 1"):
+        points_to("friction", 1.5)
+
+
+def test_deployment_checks_follow_the_measured_points_and_bounds(tmp_path):
+    checks, results = deployment.run_checks(
+        MAMBA, episodes=1, randomized_episodes=1, goals={"latency_ms": 40.0}, tasks=("jvrc_forward",), log=print
+    )
+    [latency] = [c for c in checks if c.group == "disturbance"]
+    curve = results["disturbances"][("jvrc_forward", "latency_ms")]
+    rates = [p["success_rate"] for _, p in curve]
+    assert [v for v, _ in curve] == points_to("latency_ms", 40.0)[: len(curve)]
+    assert latency.value == min(rates) and latency.passed == (min(rates) >= 0.9)
+    assert all(rate >= 0.9 for rate in rates[:-1])  # measuring stops at the first point that misses
+    if not latency.passed:  # that point is what run_point gives there
+        value, point = curve[-1]
+        actor = OnnxActor(MAMBA)
+        again = run_point(actor, actor.env_config("jvrc_forward"), "latency_ms", value, 1, 0, tmp_path)
+        assert again == point
+    randomized = {c.task: c for c in checks if c.group == "randomized" and c.criterion == "fall rate"}
+    assert set(randomized) == set(results["randomized"])
+    for task, check in randomized.items():
+        assert check.value == results["randomized"][task]["success"]["fall_rate"]
+        assert check.passed == (check.value <= deployment.MAX_FALL_RATE)
+    report = deployment.deployment_report("mamba", checks, results, "pytest")
+    assert f"{sum(c.passed for c in checks)} of {len(checks)} goals met" in report
+    assert "| jvrc_forward | latency_ms | 0: " in report
+
+
+def test_bad_deployment_arguments_get_one_line_errors(tmp_path):
+    command = [sys.executable, str(ROOT / "scripts" / "evaluate.py"), str(MAMBA), "--output", str(tmp_path)]
+    cases = (
+        (["--deployment", "--randomized-episodes", "0"], "--randomized-episodes must be >= 1"),
+        (["--deployment", "--sweep"], "--sweep and --deployment are two reports"),
+        (["--deployment", "--latency-ms", "20"], "--latency-ms applies to the evaluation"),
+    )
+    for extra, message in cases:
         result = subprocess.run([*command, *extra], capture_output=True, text=True, timeout=300)
         assert result.returncode == 2 and message in result.stderr, result.stderr
         assert len(result.stderr.strip().splitlines()) == 1

@@ -1,5 +1,6 @@
 """The evaluation command (``scripts/evaluate.py``): its settings checked, each policy evaluated on each task with a
-console line per task, the report (``report.md``, CSVs, PNGs), the acceptance checks, or the robustness sweep.
+console line per task, the report (``report.md``, CSVs, PNGs), the acceptance checks, the robustness sweep, or the
+deployment checks.
 
 A task in which no episode ended inside the window (``--steps`` too short for the episode length) has no success
 figures: its console line shows "–" for them and a warning says why, and the report's preamble names it, since
@@ -28,7 +29,9 @@ class EvaluateSettings:
         domain_rand, plans_file, episode_length, set, latency_ms, model, keep_actuators: Env options (see
             ``evaluation.evaluate.task_config``); ``set`` holds ``KEY=VALUE`` overrides.
         acceptance: Also run the acceptance checks. sweep: instead, the robustness sweep of these disturbances
-            (empty: all), on ``sweep_task`` with ``sweep_episodes`` episodes per point.
+            (empty: all), on ``sweep_task`` with ``sweep_episodes`` episodes per point. deployment: instead, the
+            deployment checks, ``sweep_episodes`` episodes per disturbance point and ``randomized_episodes`` with
+            the training randomization.
         output: Report directory.
     """
 
@@ -51,6 +54,8 @@ class EvaluateSettings:
     sweep: list[str] | None = None
     sweep_task: str = "jvrc_forward"
     sweep_episodes: int = 20
+    deployment: bool = False
+    randomized_episodes: int = 100
     output: str = "eval"
 
 
@@ -123,10 +128,16 @@ def evaluate(s: EvaluateSettings, command: str) -> Path:
     from humam_legged.rl.training import parse_set
     from humam_legged.study.report import EvaluationResults, write_report
 
-    if s.latency_ms and (s.sweep is not None or s.acceptance):
-        raise ValueError("--latency-ms applies to the evaluation, not to --sweep or --acceptance (their own settings)")
+    if s.latency_ms and (s.sweep is not None or s.acceptance or s.deployment):
+        raise ValueError(
+            "--latency-ms applies to the evaluation, not to --sweep, --acceptance or --deployment (their own settings)"
+        )
+    if s.sweep is not None and s.deployment:
+        raise ValueError("--sweep and --deployment are two reports: run them one at a time")
     if s.sweep is not None:
         return sweep(s, command)
+    if s.deployment:
+        return deployment(s, command)
     labels = check_settings(s)
     overrides = parse_set(s.set)
     out = Path(s.output)
@@ -228,3 +239,31 @@ def sweep(s: EvaluateSettings, command: str) -> Path:
     path = write_robustness(out, rows, s.sweep_task, s.sweep_episodes, command)
     print(f"report: {path}")
     return path
+
+
+def deployment(s: EvaluateSettings, command: str) -> Path:
+    """The deployment checks of every policy, ``deployment_<label>.md`` each, a line per unmet goal; returns the
+    last report's path."""
+    from humam_legged.evaluation.deployment import deployment_report, run_checks
+
+    for name, value in (("--sweep-episodes", s.sweep_episodes), ("--randomized-episodes", s.randomized_episodes)):
+        if value < 1:
+            raise ValueError(f"{name} must be >= 1, got {value}")
+    labels = s.labels or [default_label(p) for p in s.policies]
+    if len(labels) != len(s.policies) or len(set(labels)) != len(labels):
+        raise ValueError(f"need one unique label per policy, got {labels}; pass --labels")
+    out = Path(s.output)
+    out.mkdir(parents=True, exist_ok=True)
+    for label, source in zip(labels, s.policies, strict=True):
+        onnx_path = resolve_policy(source, out / "policies", label, s.checkpoint, s.trust_checkpoint)
+        print(f"deployment checks of {label}", flush=True)
+        checks, results = run_checks(
+            onnx_path, s.sweep_episodes, s.randomized_episodes, s.seed, log=lambda m: print(f"  {m}", flush=True)
+        )
+        report = out / f"deployment_{label}.md"
+        report.write_text(deployment_report(label, checks, results, command))
+        print(f"  {sum(c.passed for c in checks)} of {len(checks)} goals met: {report}")
+        for c in checks:
+            if not c.passed:
+                print(f"  not met: {c.group} {c.task} {c.criterion} = {c.value:.3f} (bound {c.bound})")
+    return report

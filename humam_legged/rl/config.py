@@ -63,6 +63,9 @@ class RunnerConfig:
     check_for_nan: bool = True
     torch_compile_mode: str = "none"  # "none" | "default" | "max-autotune-no-cudagraphs" (rsl-rl's option)
     torch_threads: int = 0  # 0: torch default (all cores); rollouts and updates alternate, so they never compete
+    # a checkpoint whose actor, critic and optimizer start this run (a fine-tune: its own iterations from 0, its
+    # own episode statistics); "" starts from scratch. A resumed run continues from its own checkpoint instead
+    init_checkpoint: str = ""
 
 
 @dataclass

@@ -170,6 +170,23 @@ class HumamRunner(OnPolicyRunner):
             UnsafeCheckpointError: The safe loader refused it (objects that are not weights).
             ValueError: A damaged file, or one of another policy or observation size (one line naming the file).
         """
+        saved = self._load_models(path, load_cfg, strict, trust)
+        if saved["load_iteration"]:
+            self.current_learning_iteration = saved["iter"]
+        infos = saved.get("infos")
+        self.episode_windows.load((infos or {}).get("episode_buffers") or {})
+        self._restored = True
+        return infos
+
+    def init_from(self, path: str, trust: bool = False) -> None:
+        """Start a new run from the actor, critic and optimizer of another run's checkpoint (a fine-tune, e.g.
+        of a shipped policy under a harder preset): the iteration count and the episode statistics stay this
+        run's own. Raises as ``load``."""
+        self._load_models(path, {"actor": True, "critic": True, "optimizer": True}, True, trust)
+
+    def _load_models(self, path: str, load_cfg: dict | None, strict: bool, trust: bool) -> dict:
+        """The checkpoint read safely and its models handed to the algorithm; returns it, with ``load_iteration``
+        (whether its iteration applies) added."""
         saved = read_checkpoint(path, trust=trust)
         for name in ("actor", "critic"):
             if strict and (load_cfg is None or load_cfg.get(name)):
@@ -181,12 +198,7 @@ class HumamRunner(OnPolicyRunner):
             load_iteration = self.alg.load(saved, load_cfg, strict)
         except (RuntimeError, ValueError, KeyError) as err:  # e.g. an optimizer state of other parameter groups
             raise ValueError(f"checkpoint {path} does not match this policy/config: {first_line(err)}") from None
-        if load_iteration:
-            self.current_learning_iteration = saved["iter"]
-        infos = saved.get("infos")
-        self.episode_windows.load((infos or {}).get("episode_buffers") or {})
-        self._restored = True
-        return infos
+        return {**saved, "load_iteration": load_iteration}
 
     def checkpoint_path(self, iteration: int) -> str:
         return os.path.join(self.logger.log_dir, f"model_{max(iteration, 0)}.pt")

@@ -193,6 +193,10 @@ def _train(
     if rank == 0:
         print(start_lines(cfg, log_dir, resume_from), flush=True)
     runner = make_runner(cfg, log_dir, rank, quiet=not verbose)
+    if resume_from is None and cfg.runner.init_checkpoint:
+        runner.init_from(cfg.runner.init_checkpoint, trust=trust_checkpoint)
+        if rank == 0:
+            print(f"Starting from the actor, critic and optimizer of {cfg.runner.init_checkpoint} (iteration 0)")
     if resume_from is not None:
         runner.load(str(resume_from), trust=trust_checkpoint)
         if "algorithm.learning_rate" in overrides:

@@ -1,0 +1,129 @@
+"""Deployment checks: what a policy must survive before it goes on a real JVRC-1 (issue #29's goals).
+
+Two conditions, each measured on the exported ONNX policy, deterministic, with fixed seeds:
+
+* **disturbances** (``GOALS``), one at a time as the robustness sweep runs them (``robustness.run_point``), on
+  forward and curved walking: 20 ms action latency, 30 N·s impulses from the side and from the front, friction
+  0.3. A goal is met when at least ``robustness.SURVIVAL`` (90 %) of the episodes succeed at the goal and at every
+  sweep point between the nominal value and it;
+* **randomized**: the policy's own training randomization, with the start pose perturbed by the evaluation's
+  ±``EVAL_INIT_JOINT_NOISE`` rad whatever training used, one episode per env on every task: falls in at most
+  ``MAX_FALL_RATE`` of the episodes, and at least ``MIN_TARGETS`` of the nominal targets per episode.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from envs.config import EVAL_TASKS
+from humam_legged.evaluation.acceptance import Check, checks_table, condition_table, ratio
+from humam_legged.evaluation.evaluate import OnnxActor, evaluate_policy
+from humam_legged.evaluation.robustness import SURVIVAL, SWEEPS, run_point
+
+GOALS: dict[str, float] = {"latency_ms": 20.0, "push_side": 30.0, "push_front": 30.0, "friction": 0.3}
+GOAL_TASKS = ("jvrc_forward", "jvrc_curved")
+EVAL_INIT_JOINT_NOISE = 0.05  # rad: the start pose every randomized evaluation uses (the fast preset's)
+MAX_FALL_RATE = 0.01
+MIN_TARGETS = 0.90  # of the nominal targets per episode
+
+
+def points_to(name: str, goal: float) -> list[float]:
+    """The sweep points of ``name`` from its nominal value to ``goal``, easiest first, ``goal`` included.
+
+    Raises:
+        ValueError: ``goal`` lies on the easier side of the nominal value.
+    """
+    sweep = SWEEPS[name]
+    sign = 1.0 if sweep.harder == "up" else -1.0
+    if sign * (goal - sweep.nominal) < 0:
+        raise ValueError(f"goal {goal:g} of {name} is easier than its nominal value {sweep.nominal:g}")
+    between = [float(v) for v in sweep.values if 0 <= sign * (v - sweep.nominal) < sign * (goal - sweep.nominal)]
+    return sorted(between, key=lambda v: sign * v) + [float(goal)]
+
+
+def run_checks(
+    onnx_path: str | Path,
+    episodes: int = 20,
+    randomized_episodes: int = 100,
+    seed: int = 0,
+    goals: dict[str, float] | None = None,
+    tasks: tuple[str, ...] = GOAL_TASKS,
+    log=print,
+) -> tuple[list[Check], dict[str, dict]]:
+    """Measure ``onnx_path`` under both conditions; returns the checks and the raw results (``disturbances``:
+    {(task, name): [(value, point), ...]}; ``nominal``, ``randomized``: {task: metrics})."""
+    import tempfile
+
+    goals = GOALS if goals is None else goals
+    actor = OnnxActor(onnx_path)
+    checks: list[Check] = []
+    curves: dict[tuple[str, str], list[tuple[float, dict]]] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for task in tasks:
+            cfg = actor.env_config(task)
+            for name, goal in goals.items():
+                curve = curves.setdefault((task, name), [])
+                for value in points_to(name, goal):
+                    point = run_point(actor, cfg, name, value, episodes, seed, Path(tmp))
+                    curve.append((value, point))
+                    log(f"{task} {name}={value:g}: success {point['success_rate']:.2f}")
+                    if point["success_rate"] < SURVIVAL:
+                        break  # the goal is missed here; harder points cannot change that
+                worst = min(p["success_rate"] for _, p in curve)
+                label = f"{SWEEPS[name].label} at {goal:g}: lowest success up to it"
+                checks.append(Check("disturbance", task, label, worst, f">= {SURVIVAL}", worst >= SURVIVAL))
+    steps = randomized_episodes * actor.env_config(EVAL_TASKS[0]).episode_length
+    noise = {"domain_rand.init_joint_noise": EVAL_INIT_JOINT_NOISE}
+    nominal, _ = evaluate_policy(onnx_path, EVAL_TASKS, steps, randomized_episodes, seed)
+    randomized, _ = evaluate_policy(
+        onnx_path, EVAL_TASKS, steps, randomized_episodes, seed, domain_rand=True, overrides=noise
+    )
+    for task in EVAL_TASKS:
+        s = randomized[task]["success"]
+        rate = s["fall_rate"]
+        checks.append(Check("randomized", task, "fall rate", rate, f"<= {MAX_FALL_RATE}", rate <= MAX_FALL_RATE))
+        if task != "jvrc_standing":
+            kept = ratio(s["targets_per_episode"], nominal[task]["success"]["targets_per_episode"])
+            bound = f">= {MIN_TARGETS} of nominal"
+            checks.append(Check("randomized", task, "targets / nominal", kept, bound, kept >= MIN_TARGETS))
+    for check in checks:  # a NaN (nothing measured) never passes
+        check.passed = bool(check.passed and np.isfinite(check.value))
+    return checks, {"disturbances": curves, "nominal": nominal, "randomized": randomized}
+
+
+def deployment_report(label: str, checks: list[Check], results: dict[str, dict], command: str) -> str:
+    """``deployment_<label>.md``: the checks, each disturbance's points, and the randomized condition's table."""
+    met = sum(c.passed for c in checks)
+    lines = [
+        f"# {label}: deployment checks",
+        "",
+        f"{met} of {len(checks)} goals met. Command: `{command}`. Deterministic policy, fixed seeds "
+        "(`humam_legged/evaluation/deployment.py`).",
+        "",
+        checks_table(checks),
+        "",
+        "## Disturbances, one at a time (success, falls, targets per episode at each point up to the goal)",
+        "",
+        "| task | disturbance | points |",
+        "|---|---|---|",
+    ]
+    for (task, name), curve in results["disturbances"].items():
+        cells = "; ".join(
+            f"{value:g}: {p['success_rate']:.0%}, {p['fall_rate']:.0%}, {p['targets_per_episode']:.1f}"
+            for value, p in curve
+        )
+        lines.append(f"| {task} | {name} | {cells} |")
+    lines += [
+        "",
+        f"## Training randomization, start pose ±{EVAL_INIT_JOINT_NOISE} rad",
+        "",
+        condition_table(results["randomized"]),
+        "",
+        "## Randomization off (the reference for targets / nominal)",
+        "",
+        condition_table(results["nominal"]),
+        "",
+    ]
+    return "\n".join(lines)
