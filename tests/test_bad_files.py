@@ -123,6 +123,16 @@ def crafted_run(tmp_path: Path) -> tuple[Path, Path]:
 CRAFTED_ARGS = {
     "play.py": lambda run_dir, tmp: ["--load-run", run_dir, "--steps", "2", "--out-dir", tmp / "play"],
     "train.py": lambda run_dir, tmp: ["--task", "jvrc_mixed", "--policy", "mlp", "--resume", "--load-run", run_dir],
+    "train.py --init-from": lambda run_dir, tmp: [
+        "--task",
+        "jvrc_mixed",
+        "--policy",
+        "mlp",
+        "--init-from",
+        run_dir / MLP_CHECKPOINT.name,
+        "--log-dir",
+        tmp / "logs",
+    ],
     "export_onnx.py": lambda run_dir, tmp: ["--load-run", run_dir, "--output", tmp / "p.onnx"],
     "evaluate.py": lambda run_dir, tmp: [run_dir, "--tasks", "jvrc_standing", "--steps", "2", "--output", tmp / "e"],
     "ship_policy.py": lambda run_dir, tmp: [run_dir, "--name", "x", "--dest", tmp / "dest"],
@@ -133,7 +143,7 @@ CRAFTED_ARGS = {
 def test_a_crafted_checkpoint_runs_nothing(script, tmp_path):
     run_dir, marker = crafted_run(tmp_path)
     line = one_error_line(
-        run(script, *CRAFTED_ARGS[script](run_dir, tmp_path)),
+        run(script.split()[0], *CRAFTED_ARGS[script](run_dir, tmp_path)),
         str(run_dir / MLP_CHECKPOINT.name),
         "contains objects that are not weights (",
         "posix.system",
@@ -309,3 +319,14 @@ def test_a_shipped_policy_replays_into_the_working_directory_not_into_resources(
     assert result.returncode == 0, result.stderr
     assert list((tmp_path / "play" / "pretrained_mlp").glob("jvrc_*/trace_0.npz"))
     assert not (MLP / "play").exists()
+
+
+def test_init_from_names_a_missing_file_and_a_clash_with_resume(tmp_path):
+    args = ["--task", "jvrc_mixed", "--policy", "mlp", "--log-dir", tmp_path / "logs"]
+    missing = tmp_path / "none.pt"
+    one_error_line(run("train.py", *args, "--init-from", missing), f"checkpoint not found: {missing}")
+    clash = run("train.py", *args, "--init-from", MLP_CHECKPOINT, "--resume")
+    one_error_line(clash, "--init-from starts a new run; --resume continues one")
+    other = run("train.py", *args[:3], "mamba", args[4], args[5], "--init-from", MLP_CHECKPOINT, "--ranks", "1")
+    one_error_line(other, str(MLP_CHECKPOINT), "does not match this policy/config")
+    assert not (tmp_path / "logs").exists() or not list((tmp_path / "logs").rglob("model_*.pt"))

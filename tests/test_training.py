@@ -105,6 +105,28 @@ def test_resume_continues_numbering_and_progress(tmp_path):
     assert torch.load(tmp_path / "model_3.pt", weights_only=True)["iter"] == 3
 
 
+def test_init_from_starts_a_new_run_from_another_runs_weights(tmp_path):
+    train_tiny(tmp_path / "source", "mlp", iterations=2)
+    weights = torch.load(tmp_path / "source" / "model_1.pt", weights_only=True)
+    finetune = {**TINY, "runner.max_iterations": 1, "runner.init_checkpoint": str(tmp_path / "source" / "model_1.pt")}
+    cfg = resolve("jvrc_forward", "mlp", "robust", finetune)
+    runner = make_runner(cfg, None)
+    runner.init_from(cfg.runner.init_checkpoint)
+    for name in ("actor", "critic"):
+        model = getattr(runner.alg, name).state_dict()
+        assert all(torch.equal(model[k], v) for k, v in weights[f"{name}_state_dict"].items())
+    assert runner.alg.optimizer.state_dict()["state"].keys() == weights["optimizer_state_dict"]["state"].keys()
+    assert runner.next_iteration == 0 and len(runner.episode_windows) == 0  # its own count and statistics
+    fresh = make_runner(resolve("jvrc_forward", "mlp", "robust", TINY), None)
+    assert not torch.equal(next(fresh.alg.actor.parameters()), next(runner.alg.actor.parameters()))
+    # through train(): the run records where it started, numbers its iterations from 0 and learns from there
+    trained = train("jvrc_forward", "mlp", "robust", overrides=finetune, run_dir=tmp_path / "finetune")
+    assert from_yaml(tmp_path / "finetune" / "config.yaml").runner.init_checkpoint.endswith("model_1.pt")
+    rows = list(csv.DictReader((tmp_path / "finetune" / "progress.csv").open()))
+    assert [int(r["iteration"]) for r in rows] == [0]
+    assert trained.next_iteration == 1
+
+
 def test_the_safe_load_restores_what_rsl_rl_load_does_and_resumes_bit_for_bit(tmp_path):
     short = {**TINY, "runner.max_iterations": 2, "env.episode_length": 6}
     train("jvrc_forward", "mamba", "fast", overrides=short, run_dir=tmp_path)

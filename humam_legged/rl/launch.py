@@ -130,6 +130,13 @@ def run_training(args: TrainSettings, script: str | Path, argv: list[str]) -> in
     for key in ("seed", "device"):
         if getattr(args, key) is not None:
             overrides[key] = getattr(args, key)
+    if args.init_from is not None:
+        if args.resume:
+            raise TrainingError("--init-from starts a new run; --resume continues one: pass one of them")
+        if not Path(args.init_from).is_file():
+            raise FileNotFoundError(f"--init-from: checkpoint not found: {args.init_from}")
+        read_checkpoint(args.init_from, trust=args.trust_checkpoint)  # refused here once, not in every rank
+        overrides["runner.init_checkpoint"] = str(args.init_from)
     resume_from = None
     run_dir = None
     if args.resume or args.load_run or args.checkpoint:
@@ -138,13 +145,6 @@ def run_training(args: TrainSettings, script: str | Path, argv: list[str]) -> in
         run_dir = find_run(Path(args.log_dir) / args.task, args.load_run)
         resume_from = find_checkpoint(run_dir, args.checkpoint)
         read_checkpoint(resume_from, trust=args.trust_checkpoint)  # refused here once, not in every rank
-    if args.init_from is not None:
-        if args.resume:
-            raise TrainingError("--init-from starts a new run; --resume continues one: pass one of them")
-        if not Path(args.init_from).is_file():
-            raise FileNotFoundError(f"--init-from: checkpoint not found: {args.init_from}")
-        read_checkpoint(args.init_from, trust=args.trust_checkpoint)  # refused here once, not in every rank
-        overrides["runner.init_checkpoint"] = str(args.init_from)
     if args.ranks is not None and args.ranks < 1:
         raise TrainingError(f"--ranks must be >= 1, got {args.ranks}")
     if "WORLD_SIZE" not in os.environ:

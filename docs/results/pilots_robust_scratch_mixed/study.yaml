@@ -1,0 +1,9 @@
+task: jvrc_mixed
+policies:
+- mamba
+- mlp
+seeds:
+- 0
+budget_samples: 20000000
+preset: robust
+overrides: {}
