@@ -63,6 +63,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--sweep-task", default="jvrc_forward", help="task of the sweep (default jvrc_forward)")
     p.add_argument("--sweep-episodes", type=int, default=20, help="episodes per sweep point (default 20)")
     p.add_argument(
+        "--sweep-with", nargs="+", default=[], metavar="CSV", help="with --sweep: draw the policies of earlier "
+        "sweeps (their robustness.csv; same task and episodes) dashed beside these, without rerunning them"
+    )  # fmt: skip
+    p.add_argument(
         "--deployment", action="store_true", help="instead: the deployment checks (20 ms latency, 30 N·s pushes, "
         "friction 0.3 on forward and curved walking; the training randomization on every task; "
         "humam_legged/evaluation/deployment.py), deployment_<label>.md"

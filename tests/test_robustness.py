@@ -15,7 +15,7 @@ from envs.robot import KP, load_model
 from humam_legged.evaluation import deployment
 from humam_legged.evaluation.deployment import points_to
 from humam_legged.evaluation.evaluate import OnnxActor
-from humam_legged.evaluation.robustness import SWEEPS, limits, model_file, run_point, write_report
+from humam_legged.evaluation.robustness import SWEEPS, limits, model_file, read_rows, run_point, write_report
 from humam_legged.evaluation.sim2sim import scale_link_masses
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -82,6 +82,23 @@ def test_limits_and_report_are_read_off_the_points(tmp_path):
     assert (tmp_path / "robustness_friction.png").stat().st_size > 0 and (tmp_path / "robustness.csv").is_file()
 
 
+def test_an_earlier_sweep_is_read_back_and_drawn_beside_a_new_one(tmp_path):
+    def rows(policy, rate):
+        return [{"policy": policy, "disturbance": "push_side", "value": float(v), "episodes": 20.0,
+                 "success_rate": rate, "fall_rate": 1 - rate, "targets_per_episode": 8.0, "reached_fraction": 1.0}
+                for v in SWEEPS["push_side"].values]  # fmt: skip
+
+    write_report(tmp_path / "old", rows("old", 0.5), "jvrc_forward", 20, "earlier")
+    earlier = read_rows(tmp_path / "old" / "robustness.csv", "jvrc_forward", 20, ["push_side"])
+    assert [{k: v for k, v in r.items() if k != "task"} for r in earlier] == rows("old", 0.5)
+    with pytest.raises(ValueError, match="is a sweep of jvrc_forward with 20 episodes per point, not of jvrc_curved"):
+        read_rows(tmp_path / "old" / "robustness.csv", "jvrc_curved", 20, ["push_side"])
+    with pytest.raises(ValueError, match="has no friction point at 0.1 for old"):
+        read_rows(tmp_path / "old" / "robustness.csv", "jvrc_forward", 20, ["push_side", "friction"])
+    report = write_report(tmp_path / "new", earlier + rows("new", 1.0), "jvrc_forward", 20, "now", ("old",))
+    assert "| impulse on the pelvis from the side (N·s) | none | 60 |" in report.read_text()
+
+
 def test_bad_sweep_arguments_get_one_line_errors(tmp_path):
     command = [sys.executable, str(ROOT / "scripts" / "evaluate.py"), str(MAMBA), "--output", str(tmp_path)]
     for extra, message in ((["--sweep", "earthquake"], "unknown disturbance 'earthquake'"),
@@ -133,6 +150,8 @@ def test_bad_deployment_arguments_get_one_line_errors(tmp_path):
         (["--deployment", "--randomized-episodes", "0"], "--randomized-episodes must be >= 1"),
         (["--deployment", "--sweep"], "--sweep and --deployment are two reports"),
         (["--deployment", "--latency-ms", "20"], "--latency-ms applies to the evaluation"),
+        (["--sweep-with", "x.csv"], "--sweep-with draws earlier sweeps beside a new one: it needs --sweep"),
+        (["--sweep", "--sweep-with", str(tmp_path / "x.csv")], "sweep file not found"),
     )
     for extra, message in cases:
         result = subprocess.run([*command, *extra], capture_output=True, text=True, timeout=300)

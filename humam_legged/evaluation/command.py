@@ -29,7 +29,8 @@ class EvaluateSettings:
         domain_rand, plans_file, episode_length, set, latency_ms, model, keep_actuators: Env options (see
             ``evaluation.evaluate.task_config``); ``set`` holds ``KEY=VALUE`` overrides.
         acceptance: Also run the acceptance checks. sweep: instead, the robustness sweep of these disturbances
-            (empty: all), on ``sweep_task`` with ``sweep_episodes`` episodes per point. deployment: instead, the
+            (empty: all), on ``sweep_task`` with ``sweep_episodes`` episodes per point, drawn beside the policies
+            of the earlier sweeps' ``robustness.csv`` files in ``sweep_with``. deployment: instead, the
             deployment checks, ``sweep_episodes`` episodes per disturbance point and ``randomized_episodes`` with
             the training randomization.
         output: Report directory.
@@ -54,6 +55,7 @@ class EvaluateSettings:
     sweep: list[str] | None = None
     sweep_task: str = "jvrc_forward"
     sweep_episodes: int = 20
+    sweep_with: list[str] = field(default_factory=list)
     deployment: bool = False
     randomized_episodes: int = 100
     output: str = "eval"
@@ -132,6 +134,8 @@ def evaluate(s: EvaluateSettings, command: str) -> Path:
         raise ValueError(
             "--latency-ms applies to the evaluation, not to --sweep, --acceptance or --deployment (their own settings)"
         )
+    if s.sweep_with and s.sweep is None:
+        raise ValueError("--sweep-with draws earlier sweeps beside a new one: it needs --sweep")
     if s.sweep is not None and s.deployment:
         raise ValueError("--sweep and --deployment are two reports: run them one at a time")
     if s.sweep is not None:
@@ -217,6 +221,7 @@ def run_acceptance(s: EvaluateSettings, labels: list[str], command: str) -> None
 
 def sweep(s: EvaluateSettings, command: str) -> Path:
     """The robustness report: each disturbance of ``s.sweep`` (empty: all) on its own, every policy."""
+    from humam_legged.evaluation.robustness import read_rows
     from humam_legged.evaluation.robustness import sweep as run_sweep
     from humam_legged.evaluation.robustness import write_report as write_robustness
 
@@ -235,8 +240,12 @@ def sweep(s: EvaluateSettings, command: str) -> Path:
         label: str(resolve_policy(source, out / "policies", label, s.checkpoint, s.trust_checkpoint))
         for label, source in zip(labels, s.policies, strict=True)
     }
+    earlier = [r for path in s.sweep_with for r in read_rows(Path(path), s.sweep_task, s.sweep_episodes, names)]
+    baseline = tuple(dict.fromkeys(r["policy"] for r in earlier))
+    if set(baseline) & set(labels):
+        raise ValueError(f"a label of --sweep-with's policies is used again: {sorted(set(baseline) & set(labels))}")
     rows = run_sweep(policies, s.sweep_task, names, s.sweep_episodes, s.seed, log=lambda m: print(m, flush=True))
-    path = write_robustness(out, rows, s.sweep_task, s.sweep_episodes, command)
+    path = write_robustness(out, earlier + rows, s.sweep_task, s.sweep_episodes, command, baseline)
     print(f"report: {path}")
     return path
 

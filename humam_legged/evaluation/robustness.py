@@ -207,17 +207,50 @@ def limits(rows: list[dict]) -> dict[tuple[str, str], float]:
     return out
 
 
-def write_report(out_dir: Path, rows: list[dict], task: str, episodes: int, command: str) -> Path:
-    """``robustness.md``, ``robustness.csv`` and one ``robustness_<disturbance>.png`` per disturbance."""
+def read_rows(path: Path, task: str, episodes: int, names: list[str]) -> list[dict]:
+    """The rows of an earlier sweep's ``robustness.csv`` for the disturbances ``names``, to draw beside a new one.
+
+    Raises:
+        FileNotFoundError: No such file.
+        ValueError: The file is of another task or episode count, or lacks a point of ``names``.
+    """
+    if not path.is_file():
+        raise FileNotFoundError(f"sweep file not found: {path}")
+    with path.open(newline="") as f:
+        rows = [
+            {k: (v if k in ("policy", "disturbance", "task") else float(v)) for k, v in r.items()}
+            for r in csv.DictReader(f)
+        ]
+    for r in rows:
+        if r.get("task", task) != task or r["episodes"] != episodes:
+            raise ValueError(
+                f"{path} is a sweep of {r.get('task', task)} with {r['episodes']:g} episodes per point, not of "
+                f"{task} with {episodes}"
+            )
+    have = {(r["policy"], r["disturbance"], r["value"]) for r in rows}
+    for policy in dict.fromkeys(r["policy"] for r in rows):
+        for name in names:
+            missing = [v for v in SWEEPS[name].values if (policy, name, float(v)) not in have]
+            if missing:
+                raise ValueError(f"{path} has no {name} point at {missing[0]:g} for {policy}")
+    return [r for r in rows if r["disturbance"] in names]
+
+
+def write_report(
+    out_dir: Path, rows: list[dict], task: str, episodes: int, command: str, baseline: tuple[str, ...] = ()
+) -> Path:
+    """``robustness.md``, ``robustness.csv`` and one ``robustness_<disturbance>.png`` per disturbance; the
+    policies in ``baseline`` (an earlier sweep's, ``read_rows``) are drawn dashed."""
     from humam_legged.study.report import pyplot
 
     out_dir.mkdir(parents=True, exist_ok=True)
-    keys = ["policy", "disturbance", "value", "episodes", "success_rate", "fall_rate", "targets_per_episode",
+    keys = ["policy", "task", "disturbance", "value", "episodes", "success_rate", "fall_rate", "targets_per_episode",
             "reached_fraction"]  # fmt: skip
     with (out_dir / "robustness.csv").open("w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=keys)
         writer.writeheader()
         for r in rows:
+            r = {**r, "task": task}
             writer.writerow({k: f"{r[k]:.6g}" if isinstance(r[k], float) else r[k] for k in keys})
     policies = list(dict.fromkeys(r["policy"] for r in rows))
     survived = limits(rows)
@@ -247,7 +280,8 @@ def write_report(out_dir: Path, rows: list[dict], task: str, episodes: int, comm
         fig, ax = plt.subplots(figsize=(5.5, 3.4))
         values = [float(v) for v in SWEEPS[name].values]
         for p in policies:
-            ax.plot(values, [point[(p, name, v)]["success_rate"] for v in values], marker="o", label=p)
+            rates = [point[(p, name, v)]["success_rate"] for v in values]
+            ax.plot(values, rates, marker="o", ls="--" if p in baseline else "-", label=p)
         for v in values:
             cells = [
                 f"{r['success_rate']:.0%}, {r['fall_rate']:.0%}, {r['targets_per_episode']:.1f}"
