@@ -6,25 +6,27 @@ Two conditions, each measured on the exported ONNX policy, deterministic, with f
   forward and curved walking: 20 ms action latency, 30 N·s impulses from the side and from the front, friction
   0.3. A goal is met when at least ``robustness.SURVIVAL`` (90 %) of the episodes succeed at the goal and at every
   sweep point between the nominal value and it;
-* **randomized**: the policy's own training randomization, with the start pose perturbed by the evaluation's
-  ±``EVAL_INIT_JOINT_NOISE`` rad whatever training used, one episode per env on every task: falls in at most
+* **randomized**: the reference randomization, the same for every policy whatever it was trained with (the
+  ``fast`` preset's, ``DomainRandConfig``'s defaults: pushes up to 8 N·s, friction 0.6–1.2, masses ±5 %, gains
+  ±10 %, observation noise, the start pose ±0.05 rad), one episode per env on every task: falls in at most
   ``MAX_FALL_RATE`` of the episodes, and at least ``MIN_TARGETS`` of the nominal targets per episode.
 """
 
 from __future__ import annotations
 
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
-from envs.config import EVAL_TASKS
+from envs.config import EVAL_TASKS, DomainRandConfig
 from humam_legged.evaluation.acceptance import Check, checks_table, condition_table, ratio
 from humam_legged.evaluation.evaluate import OnnxActor, evaluate_policy
 from humam_legged.evaluation.robustness import SURVIVAL, SWEEPS, run_point
 
 GOALS: dict[str, float] = {"latency_ms": 20.0, "push_side": 30.0, "push_front": 30.0, "friction": 0.3}
 GOAL_TASKS = ("jvrc_forward", "jvrc_curved")
-EVAL_INIT_JOINT_NOISE = 0.05  # rad: the start pose every randomized evaluation uses (the fast preset's)
+REFERENCE_RANDOMIZATION = {f"domain_rand.{k}": v for k, v in asdict(DomainRandConfig()).items()}
 MAX_FALL_RATE = 0.01
 MIN_TARGETS = 0.90  # of the nominal targets per episode
 
@@ -75,10 +77,9 @@ def run_checks(
                 label = f"{SWEEPS[name].label} at {goal:g}: lowest success up to it"
                 checks.append(Check("disturbance", task, label, worst, f">= {SURVIVAL}", worst >= SURVIVAL))
     steps = randomized_episodes * actor.env_config(EVAL_TASKS[0]).episode_length
-    noise = {"domain_rand.init_joint_noise": EVAL_INIT_JOINT_NOISE}
     nominal, _ = evaluate_policy(onnx_path, EVAL_TASKS, steps, randomized_episodes, seed)
     randomized, _ = evaluate_policy(
-        onnx_path, EVAL_TASKS, steps, randomized_episodes, seed, domain_rand=True, overrides=noise
+        onnx_path, EVAL_TASKS, steps, randomized_episodes, seed, domain_rand=True, overrides=REFERENCE_RANDOMIZATION
     )
     for task in EVAL_TASKS:
         s = randomized[task]["success"]
@@ -117,7 +118,7 @@ def deployment_report(label: str, checks: list[Check], results: dict[str, dict],
         lines.append(f"| {task} | {name} | {cells} |")
     lines += [
         "",
-        f"## Training randomization, start pose ±{EVAL_INIT_JOINT_NOISE} rad",
+        "## The reference randomization (the `fast` preset's, start pose ±0.05 rad)",
         "",
         condition_table(results["randomized"]),
         "",
