@@ -144,8 +144,12 @@ def test_deployment_checks_follow_the_measured_points_and_bounds(tmp_path):
     assert "| jvrc_forward | latency_ms | 0: " in report
 
 
-def test_bad_deployment_arguments_get_one_line_errors(tmp_path):
-    command = [sys.executable, str(ROOT / "scripts" / "evaluate.py"), str(MAMBA), "--output", str(tmp_path)]
+def test_bad_deployment_arguments_get_one_line_errors(tmp_path, capsys):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("evaluate_script", ROOT / "scripts" / "evaluate.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
     cases = (
         (["--deployment", "--randomized-episodes", "0"], "--randomized-episodes must be >= 1"),
         (["--deployment", "--sweep"], "--sweep and --deployment are two reports"),
@@ -153,7 +157,9 @@ def test_bad_deployment_arguments_get_one_line_errors(tmp_path):
         (["--sweep-with", "x.csv"], "--sweep-with draws earlier sweeps beside a new one: it needs --sweep"),
         (["--sweep", "--sweep-with", str(tmp_path / "x.csv")], "sweep file not found"),
     )
-    for extra, message in cases:
-        result = subprocess.run([*command, *extra], capture_output=True, text=True, timeout=300)
-        assert result.returncode == 2 and message in result.stderr, result.stderr
-        assert len(result.stderr.strip().splitlines()) == 1
+    for extra, message in cases:  # in this process: the checks come before any rollout
+        with pytest.raises(SystemExit) as exited:
+            script.main([str(MAMBA), "--output", str(tmp_path), *extra])
+        stderr = capsys.readouterr().err
+        assert exited.value.code == 2 and message in stderr, stderr
+        assert len(stderr.strip().splitlines()) == 1
