@@ -93,15 +93,7 @@ def run_checks(
     length = s["episode_length"]
     bound = f">= {min_standing}"
     checks.append(Check("nominal", "jvrc_standing", "episode length", length, bound, length >= min_standing))
-    for task in EVAL_TASKS:
-        s = randomized[task]["success"]
-        rate = s["fall_rate"]
-        bound = f"<= {MAX_RANDOMIZED_FALL_RATE}"
-        checks.append(Check("randomized", task, "fall rate", rate, bound, rate <= MAX_RANDOMIZED_FALL_RATE))
-        if task in WALKING_TASKS:
-            kept = ratio(s["targets_per_episode"], nominal[task]["success"]["targets_per_episode"])
-            bound = f">= {MIN_RANDOMIZED_TARGETS} of nominal"
-            checks.append(Check("randomized", task, "targets / nominal", kept, bound, kept >= MIN_RANDOMIZED_TARGETS))
+    checks += randomized_checks(randomized, nominal, MAX_RANDOMIZED_FALL_RATE, MIN_RANDOMIZED_TARGETS)
     base = unseen["training plans"]["success"]["reached_fraction"]
     for name, result in unseen.items():
         if name == "training plans":
@@ -118,6 +110,23 @@ def run_checks(
     for check in checks:  # a NaN (nothing measured) never passes
         check.passed = bool(check.passed and np.isfinite(check.value))
     return checks, {"nominal": nominal, "randomized": randomized, "unseen": unseen, "plan_end": plan_end}
+
+
+def randomized_checks(
+    randomized: dict[str, dict], nominal: dict[str, dict], max_fall_rate: float, min_targets: float
+) -> list[Check]:
+    """Per task of ``randomized``: its fall rate at most ``max_fall_rate`` and, walking, its targets per episode
+    at least ``min_targets`` of the ``nominal`` ones."""
+    checks = []
+    for task, result in randomized.items():
+        s = result["success"]
+        rate = s["fall_rate"]
+        checks.append(Check("randomized", task, "fall rate", rate, f"<= {max_fall_rate}", rate <= max_fall_rate))
+        if task in WALKING_TASKS:
+            kept = ratio(s["targets_per_episode"], nominal[task]["success"]["targets_per_episode"])
+            bound = f">= {min_targets} of nominal"
+            checks.append(Check("randomized", task, "targets / nominal", kept, bound, kept >= min_targets))
+    return checks
 
 
 def checks_table(checks: list[Check]) -> str:

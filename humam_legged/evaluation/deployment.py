@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from envs.config import EVAL_TASKS, DomainRandConfig
-from humam_legged.evaluation.acceptance import Check, checks_table, condition_table, ratio
+from humam_legged.evaluation.acceptance import Check, checks_table, condition_table, randomized_checks
 from humam_legged.evaluation.evaluate import OnnxActor, evaluate_policy
 from humam_legged.evaluation.robustness import SURVIVAL, SWEEPS, run_point
 
@@ -81,14 +81,7 @@ def run_checks(
     randomized, _ = evaluate_policy(
         onnx_path, EVAL_TASKS, steps, randomized_episodes, seed, domain_rand=True, overrides=REFERENCE_RANDOMIZATION
     )
-    for task in EVAL_TASKS:
-        s = randomized[task]["success"]
-        rate = s["fall_rate"]
-        checks.append(Check("randomized", task, "fall rate", rate, f"<= {MAX_FALL_RATE}", rate <= MAX_FALL_RATE))
-        if task != "jvrc_standing":
-            kept = ratio(s["targets_per_episode"], nominal[task]["success"]["targets_per_episode"])
-            bound = f">= {MIN_TARGETS} of nominal"
-            checks.append(Check("randomized", task, "targets / nominal", kept, bound, kept >= MIN_TARGETS))
+    checks += randomized_checks(randomized, nominal, MAX_FALL_RATE, MIN_TARGETS)
     for check in checks:  # a NaN (nothing measured) never passes
         check.passed = bool(check.passed and np.isfinite(check.value))
     return checks, {"disturbances": curves, "nominal": nominal, "randomized": randomized}
