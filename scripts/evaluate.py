@@ -68,12 +68,12 @@ def main(argv: list[str] | None = None) -> int:
     )  # fmt: skip
     p.add_argument(
         "--deployment", action="store_true", help="instead: the deployment checks (20 ms latency, 30 N·s pushes, "
-        "friction 0.3 on forward and curved walking; the training randomization on every task; "
+        "friction 0.3 on forward and curved walking; the reference randomization on every task; "
         "humam_legged/evaluation/deployment.py), deployment_<label>.md"
     )  # fmt: skip
     p.add_argument(
         "--randomized-episodes", type=int, default=100, help="with --deployment: episodes per task under the "
-        "training randomization (default 100)"
+        "reference randomization (default 100)"
     )  # fmt: skip
     p.add_argument("--output", default="eval", help="report directory (default: eval)")
     args = p.parse_args(argv)

@@ -31,8 +31,8 @@ class EvaluateSettings:
         acceptance: Also run the acceptance checks. sweep: instead, the robustness sweep of these disturbances
             (empty: all), on ``sweep_task`` with ``sweep_episodes`` episodes per point, drawn beside the policies
             of the earlier sweeps' ``robustness.csv`` files in ``sweep_with``. deployment: instead, the
-            deployment checks, ``sweep_episodes`` episodes per disturbance point and ``randomized_episodes`` with
-            the training randomization.
+            deployment checks, ``sweep_episodes`` episodes per disturbance point and ``randomized_episodes`` under
+            the reference randomization (``evaluation.deployment``).
         output: Report directory.
     """
 
@@ -116,6 +116,18 @@ def check_settings(s: EvaluateSettings) -> list[str]:
         raise ValueError(f"policy labels must be unique, got {labels}; pass --labels")
     if s.set and s.acceptance:
         raise ValueError("--acceptance uses its own env settings; drop --set")
+    return labels
+
+
+def unique_labels(s: EvaluateSettings) -> list[str]:
+    """One unique name per policy: ``s.labels``, or ``default_label`` of each.
+
+    Raises:
+        ValueError: Not one label per policy, or a label twice.
+    """
+    labels = s.labels or [default_label(p) for p in s.policies]
+    if len(labels) != len(s.policies) or len(set(labels)) != len(labels):
+        raise ValueError(f"need one unique label per policy, got {labels}; pass --labels")
     return labels
 
 
@@ -232,9 +244,7 @@ def sweep(s: EvaluateSettings, command: str) -> Path:
     check_tasks([s.sweep_task])
     if s.sweep_episodes < 1:
         raise ValueError(f"--sweep-episodes must be >= 1, got {s.sweep_episodes}")
-    labels = s.labels or [default_label(p) for p in s.policies]
-    if len(labels) != len(s.policies) or len(set(labels)) != len(labels):
-        raise ValueError(f"need one unique label per policy, got {labels}; pass --labels")
+    labels = unique_labels(s)
     out = Path(s.output)
     policies = {
         label: str(resolve_policy(source, out / "policies", label, s.checkpoint, s.trust_checkpoint))
@@ -258,9 +268,7 @@ def deployment(s: EvaluateSettings, command: str) -> Path:
     for name, value in (("--sweep-episodes", s.sweep_episodes), ("--randomized-episodes", s.randomized_episodes)):
         if value < 1:
             raise ValueError(f"{name} must be >= 1, got {value}")
-    labels = s.labels or [default_label(p) for p in s.policies]
-    if len(labels) != len(s.policies) or len(set(labels)) != len(labels):
-        raise ValueError(f"need one unique label per policy, got {labels}; pass --labels")
+    labels = unique_labels(s)
     out = Path(s.output)
     out.mkdir(parents=True, exist_ok=True)
     for label, source in zip(labels, s.policies, strict=True):
