@@ -128,6 +128,27 @@ class RewardConfig(RewardWeights):
 
 
 @dataclass
+class PushCurriculumConfig:
+    """A push ceiling that rises as the policy survives its pushes (``domain_rand.push_curriculum``; off unless
+    ``enabled``). Push magnitudes are drawn uniform in [0, ceiling] N instead of [0, ``push_force``].
+
+    The ceiling starts at ``start`` N. A push is judged when its magnitude is in the upper half of the ceiling it
+    was drawn under, and counts as survived when the robot has not fallen ``survive_s`` after it began (an episode
+    that times out first judges nothing). After every ``pushes`` judged pushes the ceiling moves by ``step`` N: up,
+    to at most ``push_force``, when at least ``raise_above`` of them were survived; down, to at least ``start``,
+    when fewer than ``lower_below`` were.
+    """
+
+    enabled: bool = False
+    start: float = 40.0  # N: the fast preset's pushes (8 N·s over 0.2 s)
+    step: float = 10.0  # N (2 N·s over 0.2 s)
+    pushes: int = 100
+    raise_above: float = 0.9
+    lower_below: float = 0.7
+    survive_s: float = 1.0
+
+
+@dataclass
 class DomainRandConfig:
     """Per-env domain randomization, resampled at every reset. ``enabled=False`` switches all of it off.
 
@@ -149,6 +170,7 @@ class DomainRandConfig:
     target_jitter_xy: float = 0.02  # m, uniform half-width
     target_jitter_yaw: float = 0.05  # rad, uniform half-width
     action_latency: tuple[int, int] = (0, 0)  # physics steps, drawn per episode (inclusive); (0, 0): sim's fixed one
+    push_curriculum: PushCurriculumConfig = field(default_factory=PushCurriculumConfig)
 
 
 INIT_NOISE_DISTRIBUTIONS = ("uniform", "gaussian")

@@ -20,6 +20,7 @@ from envs import rewards
 from envs.choices import check_choice
 from envs.config import INIT_NOISE_DISTRIBUTIONS, EnvConfig, check_latency, with_robot_defaults
 from envs.control import latency_split, push_target, smooth_action
+from envs.curriculum import PushCurriculum
 from envs.episode_stats import EpisodeWindows, window_keys
 from envs.episodes import EpisodeSampler
 from envs.footsteps import MODE_IDS, scored_spots, to_world, update_window
@@ -64,6 +65,9 @@ class JvrcStepEnv(VecEnv):
       leg-leg contact.
     - ``reward_weights`` (num_terms,) and ``term_sums`` (n, num_terms): the weights and the weighted per-term
       sums of the current episodes, in ``rewards.TERMS`` order.
+
+    ``push_curriculum``: the ``envs.curriculum.PushCurriculum`` that sets the push ceiling, or None (no curriculum,
+    pushes up to ``domain_rand.push_force``).
 
     ``set_state(ids, qpos=..., qvel=..., plans=...)`` puts envs in a given state (for tests and probes) and
     refreshes the sensors and observations; ``set_pelvis_force(force)`` holds a push on the pelvis (robustness
@@ -142,6 +146,8 @@ class JvrcStepEnv(VecEnv):
         self._term_sums = np.zeros((n, len(rewards.TERMS)))
         self._push_left = np.zeros(n, dtype=np.int64)
         self._push_force = np.zeros((n, 2))
+        pushing = dr.enabled and dr.push_force > 0
+        self.push_curriculum = PushCurriculum(dr, n, self.step_dt) if pushing and dr.push_curriculum.enabled else None
         self._warn_seen = np.zeros(n, dtype=np.int64)
         self.nan_resets = 0  # total over the env's life
         self.episode_windows = EpisodeWindows(window_keys(self.mode_names))
@@ -199,7 +205,11 @@ class JvrcStepEnv(VecEnv):
         push_target(self._target_history, self.robot.nominal_pose + applied)
         dr = self.cfg.domain_rand
         if dr.enabled and dr.push_force > 0:
-            update_pushes(self._push_force, self._push_left, dr, self.step_dt, self.rng)
+            curriculum = self.push_curriculum
+            ceiling = None if curriculum is None else curriculum.ceiling
+            pushed, magnitude = update_pushes(self._push_force, self._push_left, dr, self.step_dt, self.rng, ceiling)
+            if curriculum is not None:
+                curriculum.pushed(pushed, magnitude)
             self._xfrc[:, self._pelvis_id, :2] = self._push_force
 
         failed = self._step_physics()
@@ -222,11 +232,16 @@ class JvrcStepEnv(VecEnv):
         time_out = (self._ep_len >= self.max_episode_length) & ~terminated
         done = terminated | time_out
         extras: dict = {"time_outs": torch.from_numpy(time_out).to(self.device), "log": {}}
+        if self.push_curriculum is not None:
+            self.push_curriculum.step(terminated & ~nan)  # a failed simulation is not the policy's fall
         done_ids = np.flatnonzero(done)
         if len(done_ids):
             self.nan_resets += int(nan.sum())
             extras["log"] = self._episode_log(done_ids, fall, self_collision, time_out, nan)
             self.reset_ids(done_ids)
+        if self.push_curriculum is not None:
+            impulse = self.push_curriculum.ceiling * self.cfg.domain_rand.push_duration
+            extras["log"]["Curriculum/push_impulse_max"] = torch.tensor(impulse)
         self._compute_observations()
         return (
             self.get_observations(),
@@ -500,3 +515,5 @@ class JvrcStepEnv(VecEnv):
         self._push_left[ids] = 0
         self._push_force[ids] = 0.0
         self._xfrc[ids] = 0.0
+        if self.push_curriculum is not None:
+            self.push_curriculum.reset(ids)

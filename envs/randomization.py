@@ -55,23 +55,34 @@ class ModelRandomizer:
 
 
 def update_pushes(
-    push_force: np.ndarray, push_left: np.ndarray, cfg: DomainRandConfig, step_dt: float, rng: np.random.Generator
-) -> None:
+    push_force: np.ndarray,
+    push_left: np.ndarray,
+    cfg: DomainRandConfig,
+    step_dt: float,
+    rng: np.random.Generator,
+    max_force: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """Advance the pelvis pushes by one control step, in place.
 
     Each env without a push starts one with probability ``step_dt / cfg.push_interval``: a horizontal force of
-    uniform direction and magnitude in [0, ``cfg.push_force``] N, held for ``cfg.push_duration`` s.
+    uniform direction and magnitude in [0, ``max_force``] N (default ``cfg.push_force``), held for
+    ``cfg.push_duration`` s.
 
     Args:
         push_force: (n, 2) current push (N, world x and y).
         push_left: (n,) control steps the current push still lasts.
+
+    Returns:
+        The envs whose push began in this step (k,) and its magnitude (k,) N.
     """
     np.maximum(push_left - 1, 0, out=push_left)
     start = (push_left == 0) & (rng.random(len(push_left)) < step_dt / cfg.push_interval)
     ids = np.flatnonzero(start)
+    magnitude = np.zeros(0)
     if len(ids):
         angle = rng.uniform(0, 2 * np.pi, size=len(ids))
-        magnitude = rng.uniform(0, cfg.push_force, size=len(ids))
+        magnitude = rng.uniform(0, cfg.push_force if max_force is None else max_force, size=len(ids))
         push_force[ids] = np.stack([np.cos(angle), np.sin(angle)], axis=1) * magnitude[:, None]
         push_left[ids] = max(1, int(round(cfg.push_duration / step_dt)))
     push_force[push_left == 0] = 0.0
+    return ids, magnitude

@@ -17,7 +17,7 @@ from tensordict import TensorDict
 
 import envs
 from envs import rewards
-from envs.config import EnvConfig
+from envs.config import EnvConfig, apply_overrides
 from envs.control import latency_split, push_target, smooth_action
 from envs.footsteps import MODE_IDS, scored_spots, update_window
 from envs.gait import force_clocks
@@ -25,8 +25,10 @@ from envs.jvrc_env import JvrcStepEnv
 from envs.observations import OBS_NAMES, PRIVILEGED_NAMES
 from envs.robot import HALF_SITTING, NUM_JOINTS, QPOS_JOINTS
 from envs.task import read_state, sensor_slices
+from humam_legged.evaluation.evaluate import OnnxActor
 from humam_legged.rl.config import from_yaml, presets, resolve
 
+ROOT = Path(__file__).resolve().parent.parent
 CLEAN = {"domain_rand": {"enabled": False}}
 
 
@@ -348,8 +350,7 @@ def test_registry_rewards_match_the_frozen_formula_bit_for_bit(weights):
 
 
 def _saved_configs():
-    root = Path(__file__).resolve().parent.parent
-    return sorted([*root.glob("docs/results/*/config.yaml"), *root.glob("resources/policies/*/config.yaml")])
+    return sorted([*ROOT.glob("docs/results/*/config.yaml"), *ROOT.glob("resources/policies/*/config.yaml")])
 
 
 @pytest.mark.parametrize("path", _saved_configs(), ids=lambda p: f"{p.parent.parent.name}/{p.parent.name}")
@@ -543,3 +544,66 @@ def test_a_torque_term_reads_the_torques_the_servos_apply(monkeypatch):
         np.testing.assert_array_equal(state.previous_action, previous)
         np.testing.assert_array_equal(state.joint_vel, env.qvel[:, QVEL_JOINTS])
     assert env.term_sums.shape == (3, len(rewards.TERMS)) and rewards.TERMS[-1] == "low_torque"
+
+
+def standing_under_pushes(top: float, **rule) -> tuple[JvrcStepEnv, OnnxActor]:
+    """The shipped MLP standing (no start noise) under a push every 0.25 s on average, with a curriculum."""
+    actor = OnnxActor(ROOT / "resources" / "policies" / "mlp" / "policy.onnx")
+    pushes = {"init_joint_noise": 0.0, "push_interval": 0.25, "push_force": top}
+    cfg = apply_overrides(
+        actor.env_config("jvrc_standing"),
+        {"domain_rand": {"enabled": True, **pushes, "push_curriculum": {"enabled": True, "pushes": 8, **rule}}},
+    )
+    return JvrcStepEnv(cfg, 8, seed=0), actor
+
+
+def step_policy(env: JvrcStepEnv, actor: OnnxActor) -> tuple[torch.Tensor, dict]:
+    action = actor(env.get_observations()["policy"].numpy())
+    _, _, done, extras = env.step(torch.from_numpy(action))
+    return done & ~extras["time_outs"], extras
+
+
+def test_the_push_curriculum_raises_the_ceiling_while_the_pushes_are_survived():
+    env, actor = standing_under_pushes(200.0, start=20.0, step=20.0)
+    assert env.push_curriculum.ceiling == 20.0
+    ceilings, falls = [], 0
+    for _ in range(300):
+        ceiling = env.push_curriculum.ceiling
+        fell, extras = step_policy(env, actor)
+        falls += int(fell.sum())
+        begun = env._push_left == round(0.2 / env.step_dt)  # pushes drawn in this step, under its ceiling
+        assert np.all(np.linalg.norm(env._push_force[begun], axis=1) <= ceiling + 1e-9)
+        assert float(extras["log"]["Curriculum/push_impulse_max"]) == pytest.approx(env.push_curriculum.ceiling * 0.2)
+        ceilings.append(env.push_curriculum.ceiling)
+    assert falls == 0 and ceilings[-1] >= 60.0  # 4 N·s, then 8 and 12: the shipped policy stands through them
+    assert all(b - a in (0.0, 20.0) for a, b in zip(ceilings[:-1], ceilings[1:], strict=True))  # a step at a time
+
+
+def test_the_push_curriculum_lowers_a_ceiling_the_policy_cannot_survive_but_not_below_its_start():
+    env, actor = standing_under_pushes(4000.0, start=1000.0, step=1000.0)
+    env.push_curriculum.load({"push_ceiling": 4000.0, "survived": 0, "failed": 0})  # 400-800 N·s judged pushes
+    falls = sum(int(step_policy(env, actor)[0].sum()) for _ in range(160))
+    assert falls > 8 and env.push_curriculum.ceiling == 1000.0
+
+
+def test_a_curriculum_that_cannot_move_is_the_plain_pushes_bit_for_bit():
+    def rollout(**rule):
+        env = envs.make("jvrc_forward", 4, seed=3, domain_rand={"push_interval": 0.25, **rule})
+        return torch.stack([env.step(0.1 * torch.ones(4, 12))[0]["policy"] for _ in range(60)])
+
+    fixed = {"push_curriculum": {"enabled": True, "start": 40.0, "pushes": 1}}  # start = push_force: no room
+    assert torch.equal(rollout(), rollout(**fixed))
+
+
+@pytest.mark.parametrize(
+    "rule, message",
+    [
+        ({"start": 50.0}, "start=50 must be in (0, push_force=40]"),
+        ({"step": 0.0}, "step=0 must be > 0"),
+        ({"lower_below": 0.95}, "lower_below (0.95) <= raise_above (0.9)"),
+        ({"survive_s": 0.01}, "survive_s=0.01 must be at least one control step"),
+    ],
+)
+def test_a_push_curriculum_that_cannot_work_is_refused_naming_the_value(rule, message):
+    with pytest.raises(ValueError, match=re.escape(message)):
+        envs.make("jvrc_forward", 1, domain_rand={"push_curriculum": {"enabled": True, **rule}})

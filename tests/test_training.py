@@ -437,3 +437,20 @@ def test_a_resumed_curve_holds_while_only_the_short_episodes_can_have_ended(tmp_
     lengths = list(runner.episode_windows.windows["Episodes/length"])
     assert len(lengths) > len(saved) and min(lengths[len(saved) :]) < length  # falls ended all along
     assert float(released[-1]["mean_return"]) != pytest.approx(sum(saved) / len(saved))
+
+
+def test_a_resumed_run_goes_on_at_its_push_curriculum_level(tmp_path):
+    rule = {"enabled": True, "start": 10.0, "step": 10.0, "pushes": 1, "raise_above": 0.0, "lower_below": 0.0}
+    rule["survive_s"] = 0.025
+    pushes = {"env.domain_rand.push_interval": 0.05, "env.domain_rand.push_curriculum": rule}
+    runner = train_tiny(tmp_path, "mlp", iterations=2, overrides=pushes)  # every judged push raises it: 10 -> 40 N
+    level = runner.env.unwrapped.push_curriculum.state()
+    assert level["push_ceiling"] > 10.0
+    saved = torch.load(tmp_path / "model_1.pt", weights_only=True)["infos"]["push_curriculum"]
+    assert saved == level
+    rows = list(csv.DictReader((tmp_path / "progress.csv").open()))
+    assert float(rows[-1]["push_impulse_max"]) > 0.0  # N·s, the iteration's mean ceiling x 0.2 s
+    resumed = make_runner(from_yaml(tmp_path / "config.yaml"), None)
+    assert resumed.env.unwrapped.push_curriculum.ceiling == 10.0
+    resumed.load(str(tmp_path / "model_1.pt"))
+    assert resumed.env.unwrapped.push_curriculum.state() == saved

@@ -46,6 +46,7 @@ COLUMNS: tuple[tuple[str, str | None], ...] = (
     ("Loss/surrogate", "Loss/surrogate"),
     ("Loss/entropy", None),  # rsl-rl 6 logs the entropy loss (minus the entropy); the column keeps the entropy
     ("nan_resets", "Episode/nan_resets"),
+    ("push_impulse_max", "Curriculum/push_impulse_max"),  # N·s, with a push curriculum
     *((k, k) for k in MODE_KEYS),
 )
 PROGRESS_FIELDS = [column for column, _ in COLUMNS]

@@ -5,10 +5,11 @@
   iteration, so none is left waiting in a collective. torchrun kills its ranks 30 s after forwarding the signal
   (``--shutdown_timeout``), ample for our presets.
 - Multi-process training on CPU (gloo) as well as GPU (NCCL); rsl-rl's own set-up is NCCL on CUDA only.
-- Checkpoints written whole and then renamed into place, carrying the env's episode windows, so a resumed run's
-  curve continues where it stopped (held for the first ``held_iterations`` after the restart, see
-  ``envs.episode_stats``); read once with torch's safe loader (``read_checkpoint``), never by rsl-rl's
-  own ``load``, which would run whatever code a crafted file names.
+- Checkpoints written whole and then renamed into place, carrying the env's episode windows and its push
+  curriculum's level, so a resumed run's curve continues where it stopped (held for the first
+  ``held_iterations`` after the restart, see ``envs.episode_stats``) and its pushes stay as hard; read once
+  with torch's safe loader (``read_checkpoint``), never by rsl-rl's own ``load``, which would run whatever code
+  a crafted file names.
 
 Iteration numbering across resumes, the learning loop and the averaging of what the env reports are rsl-rl's;
 ``progress.csv`` and the console line come from its log-writer extension point (``humam_legged.rl.progress``).
@@ -129,6 +130,9 @@ class HumamRunner(OnPolicyRunner):
         saved = self.alg.save()
         saved["iter"] = self.current_learning_iteration
         saved["infos"] = {**(infos or {}), "episode_buffers": self.episode_windows.state()}
+        curriculum = self.env.unwrapped.push_curriculum
+        if curriculum is not None:
+            saved["infos"]["push_curriculum"] = curriculum.state()
         partial = f"{path}.partial"  # a save cut short never leaves a torn checkpoint
         torch.save(saved, partial)
         os.replace(partial, path)
@@ -155,7 +159,8 @@ class HumamRunner(OnPolicyRunner):
         map_location: str | None = None,
         trust: bool = False,
     ) -> dict | None:
-        """Restore models, optimizer, iteration and episode windows from a checkpoint read once, safely.
+        """Restore models, optimizer, iteration, episode windows and the push curriculum's level from a checkpoint
+        read once, safely.
 
         rsl-rl's own ``load`` unpickles the file with ``weights_only=False``, which runs any code a crafted file
         names; this reads it with ``read_checkpoint`` (the safe loader unless ``trust``) and hands the dict to the
@@ -175,6 +180,9 @@ class HumamRunner(OnPolicyRunner):
             self.current_learning_iteration = saved["iter"]
         infos = saved.get("infos")
         self.episode_windows.load((infos or {}).get("episode_buffers") or {})
+        curriculum = self.env.unwrapped.push_curriculum
+        if curriculum is not None and (infos or {}).get("push_curriculum"):
+            curriculum.load(infos["push_curriculum"])
         self._restored = True
         return infos
 
