@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -134,9 +135,11 @@ class PushCurriculumConfig:
 
     The ceiling starts at ``start`` N. A push is judged when its magnitude is in the upper half of the ceiling it
     was drawn under, and counts as survived when the robot has not fallen ``survive_s`` after it began (an episode
-    that times out first judges nothing). After every ``pushes`` judged pushes the ceiling moves by ``step`` N: up,
-    to at most ``push_force``, when at least ``raise_above`` of them were survived; down, to at least ``start``,
-    when fewer than ``lower_below`` were.
+    that times out first judges nothing; a new judged push in the same env replaces the one being judged). Once
+    ``pushes`` pushes are judged, the ceiling moves by ``step`` N: up, to at most ``push_force``, when at least
+    ``raise_above`` of them were survived; down, to at least ``start``, when fewer than ``lower_below`` were. Then
+    the count starts over, without the pushes drawn under the old ceiling that are still being judged.
+    ``envs.config.check_push_curriculum`` says which rules are refused.
     """
 
     enabled: bool = False
@@ -184,6 +187,33 @@ def check_latency(cfg: EnvConfig) -> None:
             "action latency must be >= 0 physics steps with low <= high; got sim.action_latency="
             f"{cfg.sim.action_latency}, domain_rand.action_latency=({low}, {high})"
         )
+
+
+def check_push_curriculum(cfg: EnvConfig, key: str = "domain_rand.push_curriculum") -> None:
+    """Raise ``ValueError`` (naming ``key``, the rule's config path) when an enabled push curriculum cannot work: a
+    start outside (0, push_force], a step that is not a finite positive force, fewer than one push per verdict,
+    thresholds outside 0 <= lower_below <= raise_above <= 1, or a survival time shorter than a control step or
+    longer than an episode."""
+    rule, top = cfg.domain_rand.push_curriculum, cfg.domain_rand.push_force
+    if not rule.enabled:
+        return
+    problems = []
+    if not 0 < rule.start <= top:
+        problems.append(f"start={rule.start:g} must be in (0, push_force={top:g}]")
+    if not (math.isfinite(rule.step) and rule.step > 0):
+        problems.append(f"step={rule.step:g} must be a finite force > 0")
+    if rule.pushes < 1:
+        problems.append(f"pushes={rule.pushes} must be >= 1")
+    if not 0 <= rule.lower_below <= rule.raise_above <= 1:
+        problems.append(f"0 <= lower_below ({rule.lower_below:g}) <= raise_above ({rule.raise_above:g}) <= 1")
+    episode_s = cfg.episode_length * cfg.sim.control_dt
+    if not cfg.sim.control_dt <= rule.survive_s <= episode_s:
+        problems.append(
+            f"survive_s={rule.survive_s:g} must be at least a control step ({cfg.sim.control_dt:g} s) and at most "
+            f"an episode ({episode_s:g} s)"
+        )
+    if problems:
+        raise ValueError(f"{key}: " + "; ".join(problems))
 
 
 def latency_steps(latency_ms: float, physics_dt: float) -> int:
@@ -349,7 +379,7 @@ def _coerce(value: Any, current: Any, name: str) -> Any:
         except (TypeError, ValueError):
             raise ValueError(f"config key {name!r} expects a number, got {value!r}") from None
         if isinstance(current, int):
-            if number != int(number):
+            if not math.isfinite(number) or number != int(number):
                 raise ValueError(f"config key {name!r} expects an integer, got {value!r}")
             return int(number)
         return number

@@ -12,41 +12,27 @@ import math
 
 import numpy as np
 
-from envs.config import DomainRandConfig
+from envs.config import EnvConfig, check_push_curriculum
 
 
 class PushCurriculum:
     """The push ceiling of ``num_envs`` envs and the pushes being judged.
 
     Args:
-        cfg: The env's domain randomization: its ``push_curriculum`` rule and ``push_force``, the top ceiling.
+        cfg: The env's config: its ``domain_rand.push_curriculum`` rule, ``domain_rand.push_force`` (the top
+            ceiling), control period and episode length.
         num_envs: Envs of the batch.
-        step_dt: Control period (s), the unit of the env's step counts.
 
     Raises:
-        ValueError: A rule that cannot move (a start outside (0, push_force], a step or count below one, a
-            threshold outside [0, 1] or ``lower_below`` above ``raise_above``, a survival time of no steps).
+        ValueError: A rule that cannot work (``envs.config.check_push_curriculum``).
     """
 
-    def __init__(self, cfg: DomainRandConfig, num_envs: int, step_dt: float) -> None:
-        rule = cfg.push_curriculum
-        problems = []
-        if not 0 < rule.start <= cfg.push_force:
-            problems.append(f"start={rule.start:g} must be in (0, push_force={cfg.push_force:g}]")
-        if not rule.step > 0:
-            problems.append(f"step={rule.step:g} must be > 0")
-        if rule.pushes < 1:
-            problems.append(f"pushes={rule.pushes} must be >= 1")
-        if not 0 <= rule.lower_below <= rule.raise_above <= 1:
-            problems.append(f"0 <= lower_below ({rule.lower_below:g}) <= raise_above ({rule.raise_above:g}) <= 1")
-        if not (math.isfinite(rule.survive_s) and rule.survive_s >= step_dt):
-            problems.append(f"survive_s={rule.survive_s:g} must be at least one control step ({step_dt:g} s)")
-        if problems:
-            raise ValueError("domain_rand.push_curriculum: " + "; ".join(problems))
-        self.rule = rule
-        self.top = cfg.push_force
-        self.ceiling = float(rule.start)  # N
-        self.survive_steps = round(rule.survive_s / step_dt)
+    def __init__(self, cfg: EnvConfig, num_envs: int) -> None:
+        check_push_curriculum(cfg)
+        self.rule = cfg.domain_rand.push_curriculum
+        self.top = cfg.domain_rand.push_force
+        self.ceiling = float(self.rule.start)  # N
+        self.survive_steps = round(self.rule.survive_s / cfg.sim.control_dt)
         self.age = np.full(num_envs, -1, dtype=np.int64)  # control steps since the judged push began; -1: none
         self.survived = 0
         self.failed = 0
@@ -59,7 +45,9 @@ class PushCurriculum:
 
     def step(self, fell: np.ndarray) -> None:
         """One control step has passed; ``fell`` (num_envs,) marks the envs that fell in it (before their reset).
-        Moves the ceiling once ``rule.pushes`` pushes are judged."""
+        A judged push has failed when its env falls within ``survive_steps`` steps of its start (counting the step
+        it began in), and is survived when that many steps pass without a fall. Moves the ceiling once
+        ``rule.pushes`` pushes are judged."""
         judging = self.age >= 0
         self.age[judging] += 1
         failed = judging & fell
@@ -71,11 +59,14 @@ class PushCurriculum:
         if judged < self.rule.pushes:
             return
         rate = self.survived / judged
+        previous = self.ceiling
         if rate >= self.rule.raise_above:
             self.ceiling = min(self.ceiling + self.rule.step, self.top)
         elif rate < self.rule.lower_below:
             self.ceiling = max(self.ceiling - self.rule.step, self.rule.start)
         self.survived = self.failed = 0
+        if self.ceiling != previous:
+            self.age[:] = -1  # pushes drawn under the old ceiling say nothing about the new one
 
     def reset(self, ids: np.ndarray) -> None:
         """Envs ``ids`` start new episodes: a push of the old one still being judged is dropped."""
@@ -86,7 +77,17 @@ class PushCurriculum:
         return {"push_ceiling": self.ceiling, "survived": self.survived, "failed": self.failed}
 
     def load(self, state: dict[str, float]) -> None:
-        """Go on from ``state()`` (the ceiling clipped to this rule's range; pushes in flight start over)."""
-        self.ceiling = float(min(max(state["push_ceiling"], self.rule.start), self.top))
-        self.survived, self.failed = int(state["survived"]), int(state["failed"])
+        """Go on from ``state()`` (the ceiling clipped to this rule's range; pushes in flight start over).
+
+        Raises:
+            ValueError: A state that is not a finite ceiling and two counts.
+        """
+        try:
+            ceiling, survived, failed = float(state["push_ceiling"]), int(state["survived"]), int(state["failed"])
+        except (KeyError, TypeError, ValueError, OverflowError):
+            ceiling, survived, failed = math.nan, 0, 0
+        if not math.isfinite(ceiling) or survived < 0 or failed < 0:
+            raise ValueError(f"push curriculum state {state!r} is not a finite ceiling (N) and two counts")
+        self.ceiling = min(max(ceiling, self.rule.start), self.top)
+        self.survived, self.failed = survived, failed
         self.age[:] = -1

@@ -147,7 +147,7 @@ class JvrcStepEnv(VecEnv):
         self._push_left = np.zeros(n, dtype=np.int64)
         self._push_force = np.zeros((n, 2))
         pushing = dr.enabled and dr.push_force > 0
-        self.push_curriculum = PushCurriculum(dr, n, self.step_dt) if pushing and dr.push_curriculum.enabled else None
+        self.push_curriculum = PushCurriculum(cfg, n) if pushing and dr.push_curriculum.enabled else None
         self._warn_seen = np.zeros(n, dtype=np.int64)
         self.nan_resets = 0  # total over the env's life
         self.episode_windows = EpisodeWindows(window_keys(self.mode_names))

@@ -19,13 +19,13 @@ import envs
 from envs import rewards
 from envs.config import EnvConfig, apply_overrides
 from envs.control import latency_split, push_target, smooth_action
+from envs.curriculum import PushCurriculum
 from envs.footsteps import MODE_IDS, scored_spots, update_window
 from envs.gait import force_clocks
 from envs.jvrc_env import JvrcStepEnv
 from envs.observations import OBS_NAMES, PRIVILEGED_NAMES
 from envs.robot import HALF_SITTING, NUM_JOINTS, QPOS_JOINTS
 from envs.task import read_state, sensor_slices
-from humam_legged.evaluation.evaluate import OnnxActor
 from humam_legged.rl.config import from_yaml, presets, resolve
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -546,8 +546,11 @@ def test_a_torque_term_reads_the_torques_the_servos_apply(monkeypatch):
     assert env.term_sums.shape == (3, len(rewards.TERMS)) and rewards.TERMS[-1] == "low_torque"
 
 
-def standing_under_pushes(top: float, **rule) -> tuple[JvrcStepEnv, OnnxActor]:
-    """The shipped MLP standing (no start noise) under a push every 0.25 s on average, with a curriculum."""
+def standing_under_pushes(top: float, **rule):
+    """The shipped MLP standing (no start noise) under a push every 0.25 s on average, with a curriculum; returns
+    the env and the policy (numpy (n, 39) -> (n, 12))."""
+    from humam_legged.evaluation.evaluate import OnnxActor
+
     actor = OnnxActor(ROOT / "resources" / "policies" / "mlp" / "policy.onnx")
     pushes = {"init_joint_noise": 0.0, "push_interval": 0.25, "push_force": top}
     cfg = apply_overrides(
@@ -557,7 +560,7 @@ def standing_under_pushes(top: float, **rule) -> tuple[JvrcStepEnv, OnnxActor]:
     return JvrcStepEnv(cfg, 8, seed=0), actor
 
 
-def step_policy(env: JvrcStepEnv, actor: OnnxActor) -> tuple[torch.Tensor, dict]:
+def step_policy(env: JvrcStepEnv, actor) -> tuple[torch.Tensor, dict]:
     action = actor(env.get_observations()["policy"].numpy())
     _, _, done, extras = env.step(torch.from_numpy(action))
     return done & ~extras["time_outs"], extras
@@ -582,8 +585,45 @@ def test_the_push_curriculum_raises_the_ceiling_while_the_pushes_are_survived():
 def test_the_push_curriculum_lowers_a_ceiling_the_policy_cannot_survive_but_not_below_its_start():
     env, actor = standing_under_pushes(4000.0, start=1000.0, step=1000.0)
     env.push_curriculum.load({"push_ceiling": 4000.0, "survived": 0, "failed": 0})  # 400-800 N·s judged pushes
-    falls = sum(int(step_policy(env, actor)[0].sum()) for _ in range(160))
-    assert falls > 8 and env.push_curriculum.ceiling == 1000.0
+    falls, lowest = 0, 4000.0
+    for _ in range(160):
+        falls += int(step_policy(env, actor)[0].sum())
+        lowest = min(lowest, env.push_curriculum.ceiling)
+    assert falls > 8 and lowest == env.push_curriculum.ceiling == 1000.0
+
+
+def test_the_push_curriculum_judges_each_push_over_its_window_and_drops_what_cannot_be_judged():
+    cfg = envs.make_config("jvrc_forward", domain_rand={"push_force": 100.0})
+    rule = {"enabled": True, "start": 40.0, "step": 30.0, "pushes": 2, "survive_s": 0.1}  # 4 control steps
+    curriculum = PushCurriculum(apply_overrides(cfg, {"domain_rand.push_curriculum": rule}), num_envs=4)
+    none = np.zeros(4, dtype=bool)
+    curriculum.pushed(np.array([0, 1, 2]), np.array([20.0, 19.9, 35.0]))  # 19.9 N is below half the ceiling
+    assert curriculum.age.tolist() == [0, -1, 0, -1]
+    for _ in range(3):
+        curriculum.step(none)
+    curriculum.reset(np.array([2]))  # its episode ended before the window did: nothing judged
+    curriculum.step(none)  # env 0's fourth step without a fall: survived
+    assert curriculum.state() == {"push_ceiling": 40.0, "survived": 1, "failed": 0}
+    curriculum.pushed(np.array([1, 3]), np.array([30.0, 40.0]))
+    curriculum.step(none)
+    curriculum.pushed(np.array([3]), np.array([25.0]))  # replaces env 3's push being judged
+    curriculum.step(np.array([False, False, False, True]))  # a fall in the window: failed, the ceiling stays
+    assert curriculum.state() == {"push_ceiling": 40.0, "survived": 0, "failed": 0}
+    assert curriculum.age.tolist() == [-1, 2, -1, -1]
+    curriculum.step(none)
+    curriculum.pushed(np.array([0]), np.array([40.0]))
+    curriculum.step(none)  # env 1 survives
+    curriculum.pushed(np.array([2]), np.array([40.0]))
+    for _ in range(3):
+        curriculum.step(none)  # env 0 survives too: 2 of 2, up by 30 N
+    assert curriculum.ceiling == 70.0
+    assert (curriculum.age == -1).all()  # env 2's push, drawn under 40 N, is not judged against 70
+    curriculum.pushed(np.array([0, 1]), np.array([60.0, 70.0]))
+    for _ in range(4):
+        curriculum.step(none)
+    assert curriculum.ceiling == 100.0  # capped at push_force
+    with pytest.raises(ValueError, match="not a finite ceiling"):
+        curriculum.load({"push_ceiling": float("nan"), "survived": 0, "failed": 0})
 
 
 def test_a_curriculum_that_cannot_move_is_the_plain_pushes_bit_for_bit():
@@ -599,11 +639,24 @@ def test_a_curriculum_that_cannot_move_is_the_plain_pushes_bit_for_bit():
     "rule, message",
     [
         ({"start": 50.0}, "start=50 must be in (0, push_force=40]"),
-        ({"step": 0.0}, "step=0 must be > 0"),
+        ({"step": float("inf")}, "step=inf must be a finite force > 0"),
         ({"lower_below": 0.95}, "lower_below (0.95) <= raise_above (0.9)"),
-        ({"survive_s": 0.01}, "survive_s=0.01 must be at least one control step"),
+        ({"survive_s": 0.01}, "survive_s=0.01 must be at least a control step (0.025 s)"),
+        ({"survive_s": 11.0}, "and at most an episode (10 s)"),
     ],
 )
 def test_a_push_curriculum_that_cannot_work_is_refused_naming_the_value(rule, message):
-    with pytest.raises(ValueError, match=re.escape(message)):
+    with pytest.raises(ValueError, match=re.escape(message)) as refused:
         envs.make("jvrc_forward", 1, domain_rand={"push_curriculum": {"enabled": True, **rule}})
+    assert str(refused.value).startswith("domain_rand.push_curriculum: ")
+    # a training command refuses it before it writes or spawns anything, naming the key it was given as
+    overrides = {f"env.domain_rand.push_curriculum.{k}": v for k, v in {"enabled": True, **rule}.items()}
+    with pytest.raises(ValueError, match=re.escape(message)) as refused:
+        resolve("jvrc_forward", "mlp", "fast", overrides)
+    assert str(refused.value).startswith("env.domain_rand.push_curriculum: ")
+
+
+def test_an_integer_key_refuses_an_infinite_or_nan_value_naming_it():
+    for value in ("inf", "nan"):
+        with pytest.raises(ValueError, match=re.escape("'domain_rand.push_curriculum.pushes' expects an integer")):
+            envs.make_config("jvrc_forward", **{"domain_rand.push_curriculum.pushes": value})

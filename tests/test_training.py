@@ -449,7 +449,7 @@ def test_a_resumed_run_goes_on_at_its_push_curriculum_level(tmp_path):
     saved = torch.load(tmp_path / "model_1.pt", weights_only=True)["infos"]["push_curriculum"]
     assert saved == level
     rows = list(csv.DictReader((tmp_path / "progress.csv").open()))
-    assert float(rows[-1]["push_impulse_max"]) > 0.0  # N·s, the iteration's mean ceiling x 0.2 s
+    assert float(rows[-1]["push_impulse_max"]) > 10.0 * 0.2  # N·s: the iteration's mean ceiling x 0.2 s
     resumed = make_runner(from_yaml(tmp_path / "config.yaml"), None)
     assert resumed.env.unwrapped.push_curriculum.ceiling == 10.0
     resumed.load(str(tmp_path / "model_1.pt"))

@@ -11,7 +11,14 @@ import yaml
 
 import envs
 from envs.choices import check_choice
-from envs.config import INIT_NOISE_DISTRIBUTIONS, EnvConfig, apply_overrides, check_latency, to_plain
+from envs.config import (
+    INIT_NOISE_DISTRIBUTIONS,
+    EnvConfig,
+    apply_overrides,
+    check_latency,
+    check_push_curriculum,
+    to_plain,
+)
 from humam_legged.models import MLPPolicyOptions, model_cfgs, model_options
 from humam_legged.models.options import POLICY_CHOICES
 from humam_legged.rl.checkpoints import first_line
@@ -189,6 +196,7 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     check_choice("algorithm.symmetry", cfg.algorithm.symmetry, ("off", "augment", "mirror_loss"))
     check_choice("runner.logger", cfg.runner.logger, LOG_BACKENDS)
     check_latency(cfg.env)
+    check_push_curriculum(cfg.env, "env.domain_rand.push_curriculum")
     dist = cfg.env.domain_rand.init_joint_noise_dist
     check_choice("env.domain_rand.init_joint_noise_dist", dist, INIT_NOISE_DISTRIBUTIONS)
     if cfg.algorithm.adam_eps <= 0:

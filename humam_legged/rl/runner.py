@@ -182,7 +182,10 @@ class HumamRunner(OnPolicyRunner):
         self.episode_windows.load((infos or {}).get("episode_buffers") or {})
         curriculum = self.env.unwrapped.push_curriculum
         if curriculum is not None and (infos or {}).get("push_curriculum"):
-            curriculum.load(infos["push_curriculum"])
+            try:
+                curriculum.load(infos["push_curriculum"])
+            except ValueError as err:
+                raise ValueError(f"checkpoint {path}: {err}") from None
         self._restored = True
         return infos
 
