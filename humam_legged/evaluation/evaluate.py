@@ -120,10 +120,9 @@ def task_config(
     """The evaluation env of ``task`` for ``actor``: its rates, randomization on or off, optional plans and
     episode length (e.g. 1,200 steps, past the end of a 20-step plan, to see the robot stand at its end), a fixed
     action latency (ms, whole physics steps), and optionally another MJCF of the robot (``envs.model_adapter``)
-    and env-config ``overrides`` (e.g. ``{"domain_rand.push_force": 0}``), applied last. A push curriculum of the
-    training config is off: an evaluation draws its pushes from the whole range, up to ``push_force``."""
+    and env-config ``overrides`` (e.g. ``{"domain_rand.push_force": 0}``), applied last."""
     cfg = actor.env_config(task)
-    changes: dict = {"domain_rand.enabled": domain_rand, "domain_rand.push_curriculum.enabled": False}
+    changes: dict = {"domain_rand.enabled": domain_rand}
     if latency_ms:
         changes["sim.action_latency"] = latency_steps(latency_ms, cfg.sim.physics_dt)
     if model_file:
