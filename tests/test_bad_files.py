@@ -14,6 +14,7 @@ import onnx
 import pytest
 import torch
 import yaml
+from in_process import refusal
 from onnx import TensorProto, helper, numpy_helper
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -322,21 +323,13 @@ def test_a_shipped_policy_replays_into_the_working_directory_not_into_resources(
 
 
 def test_init_from_names_a_missing_file_a_clash_with_resume_and_another_policy(tmp_path, capsys):
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("train_script", ROOT / "scripts" / "train.py")
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
     args = ["--task", "jvrc_mixed", "--policy", "mlp", "--log-dir", str(tmp_path / "logs")]
     missing = tmp_path / "none.pt"
     for extra, message in (
         (["--init-from", str(missing)], f"checkpoint not found: {missing}"),
         (["--init-from", str(MLP_CHECKPOINT), "--resume"], "--init-from starts a new run; --resume continues one"),
     ):  # in this process: both are refused before any env exists
-        with pytest.raises(SystemExit) as exited:
-            script.main([*args, *extra])
-        stderr = capsys.readouterr().err
-        assert exited.value.code == 2 and message in stderr and len(stderr.strip().splitlines()) == 1, stderr
+        assert message in refusal("train", [*args, *extra], capsys)
     other = run("train.py", *args[:3], "mamba", *args[4:], "--init-from", MLP_CHECKPOINT, "--ranks", "1")
     one_error_line(other, str(MLP_CHECKPOINT), "does not match this policy/config")
     assert not (tmp_path / "logs").exists() or not list((tmp_path / "logs").rglob("model_*.pt"))

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from in_process import refusal
 
 import envs
 from envs.config import EVAL_TASKS
@@ -95,20 +96,19 @@ def test_report_contains_every_table(exported, tmp_path):
         assert (tmp_path / name).stat().st_size > 0
 
 
-def test_evaluate_cli_writes_a_report_and_rejects_bad_input(exported, tmp_path):
+def test_evaluate_cli_writes_a_report_and_rejects_bad_input(exported, tmp_path, capsys):
     _, onnx_path = exported
     script = [sys.executable, str(ROOT / "scripts" / "evaluate.py")]
     args = ["--tasks", "jvrc_lateral", "--steps", "40", "--num-envs", "2", "--output", str(tmp_path)]
     ok = subprocess.run([*script, str(onnx_path), *args], capture_output=True, text=True, timeout=300)
     assert ok.returncode == 0, ok.stderr
     assert "reward/step" in ok.stdout and (tmp_path / "report.md").is_file()
-    bad = subprocess.run([*script, str(onnx_path), "--tasks", "jvrc_flying"], capture_output=True, text=True)
-    assert bad.returncode == 2 and "unknown task 'jvrc_flying'" in bad.stderr and "jvrc_forward" in bad.stderr
-    missing = subprocess.run([*script, str(tmp_path / "nope.onnx")], capture_output=True, text=True)
-    assert missing.returncode == 2 and "nope.onnx" in missing.stderr
+    bad = refusal("evaluate", [onnx_path, "--tasks", "jvrc_flying"], capsys)
+    assert "unknown task 'jvrc_flying'" in bad and "jvrc_forward" in bad
+    assert "nope.onnx" in refusal("evaluate", [tmp_path / "nope.onnx"], capsys)
 
 
-def test_evaluate_and_play_take_a_fixed_latency_in_whole_physics_steps(exported, tmp_path):
+def test_evaluate_and_play_take_a_fixed_latency_in_whole_physics_steps(exported, tmp_path, capsys):
     _, onnx_path = exported
     evaluate = [sys.executable, str(ROOT / "scripts" / "evaluate.py"), str(onnx_path), "--tasks", "jvrc_standing"]
     args = ["--steps", "40", "--num-envs", "2", "--output", str(tmp_path), "--latency-ms", "20"]
@@ -121,9 +121,8 @@ def test_evaluate_and_play_take_a_fixed_latency_in_whole_physics_steps(exported,
     assert played.returncode == 0, played.stderr
     assert "action latency: 12 ms (12 physics steps)" in played.stdout
     for script, value in ((evaluate, "2.5"), (play, "-3")):
-        bad = subprocess.run([*script, "--latency-ms", value], capture_output=True, text=True, timeout=300)
-        lines = bad.stderr.strip().splitlines()
-        assert bad.returncode == 2 and len(lines) == 1 and f"latency {value} ms is not a whole" in lines[0], bad.stderr
+        name, argv = Path(script[1]).stem, [*script[2:], "--latency-ms", value]
+        assert f"latency {value} ms is not a whole" in refusal(name, argv, capsys)
 
 
 def _section_text(report: str, title: str) -> str:

@@ -9,6 +9,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from in_process import refusal
 
 from envs.config import SimConfig
 from envs.robot import KP, load_model
@@ -145,11 +146,6 @@ def test_deployment_checks_follow_the_measured_points_and_bounds(tmp_path):
 
 
 def test_bad_deployment_arguments_get_one_line_errors(tmp_path, capsys):
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("evaluate_script", ROOT / "scripts" / "evaluate.py")
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
     cases = (
         (["--deployment", "--randomized-episodes", "0"], "--randomized-episodes must be >= 1"),
         (["--deployment", "--sweep"], "--sweep and --deployment are two reports"),
@@ -158,8 +154,4 @@ def test_bad_deployment_arguments_get_one_line_errors(tmp_path, capsys):
         (["--sweep", "--sweep-with", str(tmp_path / "x.csv")], "sweep file not found"),
     )
     for extra, message in cases:  # in this process: the checks come before any rollout
-        with pytest.raises(SystemExit) as exited:
-            script.main([str(MAMBA), "--output", str(tmp_path), *extra])
-        stderr = capsys.readouterr().err
-        assert exited.value.code == 2 and message in stderr, stderr
-        assert len(stderr.strip().splitlines()) == 1
+        assert message in refusal("evaluate", [MAMBA, "--output", tmp_path, *extra], capsys)

@@ -1,7 +1,6 @@
 """The multi-seed study end to end on a tiny budget: training, resume, evaluation, report, a time limit and
 its resume from a fresh git clone, bad input."""
 
-import importlib.util
 import json
 import subprocess
 import sys
@@ -9,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import onnx
-import pytest
 import yaml
+from in_process import refusal
 from tiny import TINY
 
 from humam_legged.evaluation import metrics
@@ -189,15 +188,7 @@ def test_a_sigint_sent_to_the_study_alone_stops_its_runs_with_a_checkpoint(tmp_p
         assert int(checkpoint.stem.removeprefix("model_")) == read_progress(path)["iteration"][-1]
 
 
-def load_script(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_study_rejects_bad_arguments(tmp_path, capsys):
-    main = load_script("study").main
     cases = [
         (["--budget-samples", "lots"], "invalid budget 'lots'"),
         (["--budget-samples", "inf"], "invalid budget 'inf'"),
@@ -212,12 +203,8 @@ def test_study_rejects_bad_arguments(tmp_path, capsys):
         ([], "--budget-samples is required"),
         (["--report-only"], "no study in"),
     ]
-    for args, message in cases:
-        with pytest.raises(SystemExit) as exit_info:
-            main(["--out", str(tmp_path / "s"), *args])
-        err = capsys.readouterr().err
-        assert exit_info.value.code == 2, (args, err)
-        assert message in err, (args, err)
+    for args, message in cases:  # argparse's own refusals (a budget that is no number) print its usage too
+        assert message in refusal("study", ["--out", tmp_path / "s", *args], capsys, max_lines=None), args
     assert not (tmp_path / "s" / "runs").exists()  # nothing was trained
 
 

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 import torch
+from in_process import refusal
 from rsl_rl.runners import OnPolicyRunner
 from tiny import TINY, train_tiny
 
@@ -222,11 +223,9 @@ def run_cli(*args, **kwargs):
         (["--resume", "--log-dir", "/nonexistent"], "no run with checkpoints"),
     ],
 )
-def test_cli_rejects_bad_values_with_exit_code_2(args, message):
-    result = run_cli(*args)
-    assert result.returncode == 2, result.stderr
-    assert message in result.stderr
-    assert len(result.stderr.strip().splitlines()) <= 2  # usage line + one error line, no traceback
+def test_cli_rejects_bad_values_with_exit_code_2(args, message, capsys):
+    stderr = refusal("train", args, capsys, max_lines=2)  # usage line + one error line, no traceback
+    assert message in stderr
 
 
 def test_bench_train_prints_the_json_rows_the_issue_asks_for():
