@@ -453,3 +453,30 @@ def test_a_resumed_run_goes_on_at_its_push_curriculum_level(tmp_path):
     assert resumed.env.unwrapped.push_curriculum.ceiling == 10.0
     resumed.load(str(tmp_path / "model_1.pt"))
     assert resumed.env.unwrapped.push_curriculum.state() == saved
+
+
+def test_grad_norms_splits_the_shared_encoders_gradient_by_loss_and_changes_no_weight():
+    from humam_legged.rl.gradients import gradient_norms
+
+    shared = {"env.critic_privileged": False, "model.critic_model": "mamba", "model.shared_encoder": True}
+    runner = make_runner(resolve("jvrc_forward", "mamba", "fast", {**TINY, **shared}), None)
+    before = [p.detach().clone() for p in [*runner.alg.actor.parameters(), *runner.alg.critic.parameters()]]
+    norms = gradient_norms(runner, minibatches=2)
+    # the surrogate trains the policy head and the encoder, never the critic; the value loss the other way round
+    assert norms["surrogate"]["policy head"] > 0 and norms["surrogate"]["shared encoder"] > 0
+    assert norms["surrogate"]["critic"] == 0 and norms["value"]["policy head"] == 0
+    assert norms["value"]["shared encoder"] > 0 and norms["value"]["critic"] > 0
+    clip = norms["clip"]
+    assert clip["actor norm"] > norms["total"]["policy head"]  # the shared encoder counts in the actor's clip
+    assert 0 < clip["actor clip factor"] <= 1 and 0 < clip["policy head share of the actor step"] < 1
+    after = [*runner.alg.actor.parameters(), *runner.alg.critic.parameters()]
+    assert all(torch.equal(a, b) for a, b in zip(before, after, strict=True))
+    separate = gradient_norms(make_runner(resolve("jvrc_forward", "mlp", "fast", TINY), None), minibatches=2)
+    assert separate["value"]["shared encoder"] == separate["surrogate"]["shared encoder"] == 0.0
+
+
+def test_grad_norms_refuses_what_it_cannot_measure_in_one_line(tmp_path, capsys):
+    assert "is not a run directory" in refusal("grad_norms", [tmp_path], capsys)
+    both = refusal("grad_norms", [tmp_path, "--init", "--checkpoint", "3"], capsys)
+    assert "--init measures fresh weights; --checkpoint names trained ones" in both
+    assert "--minibatches must be >= 1, got 0" in refusal("grad_norms", [tmp_path, "--minibatches", "0"], capsys)
