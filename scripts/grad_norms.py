@@ -25,7 +25,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--checkpoint", help="checkpoint file name or iteration (default: newest)")
     parser.add_argument("--init", action="store_true", help="the config's freshly initialized weights instead")
     parser.add_argument("--minibatches", type=int, default=20, help="minibatches measured (medians over them)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the rollout and the initialization")
+    parser.add_argument("--seed", type=int, help="seed of the rollout and the initialization (default: the run's)")
     add_trust_argument(parser)
     args = parser.parse_args(argv)
     try:
@@ -47,7 +47,7 @@ def measure(run: Path, args: argparse.Namespace) -> str:
     if not (run / "config.yaml").is_file():
         raise TrainingError(f"{run} is not a run directory (no config.yaml)")
     cfg = from_yaml(run / "config.yaml")
-    cfg.seed = args.seed
+    cfg.seed = cfg.seed if args.seed is None else args.seed
     path = None if args.init else find_checkpoint(run, args.checkpoint)
     runner = make_runner(cfg, None, quiet=True)
     if path is not None:

@@ -252,6 +252,7 @@ def test_a_bad_onnx_file_is_named(case, script, tmp_path):
 
 def test_every_reader_restores_the_same_env_from_one_file(tmp_path):
     """play (ONNX and checkpoint), evaluation and deploy turn the same metadata into the same env config."""
+    from envs.config import EnvConfig
     from humam_legged.evaluation.evaluate import OnnxActor, task_config
     from humam_legged.policy.deploy import OnnxPolicy
     from humam_legged.policy.metadata import onnx_metadata, policy_env
@@ -261,7 +262,10 @@ def test_every_reader_restores_the_same_env_from_one_file(tmp_path):
     metadata = onnx_metadata(cfg, MAMBA, 3305)
     path = tiny_onnx(tmp_path / "policy.onnx", metadata=metadata)
     stored = {p.key: p.value for p in onnx.load(str(MAMBA / "policy.onnx")).metadata_props}
-    assert json.loads(stored["env_config"]) == json.loads(metadata["env_config"])  # what export_run wrote
+    # what export_run wrote, read by today's code (a field added since takes its default in both)
+    assert EnvConfig.from_dict(json.loads(stored["env_config"])) == EnvConfig.from_dict(
+        json.loads(metadata["env_config"])
+    )
     for task in ("jvrc_forward", "jvrc_mixed"):
         expected = policy_env(metadata, task).env
         assert OnnxPolicy(str(path)).env(task).env == expected  # play --onnx, deploy

@@ -53,6 +53,7 @@ runner:
   check_for_nan: true
   torch_compile_mode: none
   torch_threads: 1
+  init_checkpoint: ''
 env:
   task: jvrc_mixed
   modes:
@@ -71,8 +72,10 @@ env:
     nthread: 1
     solver_iterations: 5
     ls_iterations: 10
+    robot: jvrc1
     model_file: ''
     keep_actuators: false
+    action_latency: 0
   gait:
     swing_duration: 0.75
     stance_duration: 0.35
@@ -120,3 +123,6 @@ env:
     push_duration: 0.2
     target_jitter_xy: 0.02
     target_jitter_yaw: 0.05
+    action_latency:
+    - 0
+    - 0
