@@ -34,10 +34,32 @@ def parameter_groups(actor: torch.nn.Module, critic: torch.nn.Module) -> dict[st
     }
 
 
+def ppo_losses(alg, batch) -> dict[str, torch.Tensor]:
+    """The terms of rsl-rl's PPO loss on one minibatch, as its ``update`` forms them (clipped surrogate, value loss
+    clipped or not, per-minibatch advantage normalization if set; no symmetry term): ``surrogate``, ``value``
+    (times ``value_loss_coef``) and ``total`` (their sum with the entropy term)."""
+    advantages = batch.advantages.squeeze(-1)
+    if alg.normalize_advantage_per_mini_batch and advantages.numel() > 1:
+        advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+    alg.actor(batch.observations, masks=batch.masks, hidden_state=batch.hidden_states[0], stochastic_output=True)
+    log_prob = alg.actor.get_output_log_prob(batch.actions)
+    values = alg.critic(batch.observations, masks=batch.masks, hidden_state=batch.hidden_states[1])
+    ratio = torch.exp(log_prob - batch.old_actions_log_prob.squeeze(-1))
+    clipped = torch.clamp(ratio, 1.0 - alg.clip_param, 1.0 + alg.clip_param)
+    surrogate = torch.max(-advantages * ratio, -advantages * clipped).mean()
+    value_loss = (values - batch.returns).pow(2)
+    if alg.use_clipped_value_loss:
+        value_clipped = batch.values + (values - batch.values).clamp(-alg.clip_param, alg.clip_param)
+        value_loss = torch.max(value_loss, (value_clipped - batch.returns).pow(2))
+    value = alg.value_loss_coef * value_loss.mean()
+    entropy = -alg.entropy_coef * alg.actor.output_entropy.mean()
+    return {"surrogate": surrogate, "value": value, "total": surrogate + value + entropy}
+
+
 def gradient_norms(runner, minibatches: int = 20) -> dict[str, dict[str, float]]:
     """Collect one rollout (``num_steps_per_env`` steps of every env) with ``runner``'s policy, then, for the first
-    ``minibatches`` minibatches of its first epoch, backpropagate the clipped surrogate, the weighted value loss
-    and their sum (with the entropy term: the loss rsl-rl's PPO steps on) one at a time.
+    ``minibatches`` minibatches of its first epoch, backpropagate the terms of ``ppo_losses`` one at a time (one
+    forward pass each minibatch).
 
     Returns:
         ``{loss: {group: median gradient L2 norm}}`` over the minibatches, for ``LOSSES`` and ``GROUPS``, and
@@ -59,24 +81,12 @@ def gradient_norms(runner, minibatches: int = 20) -> dict[str, dict[str, float]]
     for i, batch in enumerate(alg.storage.mini_batch_generator(alg.num_mini_batches, 1)):
         if i >= minibatches:
             break
+        losses = ppo_losses(alg, batch)
         for loss_name in LOSSES:
             alg.optimizer.zero_grad()
-            alg.actor(
-                batch.observations, masks=batch.masks, hidden_state=batch.hidden_states[0], stochastic_output=True
-            )
-            log_prob = alg.actor.get_output_log_prob(batch.actions)
-            values = alg.critic(batch.observations, masks=batch.masks, hidden_state=batch.hidden_states[1])
-            ratio = torch.exp(log_prob - batch.old_actions_log_prob.squeeze(-1))
-            advantages = batch.advantages.squeeze(-1)
-            clipped = torch.clamp(ratio, 1.0 - alg.clip_param, 1.0 + alg.clip_param)
-            surrogate = torch.max(-advantages * ratio, -advantages * clipped).mean()
-            value = alg.value_loss_coef * (batch.returns - values).pow(2).mean()
-            entropy = -alg.entropy_coef * alg.actor.output_entropy.mean()
-            loss = {"surrogate": surrogate, "value": value, "total": surrogate + value + entropy}[loss_name]
-            loss.backward()
+            losses[loss_name].backward(retain_graph=loss_name != LOSSES[-1])
             rows[loss_name].append([_norm(groups[g]) for g in GROUPS])
-            if loss_name == "total":
-                clip_rows.append([_norm(actor_params), _norm(groups["critic"]), _norm(groups["policy head"])])
+        clip_rows.append([_norm(actor_params), _norm(groups["critic"]), _norm(groups["policy head"])])
     alg.optimizer.zero_grad()
     result = {loss: dict(zip(GROUPS, np.median(np.array(r), axis=0).tolist(), strict=True)) for loss, r in rows.items()}
     actor_norm, critic_norm, head_norm = np.array(clip_rows).T
