@@ -47,6 +47,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="config override for every run")
     p.add_argument("--out", default="studies/study", help="study directory (default: studies/study)")
     p.add_argument("--jobs", type=int, default=1, help="runs trained side by side (cores are split between them)")
+    p.add_argument(
+        "--threads",
+        type=int,
+        help="torch and MuJoCo threads per run (default: the cores split between the jobs; with --jobs 1, every "
+        "core); not part of the study's spec, so a stop may use another",
+    )
     p.add_argument("--eval-tasks", nargs="+", default=list(EVAL_TASKS), help="tasks of the evaluation")
     p.add_argument("--eval-steps", type=int, default=10_000, help="control steps per task and policy")
     p.add_argument("--eval-envs", type=int, default=25)
@@ -67,6 +73,8 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if args.jobs < 1:
         raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
+    if args.threads is not None and args.threads < 1:
+        raise ValueError(f"--threads must be >= 1, got {args.threads}")
     check_tasks(args.eval_tasks)
     if args.stop_after is not None and not (math.isfinite(args.stop_after) and args.stop_after > 0):
         raise ValueError(f"--stop-after must be a positive number of minutes, got {args.stop_after}")
@@ -89,7 +97,14 @@ def run(args: argparse.Namespace) -> int:
             flush=True,
         )
         stop_after_s = None if args.stop_after is None else args.stop_after * 60.0
-        finished = train_all(out, spec, jobs=args.jobs, log=lambda m: print(m, flush=True), stop_after_s=stop_after_s)
+        finished = train_all(
+            out,
+            spec,
+            jobs=args.jobs,
+            threads=args.threads,
+            log=lambda m: print(m, flush=True),
+            stop_after_s=stop_after_s,
+        )
         if not finished:
             print(f"study {out} stopped at its time limit; rerun the same command to resume", flush=True)
     report = report_study(

@@ -198,6 +198,7 @@ def test_study_rejects_bad_arguments(tmp_path, capsys):
         (["--budget-samples", "1e6", "--set", "runner.bogus=1"], "bogus"),
         (["--budget-samples", "1e6", "--set", "seed=3"], "--set seed is set by the study itself"),
         (["--budget-samples", "1e6", "--jobs", "0"], "--jobs must be >= 1"),
+        (["--budget-samples", "1e6", "--threads", "0"], "--threads must be >= 1"),
         (["--budget-samples", "1e6", "--stop-after", "-5"], "--stop-after must be a positive number of minutes"),
         (["--budget-samples", "1e6", "--set", "runner.keep_checkpoints=3"], "is set by the study itself"),
         ([], "--budget-samples is required"),

@@ -179,11 +179,15 @@ def train_all(
     out: Path,
     spec: StudySpec,
     jobs: int = 1,
+    threads: int | None = None,
     poll_s: float = 30.0,
     log=print,
     stop_after_s: float | None = None,
 ) -> bool:
     """Train every unfinished run, ``jobs`` at a time, printing one progress line per run every ``poll_s`` s.
+
+    Each run uses ``threads`` torch and MuJoCo threads; by default the cores split between the jobs (with one job,
+    the config's own setting).
 
     With ``stop_after_s``, once that much time has passed, no further run starts and every running run is
     stopped as a Ctrl-C stops it (it finishes its iteration and saves a checkpoint; a run still setting up is
@@ -196,7 +200,8 @@ def train_all(
     started = time.monotonic()
     iterations = spec.iterations()
     pending = _pending_runs(out, spec, iterations, log)
-    threads = max(1, (os.cpu_count() or 1) // jobs) if jobs > 1 else 0
+    if threads is None:
+        threads = max(1, (os.cpu_count() or 1) // jobs) if jobs > 1 else 0
     ctx = multiprocessing.get_context("spawn")
     active: Active = []
     stopping = False
