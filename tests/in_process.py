@@ -29,3 +29,11 @@ def refusal(name: str, argv: list[str], capsys: pytest.CaptureFixture, max_lines
     assert exited.value.code == 2, stderr
     assert stderr.strip() and (max_lines is None or len(stderr.strip().splitlines()) <= max_lines), stderr
     return stderr
+
+
+def completed(name: str, argv: list[str], capsys: pytest.CaptureFixture) -> str:
+    """Run ``scripts/<name>.py`` with ``argv``; assert that it returns exit code 0, and return its stdout."""
+    code = load_script(name).main([str(a) for a in argv])
+    out = capsys.readouterr()
+    assert code in (0, None), out.err
+    return out.out

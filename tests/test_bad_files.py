@@ -5,8 +5,6 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +12,7 @@ import onnx
 import pytest
 import torch
 import yaml
-from in_process import refusal
+from in_process import completed, refusal
 from onnx import TensorProto, helper, numpy_helper
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -23,18 +21,11 @@ MLP_CHECKPOINT = next(MLP.glob("model_*.pt"))  # the one checkpoint of the shipp
 MAMBA = ROOT / "resources" / "policies" / "mamba"
 
 
-def run(script: str, *args: str) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, str(ROOT / "scripts" / script), *map(str, args)]
-    return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
-
-
-def one_error_line(result: subprocess.CompletedProcess, *needles: str) -> str:
-    """The command failed with exit 2 and a single stderr line containing every needle."""
-    lines = result.stderr.strip().splitlines()
-    assert result.returncode == 2, result.stderr
-    assert len(lines) == 1, result.stderr
-    assert all(n in lines[0] for n in needles), lines[0]
-    return lines[0]
+def refused(script: str, args: list, capsys: pytest.CaptureFixture, *needles: str) -> str:
+    """``scripts/<script>`` in this process refused ``args``: exit 2, one stderr line holding every needle."""
+    line = refusal(script.removesuffix(".py"), args, capsys).strip()
+    assert all(n in line for n in needles), line
+    return line
 
 
 def make_run(tmp_path: Path, source: Path = MLP, **changes) -> Path:
@@ -74,25 +65,23 @@ CHECKPOINTS = {
 
 
 @pytest.mark.parametrize("case", sorted(CHECKPOINTS))
-def test_play_names_a_bad_checkpoint(case, tmp_path):
+def test_play_names_a_bad_checkpoint(case, tmp_path, capsys):
     write, message = CHECKPOINTS[case]
     run_dir = make_run(tmp_path)
     write(run_dir / "model_1.pt")
-    result = run("play.py", "--load-run", run_dir, "--steps", "2", "--out-dir", tmp_path / "play")
-    one_error_line(result, str(run_dir / "model_1.pt"), message)
+    args = ["--load-run", run_dir, "--steps", "2", "--out-dir", tmp_path / "play"]
+    refused("play.py", args, capsys, str(run_dir / "model_1.pt"), message)
 
 
-def test_play_names_a_checkpoint_of_another_policy(tmp_path):
+def test_play_names_a_checkpoint_of_another_policy(tmp_path, capsys):
     run_dir = make_run(tmp_path, MAMBA)
     shutil.copy(MLP_CHECKPOINT, run_dir / MLP_CHECKPOINT.name)
-    result = run("play.py", "--load-run", run_dir, "--steps", "2")
-    one_error_line(
-        result, MLP_CHECKPOINT.name, "does not match this policy/config (actor:", "tensor(s) of this model missing"
-    )
+    needles = MLP_CHECKPOINT.name, "does not match this policy/config (actor:", "tensor(s) of this model missing"
+    refused("play.py", ["--load-run", run_dir, "--steps", "2"], capsys, *needles)
 
 
 @pytest.mark.parametrize("script", ["export_onnx.py", "evaluate.py", "ship_policy.py", "train.py"])
-def test_every_command_names_a_damaged_checkpoint(script, tmp_path):
+def test_every_command_names_a_damaged_checkpoint(script, tmp_path, capsys):
     run_dir = make_run(tmp_path)
     (run_dir / "model_1.pt").write_bytes(b"PK\x03\x04 truncated")
     args = {
@@ -101,7 +90,7 @@ def test_every_command_names_a_damaged_checkpoint(script, tmp_path):
         "ship_policy.py": [run_dir, "--name", "x", "--dest", tmp_path / "dest"],
         "train.py": ["--task", "jvrc_mixed", "--policy", "mlp", "--resume", "--load-run", run_dir, "--ranks", "1"],
     }[script]
-    one_error_line(run(script, *args), str(run_dir / "model_1.pt"), "is damaged or not a checkpoint")
+    refused(script, args, capsys, str(run_dir / "model_1.pt"), "is damaged or not a checkpoint")
 
 
 class _Payload:
@@ -141,10 +130,12 @@ CRAFTED_ARGS = {
 
 
 @pytest.mark.parametrize("script", sorted(CRAFTED_ARGS))
-def test_a_crafted_checkpoint_runs_nothing(script, tmp_path):
+def test_a_crafted_checkpoint_runs_nothing(script, tmp_path, capsys):
     run_dir, marker = crafted_run(tmp_path)
-    line = one_error_line(
-        run(script.split()[0], *CRAFTED_ARGS[script](run_dir, tmp_path)),
+    line = refused(
+        script.split()[0],
+        CRAFTED_ARGS[script](run_dir, tmp_path),
+        capsys,
         str(run_dir / MLP_CHECKPOINT.name),
         "contains objects that are not weights (",
         "posix.system",
@@ -154,18 +145,17 @@ def test_a_crafted_checkpoint_runs_nothing(script, tmp_path):
     assert not marker.exists(), line
 
 
-def test_the_payload_is_real_and_trust_checkpoint_runs_it(tmp_path):
+def test_the_payload_is_real_and_trust_checkpoint_runs_it(tmp_path, capsys):
     run_dir, marker = crafted_run(tmp_path)
-    result = run("play.py", "--load-run", run_dir, "--steps", "2", "--out-dir", tmp_path / "play", "--trust-checkpoint")
-    assert result.returncode == 0, result.stderr
+    args = ["--load-run", run_dir, "--steps", "2", "--out-dir", tmp_path / "play", "--trust-checkpoint"]
+    completed("play", args, capsys)
     assert marker.exists()  # so the refusals above are the safe loader's doing, not a dud payload
 
 
-def test_a_trusted_checkpoint_ships_as_its_weights_alone(tmp_path):
+def test_a_trusted_checkpoint_ships_as_its_weights_alone(tmp_path, capsys):
     run_dir, marker = crafted_run(tmp_path)
     dest = tmp_path / "dest"
-    result = run("ship_policy.py", run_dir, "--name", "x", "--dest", dest, "--steps", "50", "--trust-checkpoint")
-    assert result.returncode == 0, result.stderr
+    completed("ship_policy", [run_dir, "--name", "x", "--dest", dest, "--steps", "50", "--trust-checkpoint"], capsys)
     shipped = torch.load(dest / "x" / MLP_CHECKPOINT.name, weights_only=True)
     original = mlp_checkpoint()
     assert shipped["infos"] is None and shipped["iter"] == original["iter"]
@@ -184,7 +174,7 @@ CONFIGS = {
 
 @pytest.mark.parametrize("case", sorted(CONFIGS))
 @pytest.mark.parametrize("script", ["play.py", "train.py"])
-def test_a_config_of_another_version_is_named(case, script, tmp_path):
+def test_a_config_of_another_version_is_named(case, script, tmp_path, capsys):
     change, message = CONFIGS[case]
     run_dir = make_run(tmp_path)
     cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
@@ -194,14 +184,14 @@ def test_a_config_of_another_version_is_named(case, script, tmp_path):
     args = ["--load-run", run_dir, "--steps", "2"] if script == "play.py" else []
     if script == "train.py":
         args = ["--task", "jvrc_mixed", "--policy", "mlp", "--resume", "--load-run", run_dir, "--ranks", "1"]
-    one_error_line(run(script, *args), str(run_dir / "config.yaml"), message)
+    refused(script, args, capsys, str(run_dir / "config.yaml"), message)
 
 
-def test_a_config_that_is_not_yaml_is_named(tmp_path):
+def test_a_config_that_is_not_yaml_is_named(tmp_path, capsys):
     run_dir = make_run(tmp_path)
     (run_dir / "config.yaml").write_text("task: [jvrc_forward\n")
     shutil.copy(MLP_CHECKPOINT, run_dir / MLP_CHECKPOINT.name)
-    one_error_line(run("play.py", "--load-run", run_dir), str(run_dir / "config.yaml"), "not a readable run config")
+    refused("play.py", ["--load-run", run_dir], capsys, str(run_dir / "config.yaml"), "not a readable run config")
 
 
 def tiny_onnx(path: Path, obs_dim: int = 39, metadata: dict[str, str] | None = None) -> Path:
@@ -239,7 +229,7 @@ ONNX_FILES = {
 
 @pytest.mark.parametrize("case", sorted(ONNX_FILES))
 @pytest.mark.parametrize("script", ["play.py", "evaluate.py"])
-def test_a_bad_onnx_file_is_named(case, script, tmp_path):
+def test_a_bad_onnx_file_is_named(case, script, tmp_path, capsys):
     write, message = ONNX_FILES[case]
     path = tmp_path / "policy.onnx"
     write(path)
@@ -247,7 +237,7 @@ def test_a_bad_onnx_file_is_named(case, script, tmp_path):
         args = ["--onnx", path, "--steps", "2", "--out-dir", tmp_path / "play"]
     else:
         args = [path, "--tasks", "jvrc_standing", "--steps", "2", "--output", tmp_path / "eval"]
-    one_error_line(run(script, *args), str(path), message)
+    refused(script, args, capsys, str(path), message)
 
 
 def test_every_reader_restores_the_same_env_from_one_file(tmp_path):
@@ -277,40 +267,34 @@ def test_every_reader_restores_the_same_env_from_one_file(tmp_path):
     }
 
 
-def test_a_resume_checks_the_values_it_overrides(tmp_path):
+def test_a_resume_checks_the_values_it_overrides(tmp_path, capsys):
     run_dir = make_run(tmp_path)
     shutil.copy(MLP_CHECKPOINT, run_dir / MLP_CHECKPOINT.name)
     args = ["--task", "jvrc_mixed", "--policy", "mlp", "--resume", "--load-run", run_dir, "--ranks", "1"]
-    one_error_line(run("train.py", *args, "--set", "algorithm.schedule=bogus"), "unknown algorithm.schedule 'bogus'")
+    refused("train.py", [*args, "--set", "algorithm.schedule=bogus"], capsys, "unknown algorithm.schedule 'bogus'")
 
 
-def play_in(cwd: Path, *args: str) -> subprocess.CompletedProcess:
-    """play.py run from ``cwd`` (no logs/ there), as a new user runs it."""
-    cmd = [sys.executable, str(ROOT / "scripts" / "play.py"), "--steps", "2", *map(str, args)]
-    return subprocess.run(cmd, capture_output=True, text=True, cwd=cwd, timeout=600)
-
-
-def test_play_loads_a_checkpoint_path_and_writes_one_replay_beside_it(tmp_path):
+def test_play_loads_a_checkpoint_path_and_writes_one_replay_beside_it(tmp_path, capsys, monkeypatch):
     run_dir = make_run(tmp_path)
     checkpoint = run_dir / MLP_CHECKPOINT.name
     shutil.copy(MLP_CHECKPOINT, checkpoint)
     cwd = tmp_path / "elsewhere"
     cwd.mkdir()
-    first = play_in(cwd, "--checkpoint", checkpoint, "--episodes", "3")
-    assert first.returncode == 0, first.stderr
-    assert f"policy: {checkpoint} (mlp)" in first.stdout
+    monkeypatch.chdir(cwd)  # no logs/ here, as a new user runs it
+    first = completed("play", ["--steps", "2", "--checkpoint", checkpoint, "--episodes", "3"], capsys)
+    assert f"policy: {checkpoint} (mlp)" in first
     out = run_dir / "play" / "jvrc_mixed"  # the run's own task
     assert sorted(p.name for p in out.glob("trace_*.npz")) == ["trace_0.npz", "trace_1.npz", "trace_2.npz"]
     # a second, shorter replay leaves only its own files: no trace of the first one's episodes 1 and 2
-    second = play_in(cwd, "--checkpoint", checkpoint, "--episodes", "1")
-    assert second.returncode == 0, second.stderr
-    assert f"removed 5 files of an older replay from {out}" in second.stdout
+    second = completed("play", ["--steps", "2", "--checkpoint", checkpoint, "--episodes", "1"], capsys)
+    assert f"removed 5 files of an older replay from {out}" in second
     assert sorted(p.name for p in out.iterdir()) == ["foot_trajectory.png", "joint_torques.png", "trace_0.npz"]
     # an iteration still selects within the run
-    within = play_in(cwd, "--load-run", run_dir, "--checkpoint", MLP_CHECKPOINT.stem.removeprefix("model_"))
-    assert within.returncode == 0 and f"policy: {checkpoint} (mlp)" in within.stdout, within.stderr
+    iteration = MLP_CHECKPOINT.stem.removeprefix("model_")
+    within = completed("play", ["--steps", "2", "--load-run", run_dir, "--checkpoint", iteration], capsys)
+    assert f"policy: {checkpoint} (mlp)" in within
     loose = shutil.copy(MLP_CHECKPOINT, cwd / "other.pt")
-    one_error_line(play_in(cwd, "--checkpoint", "other.pt"), "other.pt", "no config.yaml beside it", "--load-run")
+    refused("play.py", ["--checkpoint", "other.pt"], capsys, "other.pt", "no config.yaml beside it", "--load-run")
     assert not (cwd / "play").exists() and Path(loose).is_file()
 
 
@@ -319,9 +303,9 @@ def test_play_loads_a_checkpoint_path_and_writes_one_replay_beside_it(tmp_path):
     [["--pretrained", "mlp"], ["--onnx", MLP / "policy.onnx"], ["--checkpoint", MLP_CHECKPOINT]],
     ids=["pretrained", "onnx", "checkpoint"],
 )
-def test_a_shipped_policy_replays_into_the_working_directory_not_into_resources(source, tmp_path):
-    result = play_in(tmp_path, *source)
-    assert result.returncode == 0, result.stderr
+def test_a_shipped_policy_replays_into_the_working_directory_not_into_resources(source, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    completed("play", ["--steps", "2", *source], capsys)
     assert list((tmp_path / "play" / "pretrained_mlp").glob("jvrc_*/trace_0.npz"))
     assert not (MLP / "play").exists()
 
@@ -334,6 +318,6 @@ def test_init_from_names_a_missing_file_a_clash_with_resume_and_another_policy(t
         (["--init-from", str(MLP_CHECKPOINT), "--resume"], "--init-from starts a new run; --resume continues one"),
     ):  # in this process: both are refused before any env exists
         assert message in refusal("train", [*args, *extra], capsys)
-    other = run("train.py", *args[:3], "mamba", *args[4:], "--init-from", MLP_CHECKPOINT, "--ranks", "1")
-    one_error_line(other, str(MLP_CHECKPOINT), "does not match this policy/config")
+    other = [*args[:3], "mamba", *args[4:], "--init-from", MLP_CHECKPOINT, "--ranks", "1"]
+    refused("train.py", other, capsys, str(MLP_CHECKPOINT), "does not match this policy/config")
     assert not (tmp_path / "logs").exists() or not list((tmp_path / "logs").rglob("model_*.pt"))
