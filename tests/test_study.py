@@ -162,15 +162,21 @@ def test_a_jobs_2_study_stopped_at_its_time_limit_resumes_both_runs_from_a_fresh
 
 def test_a_sigint_sent_to_the_study_alone_stops_its_runs_with_a_checkpoint(tmp_path):
     """``kill -INT <study pid>`` (a background study, a scheduler) reaches no run by itself: the study passes it on,
-    so the run saves and stops instead of training on to its budget (here hours away) while the study waits."""
+    so the run saves and stops instead of training on to its budget (here hours away) while the study waits. The
+    study starts with SIGINT ignored, as ``nohup study.py ... &`` inside a script leaves it, and with ``--threads``."""
     import os
     import signal
     import time
 
     out = tmp_path / "study"
     command = [sys.executable, str(ROOT / "scripts" / "study.py"), "--out", str(out), "--task", "jvrc_forward"]
-    command += ["--policies", "mlp", "--seeds", "0", "--budget-samples", str(64 * 100_000), *SETS]
-    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    command += ["--policies", "mlp", "--seeds", "0", "--budget-samples", str(64 * 100_000), *SETS, "--threads", "1"]
+
+    def ignore_sigint() -> None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    pipes = {"stdout": subprocess.PIPE, "stderr": subprocess.PIPE, "text": True}
+    proc = subprocess.Popen(command, **pipes, preexec_fn=ignore_sigint)
     try:
         deadline = time.monotonic() + 300
         progress = [out / "runs" / "mlp_seed0" / "progress.csv"]
@@ -186,6 +192,8 @@ def test_a_sigint_sent_to_the_study_alone_stops_its_runs_with_a_checkpoint(tmp_p
     for path in progress:
         [checkpoint] = path.parent.glob("model_*.pt")
         assert int(checkpoint.stem.removeprefix("model_")) == read_progress(path)["iteration"][-1]
+        config = yaml.safe_load((path.parent / "config.yaml").read_text())
+        assert config["runner"]["torch_threads"] == 1 and config["env"]["sim"]["nthread"] == 1
 
 
 def test_study_rejects_bad_arguments(tmp_path, capsys):

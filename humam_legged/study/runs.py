@@ -210,6 +210,9 @@ def train_all(
     def time_is_up() -> bool:
         return stop_after_s is not None and time.monotonic() - started >= stop_after_s
 
+    # A process started in the background by a non-interactive shell (``nohup study.py ... &`` inside a script)
+    # inherits SIGINT ignored: without a handler of its own, ``kill -INT`` would not stop it
+    previous_handler = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         while pending or active:
             if time_is_up() and not stopping:
@@ -240,6 +243,8 @@ def train_all(
         for _, _, proc, _ in active:
             proc.join()
         raise KeyboardInterrupt("study interrupted: every running run saved a checkpoint; rerun to resume") from None
+    finally:
+        signal.signal(signal.SIGINT, previous_handler)
     return all(run_state(out / "runs" / member_name(p, s), iterations)[0] == "done" for p, s in spec.members())
 
 
