@@ -399,9 +399,9 @@ def test_a_preset_with_a_base_holds_only_what_it_changes(tmp_path, monkeypatch):
     robust = dict(flat(resolve("jvrc_mixed", "mamba", "robust").to_dict()))
     fast = dict(flat(resolve("jvrc_mixed", "mamba", "fast").to_dict()))
     changed = {key for key in fast if robust[key] != fast[key]}
-    keys = ("action_latency", "push_force", "friction", "mass_scale", "init_joint_noise")
+    keys = ("action_latency", "friction", "mass_scale", "init_joint_noise")
     assert changed == {f"env.domain_rand.{k}" for k in keys} | {"preset"}
-    assert robust["env.domain_rand.action_latency"] == [0, 20] and robust["env.domain_rand.push_force"] == 200.0
+    assert robust["env.domain_rand.action_latency"] == [0, 20] and robust["env.domain_rand.init_joint_noise"] == 0.075
     monkeypatch.setattr(config, "PRESET_DIR", tmp_path)
     (tmp_path / "a.yaml").write_text("base: b\n")
     (tmp_path / "b.yaml").write_text("base: a\n")

@@ -6,4 +6,5 @@ seeds:
 - 0
 budget_samples: 20000000
 preset: robust
-overrides: {}
+overrides:
+  env.domain_rand.push_force: 200.0
