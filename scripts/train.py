@@ -5,7 +5,7 @@ Examples:
     python scripts/train.py --task jvrc_mixed --policy mlp --preset paper --seed 1
     python scripts/train.py --task jvrc_forward --set algorithm.learning_rate=3e-4 --set env.domain_rand.enabled=false
     python scripts/train.py --task jvrc_forward --resume                # newest run of the task, newest checkpoint
-    python scripts/train.py --task jvrc_mixed --preset robust --init-from resources/policies/mamba/model_3305.pt
+    python scripts/train.py --task jvrc_mixed --preset robust --init-from docs/results/mamba_fast_s6_mixed/model_3305.pt
     torchrun --nproc_per_node=2 scripts/train.py --task jvrc_forward   # one batched env per rank, gloo on CPU
 """
 

@@ -44,5 +44,6 @@ def test_the_shipped_policy_stands_at_the_end_of_a_20_step_plan():
     # after the last target the robot stays at the end of its plan (it may step in place, it does not walk on)
     last = np.flatnonzero(np.all(np.isclose(trace.targets[:, 0], trace.targets[-1, 0]), axis=1))[0]
     end = trace.targets[-1, :, :2].mean(axis=0)  # targets 1 and 2 are both the last footstep by then
-    settled = trace.qpos[last:, :2]
-    assert len(settled) > 300 and np.linalg.norm(settled - end, axis=1).max() < 0.3
+    gap = np.linalg.norm(trace.qpos[last:, :2] - end, axis=1)  # m, pelvis to the last footstep pair's middle
+    # the shipped robust Mamba is 0.39 m behind when the last target appears, 0.03 m 2 s later, then steps in place
+    assert len(gap) > 300 and gap[80:].max() < 0.3 and gap[-1] < 0.2

@@ -576,8 +576,8 @@ def test_jit_export(trained: dict, tmp_path: Path) -> None:
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = {
-    "mamba": "resources/policies/mamba/model_3305.pt",
-    "mlp": "resources/policies/mlp/model_3305.pt",
+    "mamba": "resources/policies/mamba/model_979.pt",
+    "mlp": "resources/policies/mlp/model_489.pt",
     "mamba_s6": "docs/results/mamba_fast_s6_mixed/model_3305.pt",
     "mlp_s6": "docs/results/mlp_fast_s6_mixed/model_3305.pt",
 }
@@ -586,8 +586,9 @@ SHIPPED = {
 @pytest.mark.parametrize("name", sorted(SHIPPED))
 def test_shipped_checkpoints_load_strictly_and_act_as_recorded(name: str) -> None:
     """The actions in tests/data/shipped_actions.npz were recorded with the models before they were split (the split
-    itself was checked bitwise: same actions, values, state_dict keys and module reprs); those of the MLP checkpoints
-    shipped after the split were recorded with the split models when they were shipped."""
+    itself was checked bitwise: same actions, values, state_dict keys and module reprs); those of the checkpoints
+    shipped after the split (the MLP `s6` one, and the `robust` policies in resources/policies since 2026-12-22) were
+    recorded with the split models when they were shipped."""
     import numpy as np
     from rsl_rl.utils import resolve_class
 

@@ -1,6 +1,6 @@
 task: jvrc_mixed
 policy: mamba
-preset: fast
+preset: robust
 seed: 0
 device: cpu
 model:
@@ -22,6 +22,7 @@ model:
   norm: prenorm_residual
   token_order: robot_first
   robot_obs_dim: 29
+  projection: split
   shared_encoder: false
   critic_model: mlp
 algorithm:
@@ -36,20 +37,24 @@ algorithm:
   value_loss_coef: 1.0
   entropy_coef: 0.0
   max_grad_norm: 1.0
+  adam_eps: 1.0e-08
   use_clipped_value_loss: false
   normalize_advantage_per_mini_batch: false
   symmetry: 'off'
   mirror_loss_coeff: 0.4
 runner:
-  num_envs: 128
+  num_envs: 256
+  num_ranks: 1
   num_steps_per_env: 24
-  max_iterations: 4000
+  max_iterations: 980
   save_interval: 50
+  keep_checkpoints: 1
   init_at_random_ep_len: true
   logger: tensorboard
   check_for_nan: true
   torch_compile_mode: default
-  torch_threads: 0
+  torch_threads: 1
+  init_checkpoint: docs/results/mamba_fast_s6_mixed/model_3305.pt
 env:
   task: jvrc_mixed
   modes:
@@ -65,18 +70,22 @@ env:
   sim:
     physics_dt: 0.001
     control_dt: 0.025
-    nthread: 0
+    nthread: 1
     solver_iterations: 5
     ls_iterations: 10
+    robot: jvrc1
+    model_file: ''
+    keep_actuators: false
+    action_latency: 0
   gait:
     swing_duration: 0.75
     stance_duration: 0.35
     clock_inset: 0.1
   footsteps:
-    step_length: 0.25
-    spread: 0.12
-    backward_step_length: 0.15
-    lateral_step: 0.25
+    step_length: null
+    spread: null
+    backward_step_length: null
+    lateral_step: null
     num_steps: 20
     target_radius: 0.2
     hold_steps: 30
@@ -87,17 +96,17 @@ env:
     orientation: 0.05
     height: 0.05
     upper_body: 0.05
-    target_height: 0.8
+    target_height: null
     height_deadzone: 0.01
     foot_speed_saturation: 0.2
   domain_rand:
     enabled: true
     friction:
-    - 0.6
-    - 1.2
+    - 0.3
+    - 1.5
     mass_scale:
-    - 0.95
-    - 1.05
+    - 0.9
+    - 1.1
     kp_scale:
     - 0.9
     - 1.1
@@ -108,9 +117,21 @@ env:
     - 0.1
     - 1.0
     obs_noise_scale: 1.0
-    init_joint_noise: 0.05
+    init_joint_noise: 0.075
+    init_joint_noise_dist: uniform
     push_force: 40.0
     push_interval: 4.0
     push_duration: 0.2
     target_jitter_xy: 0.02
     target_jitter_yaw: 0.05
+    action_latency:
+    - 0
+    - 20
+    push_curriculum:
+      enabled: false
+      start: 40.0
+      step: 10.0
+      pushes: 100
+      raise_above: 0.9
+      lower_below: 0.7
+      survive_s: 1.0
