@@ -126,3 +126,11 @@ env:
     action_latency:
     - 0
     - 0
+    push_curriculum:
+      enabled: false
+      start: 40.0
+      step: 10.0
+      pushes: 100
+      raise_above: 0.9
+      lower_below: 0.7
+      survive_s: 1.0
