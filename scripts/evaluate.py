@@ -61,7 +61,10 @@ def main(argv: list[str] | None = None) -> int:
         f"own (default all of: {', '.join(SWEEPS)}); humam_legged/evaluation/robustness.py"
     )  # fmt: skip
     p.add_argument("--sweep-task", default="jvrc_forward", help="task of the sweep (default jvrc_forward)")
-    p.add_argument("--sweep-episodes", type=int, default=20, help="episodes per sweep point (default 20)")
+    p.add_argument(
+        "--sweep-episodes", type=int, default=None, help="episodes per disturbance point (default 20 for --sweep, "
+        "100 for --deployment)"
+    )  # fmt: skip
     p.add_argument(
         "--sweep-with", nargs="+", default=[], metavar="CSV", help="with --sweep: draw the policies of earlier "
         "sweeps (their robustness.csv; same task and episodes) dashed beside these, without rerunning them"

@@ -16,7 +16,15 @@ from envs.robot import KP, load_model
 from humam_legged.evaluation import deployment
 from humam_legged.evaluation.deployment import points_to
 from humam_legged.evaluation.evaluate import OnnxActor
-from humam_legged.evaluation.robustness import SWEEPS, limits, model_file, read_rows, run_point, write_report
+from humam_legged.evaluation.robustness import (
+    SWEEPS,
+    limits,
+    model_file,
+    read_rows,
+    run_point,
+    touchdown_slides,
+    write_report,
+)
 from humam_legged.evaluation.sim2sim import scale_link_masses
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -63,6 +71,31 @@ def test_a_hard_push_makes_the_shipped_policy_fall_where_none_does_not(tmp_path)
     assert shoved["fall_rate"] >= 0.75 and shoved["success_rate"] <= 0.25
     late = run_point(actor, cfg, "latency_ms", 40.0, 4, 0, tmp_path)  # the shipped policies fall at 25 ms
     assert late["fall_rate"] >= 0.75 and late["success_rate"] <= 0.25
+
+
+def test_touchdown_slides_sum_each_soles_travel_after_it_lands():
+    steps, n = 12, 2
+    loaded = np.zeros((steps, n, 2), dtype=bool)
+    sole = np.zeros((steps, n, 2, 2))
+    in_episode = np.ones((steps, n), dtype=bool)
+    loaded[2:, 0, 0] = True  # env 0's right foot lands after step 2 and slides 3 cm, 4 cm, 0 then 5 cm a step
+    sole[3:, 0, 0, 0] = np.cumsum([0.03, 0.04, 0.0, 0.05] + [0.0] * 5)
+    loaded[:, 0, 1] = True  # its left foot is down from the start: no landing
+    loaded[9:, 1, 0] = True  # env 1 lands too late for a full window ...
+    loaded[4:, 1, 1] = True  # ... and after its episode ended: neither counts
+    in_episode[6:, 1] = False
+    np.testing.assert_allclose(touchdown_slides(loaded, sole, in_episode), [0.07])
+    loaded[4, 0, 0] = False  # lifted for step 4 and landed again after step 5: a second landing
+    np.testing.assert_allclose(touchdown_slides(loaded, sole, in_episode), [0.07, 0.05])
+
+
+def test_low_friction_makes_the_shipped_policys_feet_slide(tmp_path):
+    actor = OnnxActor(MAMBA)
+    cfg = actor.env_config("jvrc_forward")
+    grip = run_point(actor, cfg, "friction", 1.0, 4, 0, tmp_path)
+    ice = run_point(actor, cfg, "friction", 0.2, 4, 0, tmp_path)
+    assert grip["touchdowns_per_episode"] > 20  # two steps a gait cycle, 10 s: about 30 landings
+    assert ice["slid_share"] > 1.5 * grip["slid_share"]
 
 
 def test_limits_and_report_are_read_off_the_points(tmp_path):
@@ -134,7 +167,7 @@ def test_deployment_checks_follow_the_measured_points_and_bounds(tmp_path):
         value, point = curve[-1]
         actor = OnnxActor(MAMBA)
         again = run_point(actor, actor.env_config("jvrc_forward"), "latency_ms", value, 1, 0, tmp_path)
-        assert again == point
+        np.testing.assert_equal(again, point)  # NaN where no foot landed
     randomized = {c.task: c for c in checks if c.group == "randomized" and c.criterion == "fall rate"}
     assert set(randomized) == set(results["randomized"])
     for task, check in randomized.items():
@@ -142,7 +175,8 @@ def test_deployment_checks_follow_the_measured_points_and_bounds(tmp_path):
         assert check.passed == (check.value <= deployment.MAX_FALL_RATE)
     report = deployment.deployment_report("mamba", checks, results, "pytest")
     assert f"{sum(c.passed for c in checks)} of {len(checks)} goals met" in report
-    assert "| jvrc_forward | latency_ms | 0: " in report
+    assert "| jvrc_forward | latency_ms | 0: " in report and "% slid" in report
+    assert "Each point up to the goal: 1 episodes" in report
 
 
 def test_bad_deployment_arguments_get_one_line_errors(tmp_path, capsys):

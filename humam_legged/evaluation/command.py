@@ -16,6 +16,8 @@ from pathlib import Path
 from humam_legged.evaluation.evaluate import EVAL_TASKS, check_tasks, evaluate_policy, resolve_policy
 from humam_legged.evaluation.robustness import SWEEPS
 
+SWEEP_EPISODES = 20  # per sweep point, unless --sweep-episodes says otherwise
+
 
 @dataclass
 class EvaluateSettings:
@@ -29,10 +31,11 @@ class EvaluateSettings:
         domain_rand, plans_file, episode_length, set, latency_ms, model, keep_actuators: Env options (see
             ``evaluation.evaluate.task_config``); ``set`` holds ``KEY=VALUE`` overrides.
         acceptance: Also run the acceptance checks. sweep: instead, the robustness sweep of these disturbances
-            (empty: all), on ``sweep_task`` with ``sweep_episodes`` episodes per point, drawn beside the policies
-            of the earlier sweeps' ``robustness.csv`` files in ``sweep_with``. deployment: instead, the
-            deployment checks, ``sweep_episodes`` episodes per disturbance point and ``randomized_episodes`` under
-            the reference randomization (``evaluation.deployment``).
+            (empty: all), on ``sweep_task`` with ``sweep_episodes`` episodes per point (default
+            ``SWEEP_EPISODES``), drawn beside the policies of the earlier sweeps' ``robustness.csv`` files in
+            ``sweep_with``. deployment: instead, the deployment checks, ``sweep_episodes`` episodes per
+            disturbance point (default ``deployment.DISTURBANCE_EPISODES``) and ``randomized_episodes`` under the
+            reference randomization (``evaluation.deployment``).
         output: Report directory.
     """
 
@@ -54,7 +57,7 @@ class EvaluateSettings:
     acceptance: bool = False
     sweep: list[str] | None = None
     sweep_task: str = "jvrc_forward"
-    sweep_episodes: int = 20
+    sweep_episodes: int | None = None  # None: SWEEP_EPISODES, or DISTURBANCE_EPISODES for the deployment checks
     sweep_with: list[str] = field(default_factory=list)
     deployment: bool = False
     randomized_episodes: int = 100
@@ -242,20 +245,21 @@ def sweep(s: EvaluateSettings, command: str) -> Path:
         if name not in SWEEPS:
             raise ValueError(f"unknown disturbance {name!r}; valid choices: {', '.join(SWEEPS)}")
     check_tasks([s.sweep_task])
-    if s.sweep_episodes < 1:
-        raise ValueError(f"--sweep-episodes must be >= 1, got {s.sweep_episodes}")
+    episodes = SWEEP_EPISODES if s.sweep_episodes is None else s.sweep_episodes
+    if episodes < 1:
+        raise ValueError(f"--sweep-episodes must be >= 1, got {episodes}")
     labels = unique_labels(s)
     out = Path(s.output)
     policies = {
         label: str(resolve_policy(source, out / "policies", label, s.checkpoint, s.trust_checkpoint))
         for label, source in zip(labels, s.policies, strict=True)
     }
-    earlier = [r for path in s.sweep_with for r in read_rows(Path(path), s.sweep_task, s.sweep_episodes, names)]
+    earlier = [r for path in s.sweep_with for r in read_rows(Path(path), s.sweep_task, episodes, names)]
     baseline = tuple(dict.fromkeys(r["policy"] for r in earlier))
     if set(baseline) & set(labels):
         raise ValueError(f"a label of --sweep-with's policies is used again: {sorted(set(baseline) & set(labels))}")
-    rows = run_sweep(policies, s.sweep_task, names, s.sweep_episodes, s.seed, log=lambda m: print(m, flush=True))
-    path = write_robustness(out, earlier + rows, s.sweep_task, s.sweep_episodes, command, baseline)
+    rows = run_sweep(policies, s.sweep_task, names, episodes, s.seed, log=lambda m: print(m, flush=True))
+    path = write_robustness(out, earlier + rows, s.sweep_task, episodes, command, baseline)
     print(f"report: {path}")
     return path
 
@@ -263,9 +267,10 @@ def sweep(s: EvaluateSettings, command: str) -> Path:
 def deployment(s: EvaluateSettings, command: str) -> Path:
     """The deployment checks of every policy, ``deployment_<label>.md`` each, a line per unmet goal; returns the
     last report's path."""
-    from humam_legged.evaluation.deployment import deployment_report, run_checks
+    from humam_legged.evaluation.deployment import DISTURBANCE_EPISODES, deployment_report, run_checks
 
-    for name, value in (("--sweep-episodes", s.sweep_episodes), ("--randomized-episodes", s.randomized_episodes)):
+    episodes = DISTURBANCE_EPISODES if s.sweep_episodes is None else s.sweep_episodes
+    for name, value in (("--sweep-episodes", episodes), ("--randomized-episodes", s.randomized_episodes)):
         if value < 1:
             raise ValueError(f"{name} must be >= 1, got {value}")
     labels = unique_labels(s)
@@ -275,7 +280,7 @@ def deployment(s: EvaluateSettings, command: str) -> Path:
         onnx_path = resolve_policy(source, out / "policies", label, s.checkpoint, s.trust_checkpoint)
         print(f"deployment checks of {label}", flush=True)
         checks, results = run_checks(
-            onnx_path, s.sweep_episodes, s.randomized_episodes, s.seed, log=lambda m: print(f"  {m}", flush=True)
+            onnx_path, episodes, s.randomized_episodes, s.seed, log=lambda m: print(f"  {m}", flush=True)
         )
         report = out / f"deployment_{label}.md"
         report.write_text(deployment_report(label, checks, results, command))

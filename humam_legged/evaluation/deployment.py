@@ -5,7 +5,8 @@ Two conditions, each measured on the exported ONNX policy, deterministic, with f
 * **disturbances** (``GOALS``), one at a time as the robustness sweep runs them (``robustness.run_point``), on
   forward and curved walking: 20 ms action latency, 30 N·s impulses from the side and from the front, friction
   0.3. A goal is met when at least ``robustness.SURVIVAL`` (90 %) of the episodes succeed at the goal and at every
-  sweep point between the nominal value and it;
+  sweep point between the nominal value and it, ``DISTURBANCE_EPISODES`` episodes per point (at 20, a policy that
+  succeeds in 94 % of episodes shows 100 % three times in ten, one at 87 % passes two times in five);
 * **randomized**: the reference randomization, the same for every policy whatever it was trained with (the
   ``fast`` preset's, ``DomainRandConfig``'s defaults: pushes up to 8 N·s, friction 0.6–1.2, masses ±5 %, gains
   ±10 %, observation noise, the start pose ±0.05 rad), one episode per env on every task: falls in at most
@@ -22,13 +23,14 @@ import numpy as np
 from envs.config import EVAL_TASKS, DomainRandConfig
 from humam_legged.evaluation.acceptance import Check, checks_table, condition_table, randomized_checks
 from humam_legged.evaluation.evaluate import OnnxActor, evaluate_policy
-from humam_legged.evaluation.robustness import SURVIVAL, SWEEPS, run_point
+from humam_legged.evaluation.robustness import SLIDE_DISTANCE, SLIDE_WINDOW, SURVIVAL, SWEEPS, run_point
 
 GOALS: dict[str, float] = {"latency_ms": 20.0, "push_side": 30.0, "push_front": 30.0, "friction": 0.3}
 GOAL_TASKS = ("jvrc_forward", "jvrc_curved")
 REFERENCE_RANDOMIZATION = {f"domain_rand.{k}": v for k, v in asdict(DomainRandConfig()).items()}
 MAX_FALL_RATE = 0.01
 MIN_TARGETS = 0.90  # of the nominal targets per episode
+DISTURBANCE_EPISODES = 100  # per disturbance point
 
 
 def points_to(name: str, goal: float) -> list[float]:
@@ -47,7 +49,7 @@ def points_to(name: str, goal: float) -> list[float]:
 
 def run_checks(
     onnx_path: str | Path,
-    episodes: int = 20,
+    episodes: int = DISTURBANCE_EPISODES,
     randomized_episodes: int = 100,
     seed: int = 0,
     goals: dict[str, float] | None = None,
@@ -90,6 +92,7 @@ def run_checks(
 def deployment_report(label: str, checks: list[Check], results: dict[str, dict], command: str) -> str:
     """``deployment_<label>.md``: the checks, each disturbance's points, and the randomized condition's table."""
     met = sum(c.passed for c in checks)
+    per_point = {int(p["episodes"]) for curve in results["disturbances"].values() for _, p in curve}
     lines = [
         f"# {label}: deployment checks",
         "",
@@ -98,14 +101,19 @@ def deployment_report(label: str, checks: list[Check], results: dict[str, dict],
         "",
         checks_table(checks),
         "",
-        "## Disturbances, one at a time (success, falls, targets per episode at each point up to the goal)",
+        "## Disturbances, one at a time",
+        "",
+        f"Each point up to the goal: {', '.join(map(str, sorted(per_point)))} episodes; success, falls, targets per "
+        f"episode, and the share of touchdowns that slid more than {SLIDE_DISTANCE * 100:g} cm in the "
+        f"{SLIDE_WINDOW} control steps after landing (`robustness.touchdown_slides`).",
         "",
         "| task | disturbance | points |",
         "|---|---|---|",
     ]
     for (task, name), curve in results["disturbances"].items():
         cells = "; ".join(
-            f"{value:g}: {p['success_rate']:.0%}, {p['fall_rate']:.0%}, {p['targets_per_episode']:.1f}"
+            f"{value:g}: {p['success_rate']:.0%}, {p['fall_rate']:.0%}, {p['targets_per_episode']:.1f}, "
+            f"{p['slid_share']:.0%} slid"
             for value, p in curve
         )
         lines.append(f"| {task} | {name} | {cells} |")

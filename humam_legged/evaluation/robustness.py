@@ -17,6 +17,10 @@ Disturbances (``SWEEPS``):
   previous target holding until then (``SimConfig.action_latency``; 25 ms is one control step);
 * ``noise_scale``: observation noise, in multiples of the training noise (``envs.observations.NOISE_STD``).
 
+Every point also counts foot slides (``touchdown_slides``): how far each sole travels in the ``SLIDE_WINDOW``
+control steps after it lands, and the share of landings that slide more than ``SLIDE_DISTANCE``. It is how a
+policy loses its footing on low friction before it falls.
+
 The model-side disturbances are edits of our MJCF with ``MjSpec``, run through ``envs.model_adapter`` (so the
 nominal point of every sweep is the same adapted model).
 """
@@ -43,6 +47,9 @@ PUSH_DURATION = 4  # control steps (0.1 s at 40 Hz)
 SUCCESS_REACHED = 0.9  # of the reachable targets
 SURVIVAL = 0.9  # "survives" a disturbance: at least this share of episodes succeed
 PAYLOAD_HEIGHT = 0.3  # m above the pelvis origin: the torso
+TOUCHDOWN_LOAD = 0.1  # of the robot's weight: a foot bearing more is on the ground
+SLIDE_WINDOW = 3  # control steps after a touchdown (75 ms at 40 Hz) over which the sole's travel is summed
+SLIDE_DISTANCE = 0.05  # m: a landing whose sole travels further in SLIDE_WINDOW slid
 
 
 @dataclass(frozen=True)
@@ -112,10 +119,73 @@ def model_file(name: str, value: float, out_dir: Path, robot: RobotSpec | None =
     return str(path), name == "gain_scale"  # the gain error lives in the servos the policy does not know
 
 
+def touchdown_slides(
+    loaded: np.ndarray, sole_xy: np.ndarray, in_episode: np.ndarray, window: int = SLIDE_WINDOW
+) -> np.ndarray:
+    """Horizontal distance (m) each sole travels in the ``window`` control steps after each of its touchdowns.
+
+    Args:
+        loaded: (T, n, 2) bool, after control step t the foot bears more than ``TOUCHDOWN_LOAD`` of the weight.
+        sole_xy: (T, n, 2, 2) world sole-centre xy (m) after step t, right then left.
+        in_episode: (T, n) bool, the state after step t belongs to the env's episode (False from its end on).
+
+    Returns:
+        (k,) one distance per touchdown (a foot unloaded after step t - 1 and loaded after step t) whose window
+        ends inside the episode.
+    """
+    steps = loaded.shape[0]
+    t, env, foot = np.nonzero(~loaded[:-1] & loaded[1:])
+    t = t + 1
+    keep = t + window < steps
+    t, env, foot = t[keep], env[keep], foot[keep]
+    keep = in_episode[t + window, env]
+    t, env, foot = t[keep], env[keep], foot[keep]
+    path = sole_xy[t[:, None] + np.arange(window + 1), env[:, None], foot[:, None]]  # (k, window + 1, 2)
+    return np.linalg.norm(np.diff(path, axis=1), axis=-1).sum(axis=1)
+
+
+@dataclass(frozen=True)
+class Episodes:
+    """The episodes of one sweep point (``run_episodes``), one per env, in env order.
+
+    Attributes:
+        fell, success: (n,) bool. reached, reachable, length: (n,) targets reached, targets the gait clock's
+            pace allows, control steps.
+        plans: (n, k, 4) each episode's footstep plan (world x, y, z in m, yaw in rad); plan_len: (n,) its length.
+        slides: (m,) the sole's travel (m) after each touchdown of every episode (``touchdown_slides``).
+    """
+
+    fell: np.ndarray
+    success: np.ndarray
+    reached: np.ndarray
+    reachable: np.ndarray
+    length: np.ndarray
+    plans: np.ndarray
+    plan_len: np.ndarray
+    slides: np.ndarray
+
+
 def run_point(
     actor, cfg: EnvConfig, name: str, value: float, episodes: int, seed: int, model_dir: Path
 ) -> dict[str, float]:
-    """One sweep point: ``episodes`` envs, one episode each. Returns success rate, falls, targets and reach."""
+    """One sweep point: ``episodes`` envs, one episode each. Returns success rate, falls, targets, reach, and the
+    touchdowns per episode with the share that slid (``touchdown_slides``; NaN without a touchdown)."""
+    e = run_episodes(actor, cfg, name, value, episodes, seed, model_dir)
+    n = len(e.fell)
+    return {
+        "episodes": float(n),
+        "success_rate": float(e.success.mean()),
+        "fall_rate": float(e.fell.mean()),
+        "targets_per_episode": float(e.reached.mean()),
+        "reached_fraction": float(e.reached.sum() / e.reachable.sum()) if e.reachable.sum() else float("nan"),
+        "touchdowns_per_episode": len(e.slides) / n,
+        "slid_share": float(np.mean(e.slides > SLIDE_DISTANCE)) if len(e.slides) else float("nan"),
+    }
+
+
+def run_episodes(actor, cfg: EnvConfig, name: str, value: float, episodes: int, seed: int, model_dir: Path) -> Episodes:
+    """``episodes`` envs through one episode each with disturbance ``name`` at ``value`` (deterministic policy,
+    randomization off, seeded by ``seed``); the model edit is written to ``model_dir``."""
     import torch
 
     from envs.jvrc_env import JvrcStepEnv
@@ -130,9 +200,13 @@ def run_point(
     n, steps = episodes, cfg.episode_length
     push_at = rng.integers(*PUSH_WINDOW, size=n)
     push_sign = rng.choice([-1.0, 1.0], size=n)
-    plan_len = env.plan_len.copy()  # of each env's first episode
+    plans, plan_len = env.plans.copy(), env.plan_len.copy()  # of each env's first episode
     active, fell = np.ones(n, dtype=bool), np.zeros(n, dtype=bool)
     reached, length = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    weight = env.mass * 9.81
+    loaded = np.zeros((steps, n, 2), dtype=bool)
+    sole_xy = np.zeros((steps, n, 2, 2))
+    in_episode = np.zeros((steps, n), dtype=bool)
     obs = env.get_observations()["policy"].numpy()
     for t in range(steps):
         if name == "noise_scale" and value > 0:
@@ -151,16 +225,14 @@ def run_point(
         fell |= done & ~extras["time_outs"].numpy() & active
         length += active
         active &= ~done
+        loaded[t] = env.foot_forces > TOUCHDOWN_LOAD * weight
+        sole_xy[t] = env.sole_pos[..., :2]
+        in_episode[t] = active
         obs = observations["policy"].numpy()
     reachable = step_pace(cfg, env.cycle).reachable(length, plan_len)
     success = ~fell & (reached >= np.floor(SUCCESS_REACHED * reachable + 1e-9))
-    return {
-        "episodes": float(n),
-        "success_rate": float(success.mean()),
-        "fall_rate": float(fell.mean()),
-        "targets_per_episode": float(reached.mean()),
-        "reached_fraction": float(reached.sum() / reachable.sum()) if reachable.sum() else float("nan"),
-    }
+    slides = touchdown_slides(loaded, sole_xy, in_episode)
+    return Episodes(fell, success, reached, reachable, length, plans, plan_len, slides)
 
 
 def sweep(policies: dict[str, str], task: str, names: list[str], episodes: int, seed: int = 0, log=print) -> list[dict]:
