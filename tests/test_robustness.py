@@ -84,9 +84,13 @@ def test_touchdown_slides_sum_each_soles_travel_after_it_lands():
     loaded[9:, 1, 0] = True  # env 1 lands too late for a full window ...
     loaded[4:, 1, 1] = True  # ... and after its episode ended: neither counts
     in_episode[6:, 1] = False
-    np.testing.assert_allclose(touchdown_slides(loaded, sole, in_episode), [0.07])
+    distance, env, step = touchdown_slides(loaded, sole, in_episode)
+    np.testing.assert_allclose(distance, [0.07])
+    assert env.tolist() == [0] and step.tolist() == [2]
     loaded[4, 0, 0] = False  # lifted for step 4 and landed again after step 5: a second landing
-    np.testing.assert_allclose(touchdown_slides(loaded, sole, in_episode), [0.07, 0.05])
+    distance, env, step = touchdown_slides(loaded, sole, in_episode)
+    np.testing.assert_allclose(distance, [0.07, 0.05])
+    assert step.tolist() == [2, 5]
 
 
 def test_low_friction_makes_the_shipped_policys_feet_slide(tmp_path):

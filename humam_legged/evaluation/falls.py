@@ -4,7 +4,8 @@ The footstep planner turns a foot at most ``Lattice.max_turn`` (0.4 rad) a step.
 plan, the longest run of consecutive steps that turn that much; ``falls_by_plan`` runs a policy once per plan of
 one sweep point (``robustness.run_episodes``: deterministic, randomization off but for the friction) and splits
 its falls by that count, with a one-sided Fisher exact test of "plans with back-to-back maximal turns make it
-fall more often" and the share of touchdowns that slid (``robustness.touchdown_slides``).
+fall more often", and the share of touchdowns that slid (``robustness.touchdown_slides``): over all episodes, in
+the ``BEFORE_FALL`` control steps before each fall, and in the episodes without one.
 """
 
 from __future__ import annotations
@@ -16,10 +17,11 @@ from pathlib import Path
 import numpy as np
 
 from envs.planner import Lattice
-from humam_legged.evaluation.robustness import SLIDE_DISTANCE, run_episodes
+from humam_legged.evaluation.robustness import SLIDE_DISTANCE, run_episodes, slid_share
 
 TURN_RUNS = ((0, 1), (2, 2), (3, None))  # the table's bins of the longest run, inclusive (None: no upper end)
 TIGHT = 2  # a plan with a run of at least this many maximal turns is a tight-turn plan
+BEFORE_FALL = 80  # control steps (2 s at 40 Hz) before a fall whose touchdowns are counted apart
 
 
 def max_turn_runs(plans: np.ndarray, plan_len: np.ndarray, max_turn: float = Lattice().max_turn) -> np.ndarray:
@@ -50,8 +52,9 @@ def fisher_greater(hits_a: int, n_a: int, hits_b: int, n_b: int) -> float:
 def falls_by_plan(policies: dict[str, str], frictions: list[float], episodes: int, seed: int = 0, log=print):
     """Every ONNX policy ``{label: path}`` on ``jvrc_curved`` at each friction, ``episodes`` plans each.
 
-    Returns rows: policy, friction, episodes, falls, success, ``(falls, episodes)`` per ``TURN_RUNS`` bin, slid
-    share, and the fall counts of tight-turn plans and the others (``TIGHT``).
+    Returns rows: policy, friction, episodes, falls, success, ``(falls, episodes)`` per ``TURN_RUNS`` bin, the
+    fall counts of tight-turn plans and the others (``TIGHT``), and the slid shares (``slid_share``): all
+    touchdowns, those of the ``BEFORE_FALL`` steps before each fall, those of the episodes without a fall.
     """
     from humam_legged.evaluation.evaluate import OnnxActor
 
@@ -65,6 +68,7 @@ def falls_by_plan(policies: dict[str, str], frictions: list[float], episodes: in
                 runs = max_turn_runs(e.plans, e.plan_len)
                 bins = [(lo <= runs) & (runs <= (np.inf if hi is None else hi)) for lo, hi in TURN_RUNS]
                 tight = runs >= TIGHT
+                before_fall = e.fell[e.slide_env] & (e.slide_step >= e.length[e.slide_env] - BEFORE_FALL)
                 row = {
                     "policy": label,
                     "friction": float(friction),
@@ -74,13 +78,20 @@ def falls_by_plan(policies: dict[str, str], frictions: list[float], episodes: in
                     "bins": [(int(e.fell[b].sum()), int(b.sum())) for b in bins],
                     "tight": (int(e.fell[tight].sum()), int(tight.sum())),
                     "other": (int(e.fell[~tight].sum()), int((~tight).sum())),
-                    "slid_share": float(np.mean(e.slides > SLIDE_DISTANCE)) if len(e.slides) else float("nan"),
+                    "slid_share": slid_share(e.slides),
+                    "slid_before_fall": slid_share(e.slides[before_fall]),
+                    "slid_no_fall": slid_share(e.slides[~e.fell[e.slide_env]]),
                 }
                 (tf, tn), (of, on) = row["tight"], row["other"]
                 log(f"{label} friction {friction:g}: falls {row['falls']} of {len(e.fell)}, tight-turn plans {tf} "
                     f"of {tn}, others {of} of {on}")  # fmt: skip
                 rows.append(row)
     return rows
+
+
+def percent(share: float) -> str:
+    """``share`` as a whole percentage, "–" where it is NaN (no touchdown to count)."""
+    return f"{share:.0%}" if share == share else "–"
 
 
 def falls_report(rows: list[dict], command: str) -> str:
@@ -97,18 +108,19 @@ def falls_report(rows: list[dict], command: str) -> str:
         f"One episode per plan, deterministic policy, randomization off but for the friction of the floor and feet "
         f"(`humam_legged/evaluation/falls.py`). Plans binned by their longest run of consecutive steps turning "
         f"{Lattice().max_turn:g} rad, the planner's maximum per step; slid: touchdowns whose sole travels more "
-        f"than {SLIDE_DISTANCE * 100:g} cm in the 75 ms after landing.",
+        f"than {SLIDE_DISTANCE * 100:g} cm in the 75 ms after landing: of all touchdowns, of those in the "
+        f"{BEFORE_FALL} control steps before a fall, of those in the episodes without a fall.",
         "",
         "| policy | friction | success | falls | "
         + " | ".join(f"falls, run {label(lo, hi)}" for lo, hi in TURN_RUNS)
-        + " | slid |",
-        "|---" * (5 + len(TURN_RUNS)) + "|",
+        + " | slid | slid before a fall | slid, no fall |",
+        "|---" * (7 + len(TURN_RUNS)) + "|",
     ]
     for r in rows:
         cells = " | ".join(f"{f} of {n}" for f, n in r["bins"])
         lines.append(
             f"| {r['policy']} | {r['friction']:g} | {r['success']:.0%} | {r['falls']} of {r['episodes']} | {cells} "
-            f"| {r['slid_share']:.0%} |"
+            f"| {percent(r['slid_share'])} | {percent(r['slid_before_fall'])} | {percent(r['slid_no_fall'])} |"
         )
     lines += [
         "",

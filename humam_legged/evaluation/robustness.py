@@ -121,7 +121,7 @@ def model_file(name: str, value: float, out_dir: Path, robot: RobotSpec | None =
 
 def touchdown_slides(
     loaded: np.ndarray, sole_xy: np.ndarray, in_episode: np.ndarray, window: int = SLIDE_WINDOW
-) -> np.ndarray:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Horizontal distance (m) each sole travels in the ``window`` control steps after each of its touchdowns.
 
     Args:
@@ -130,8 +130,8 @@ def touchdown_slides(
         in_episode: (T, n) bool, the state after step t belongs to the env's episode (False from its end on).
 
     Returns:
-        (k,) one distance per touchdown (a foot unloaded after step t - 1 and loaded after step t) whose window
-        ends inside the episode.
+        (distance, env, step), each (k,): one entry per touchdown (a foot unloaded after step t - 1 and loaded
+        after step t) whose window ends inside the episode, with its env and its step t.
     """
     steps = loaded.shape[0]
     t, env, foot = np.nonzero(~loaded[:-1] & loaded[1:])
@@ -141,7 +141,12 @@ def touchdown_slides(
     keep = in_episode[t + window, env]
     t, env, foot = t[keep], env[keep], foot[keep]
     path = sole_xy[t[:, None] + np.arange(window + 1), env[:, None], foot[:, None]]  # (k, window + 1, 2)
-    return np.linalg.norm(np.diff(path, axis=1), axis=-1).sum(axis=1)
+    return np.linalg.norm(np.diff(path, axis=1), axis=-1).sum(axis=1), env, t
+
+
+def slid_share(slides: np.ndarray) -> float:
+    """The share of touchdown distances (m, ``touchdown_slides``) above ``SLIDE_DISTANCE``; NaN for none."""
+    return float(np.mean(slides > SLIDE_DISTANCE)) if len(slides) else float("nan")
 
 
 @dataclass(frozen=True)
@@ -152,7 +157,8 @@ class Episodes:
         fell, success: (n,) bool. reached, reachable, length: (n,) targets reached, targets the gait clock's
             pace allows, control steps.
         plans: (n, k, 4) each episode's footstep plan (world x, y, z in m, yaw in rad); plan_len: (n,) its length.
-        slides: (m,) the sole's travel (m) after each touchdown of every episode (``touchdown_slides``).
+        slides, slide_env, slide_step: (m,) the sole's travel (m) after each touchdown of every episode, its
+            env and its control step (``touchdown_slides``).
     """
 
     fell: np.ndarray
@@ -163,6 +169,8 @@ class Episodes:
     plans: np.ndarray
     plan_len: np.ndarray
     slides: np.ndarray
+    slide_env: np.ndarray
+    slide_step: np.ndarray
 
 
 def run_point(
@@ -179,7 +187,7 @@ def run_point(
         "targets_per_episode": float(e.reached.mean()),
         "reached_fraction": float(e.reached.sum() / e.reachable.sum()) if e.reachable.sum() else float("nan"),
         "touchdowns_per_episode": len(e.slides) / n,
-        "slid_share": float(np.mean(e.slides > SLIDE_DISTANCE)) if len(e.slides) else float("nan"),
+        "slid_share": slid_share(e.slides),
     }
 
 
@@ -231,8 +239,8 @@ def run_episodes(actor, cfg: EnvConfig, name: str, value: float, episodes: int, 
         obs = observations["policy"].numpy()
     reachable = step_pace(cfg, env.cycle).reachable(length, plan_len)
     success = ~fell & (reached >= np.floor(SUCCESS_REACHED * reachable + 1e-9))
-    slides = touchdown_slides(loaded, sole_xy, in_episode)
-    return Episodes(fell, success, reached, reachable, length, plans, plan_len, slides)
+    slides, slide_env, slide_step = touchdown_slides(loaded, sole_xy, in_episode)
+    return Episodes(fell, success, reached, reachable, length, plans, plan_len, slides, slide_env, slide_step)
 
 
 def sweep(policies: dict[str, str], task: str, names: list[str], episodes: int, seed: int = 0, log=print) -> list[dict]:
