@@ -50,8 +50,10 @@ class JvrcStepEnv(VecEnv):
     ``step()`` leaves ``substep_torque`` and ``substep_joint_vel`` (substeps, num_envs, 12): the actuator torque
     (N·m) applied during each physics step and the joint velocity (rad/s) at its end, for energy metrics.
     After every ``step()``, ``last_terms`` (num_envs, num_terms) weighted reward terms in ``rewards.TERMS``
-    order, ``last_sole`` (num_envs, 2, 3), ``last_pelvis_xy`` (num_envs, 2) and ``last_reached`` (num_envs,)
-    describe the step's final state before any auto-reset.
+    order, ``last_sole`` (num_envs, 2, 3), ``last_pelvis_xy`` (num_envs, 2), ``last_reached`` (num_envs,) and
+    ``last_leg_contact`` (num_envs,), True where the step ended the episode on leg-on-leg contact with the pelvis
+    still high enough (the log's ``Termination/self_collision``), describe the step's final state before any
+    auto-reset.
 
     Read-only state, for evaluation, benchmarks and tests (copies: writing to them changes nothing; n = num_envs,
     positions in the world frame, sides ordered right then left):
@@ -229,6 +231,7 @@ class JvrcStepEnv(VecEnv):
         self._steps += 1
 
         terminated = fall | self_collision | nan
+        self.last_leg_contact = self_collision & ~fall & ~nan
         time_out = (self._ep_len >= self.max_episode_length) & ~terminated
         done = terminated | time_out
         extras: dict = {"time_outs": torch.from_numpy(time_out).to(self.device), "log": {}}

@@ -168,6 +168,7 @@ def test_fall_terminates_without_time_out():
     assert done.tolist() == [True, False]
     assert not extras["time_outs"].any()
     assert float(extras["log"]["Termination/fall"]) == 1.0
+    assert not env.last_leg_contact.any()  # a fall, not a leg-on-leg contact
 
 
 def test_leg_on_leg_contact_terminates():
@@ -180,7 +181,7 @@ def test_leg_on_leg_contact_terminates():
     np.testing.assert_array_equal(env.joint_pos[0], HALF_SITTING + cross)
     assert env.sensor("leg_leg")[0, 0] > 0
     _, _, done, extras = env.step(torch.from_numpy(cross[None]).float())
-    assert done[0]
+    assert done[0] and env.last_leg_contact.tolist() == [True]
     assert float(extras["log"]["Termination/self_collision"]) == 1.0
 
 

@@ -44,5 +44,6 @@ def test_the_report_adds_up_over_a_real_rollout(tmp_path):
     assert [row[1] for row in rows] == ["1", "0.2"]
     for row in rows:
         falls, episodes = (int(x) for x in row[3].split(" of "))
-        bins = [tuple(int(x) for x in cell.split(" of ")) for cell in row[4:7]]
+        bins = [tuple(int(x) for x in cell.split(" of ")) for cell in row[5:8]]
         assert episodes == 3 and sum(n for _, n in bins) == 3 and sum(f for f, _ in bins) == falls
+        assert 0 <= int(row[4]) <= falls  # the leg-on-leg contacts are some of the falls

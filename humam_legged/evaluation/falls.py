@@ -52,7 +52,8 @@ def fisher_greater(hits_a: int, n_a: int, hits_b: int, n_b: int) -> float:
 def falls_by_plan(policies: dict[str, str], frictions: list[float], episodes: int, seed: int = 0, log=print):
     """Every ONNX policy ``{label: path}`` on ``jvrc_curved`` at each friction, ``episodes`` plans each.
 
-    Returns rows: policy, friction, episodes, falls, success, ``(falls, episodes)`` per ``TURN_RUNS`` bin, the
+    Returns rows: policy, friction, episodes, falls, the falls that were leg-on-leg contacts, success,
+    ``(falls, episodes)`` per ``TURN_RUNS`` bin, the
     fall counts of tight-turn plans and the others (``TIGHT``), and the slid shares (``slid_share``): all
     touchdowns, those of the ``BEFORE_FALL`` steps before each fall, those of the episodes without a fall.
     """
@@ -74,6 +75,7 @@ def falls_by_plan(policies: dict[str, str], frictions: list[float], episodes: in
                     "friction": float(friction),
                     "episodes": len(e.fell),
                     "falls": int(e.fell.sum()),
+                    "leg_contact": int(e.leg_contact.sum()),
                     "success": float(e.success.mean()),
                     "bins": [(int(e.fell[b].sum()), int(b.sum())) for b in bins],
                     "tight": (int(e.fell[tight].sum()), int(tight.sum())),
@@ -111,15 +113,16 @@ def falls_report(rows: list[dict], command: str) -> str:
         f"than {SLIDE_DISTANCE * 100:g} cm in the 75 ms after landing: of all touchdowns, of those in the "
         f"{BEFORE_FALL} control steps before a fall, of those in the episodes without a fall.",
         "",
-        "| policy | friction | success | falls | "
+        "| policy | friction | success | falls | of them leg on leg | "
         + " | ".join(f"falls, run {label(lo, hi)}" for lo, hi in TURN_RUNS)
         + " | slid | slid before a fall | slid, no fall |",
-        "|---" * (7 + len(TURN_RUNS)) + "|",
+        "|---" * (8 + len(TURN_RUNS)) + "|",
     ]
     for r in rows:
         cells = " | ".join(f"{f} of {n}" for f, n in r["bins"])
         lines.append(
-            f"| {r['policy']} | {r['friction']:g} | {r['success']:.0%} | {r['falls']} of {r['episodes']} | {cells} "
+            f"| {r['policy']} | {r['friction']:g} | {r['success']:.0%} | {r['falls']} of {r['episodes']} "
+            f"| {r['leg_contact']} | {cells} "
             f"| {percent(r['slid_share'])} | {percent(r['slid_before_fall'])} | {percent(r['slid_no_fall'])} |"
         )
     lines += [

@@ -154,8 +154,9 @@ class Episodes:
     """The episodes of one sweep point (``run_episodes``), one per env, in env order.
 
     Attributes:
-        fell, success: (n,) bool. reached, reachable, length: (n,) targets reached, targets the gait clock's
-            pace allows, control steps.
+        fell, success: (n,) bool; leg_contact: (n,) bool, the fall was a leg-on-leg contact (the pelvis still
+            high). reached, reachable, length: (n,) targets reached, targets the gait clock's pace allows, control
+            steps.
         plans: (n, k, 4) each episode's footstep plan (world x, y, z in m, yaw in rad); plan_len: (n,) its length.
         slides, slide_env, slide_step: (m,) the sole's travel (m) after each touchdown of every episode, its
             env and its control step (``touchdown_slides``).
@@ -163,6 +164,7 @@ class Episodes:
 
     fell: np.ndarray
     success: np.ndarray
+    leg_contact: np.ndarray
     reached: np.ndarray
     reachable: np.ndarray
     length: np.ndarray
@@ -209,7 +211,7 @@ def run_episodes(actor, cfg: EnvConfig, name: str, value: float, episodes: int, 
     push_at = rng.integers(*PUSH_WINDOW, size=n)
     push_sign = rng.choice([-1.0, 1.0], size=n)
     plans, plan_len = env.plans.copy(), env.plan_len.copy()  # of each env's first episode
-    active, fell = np.ones(n, dtype=bool), np.zeros(n, dtype=bool)
+    active, fell, leg_contact = np.ones(n, dtype=bool), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
     reached, length = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
     weight = env.mass * 9.81
     loaded = np.zeros((steps, n, 2), dtype=bool)
@@ -231,6 +233,7 @@ def run_episodes(actor, cfg: EnvConfig, name: str, value: float, episodes: int, 
         done = done.numpy()
         reached += env.last_reached & active
         fell |= done & ~extras["time_outs"].numpy() & active
+        leg_contact |= env.last_leg_contact & active
         length += active
         active &= ~done
         loaded[t] = env.foot_forces > TOUCHDOWN_LOAD * weight
@@ -240,7 +243,9 @@ def run_episodes(actor, cfg: EnvConfig, name: str, value: float, episodes: int, 
     reachable = step_pace(cfg, env.cycle).reachable(length, plan_len)
     success = ~fell & (reached >= np.floor(SUCCESS_REACHED * reachable + 1e-9))
     slides, slide_env, slide_step = touchdown_slides(loaded, sole_xy, in_episode)
-    return Episodes(fell, success, reached, reachable, length, plans, plan_len, slides, slide_env, slide_step)
+    return Episodes(
+        fell, success, leg_contact, reached, reachable, length, plans, plan_len, slides, slide_env, slide_step
+    )
 
 
 def sweep(policies: dict[str, str], task: str, names: list[str], episodes: int, seed: int = 0, log=print) -> list[dict]:
