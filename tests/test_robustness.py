@@ -22,6 +22,7 @@ from humam_legged.evaluation.robustness import (
     model_file,
     read_rows,
     run_point,
+    stance_slips,
     touchdown_slides,
     write_report,
 )
@@ -91,6 +92,21 @@ def test_touchdown_slides_sum_each_soles_travel_after_it_lands():
     distance, env, step = touchdown_slides(loaded, sole, in_episode)
     np.testing.assert_allclose(distance, [0.07, 0.05])
     assert step.tolist() == [2, 5]
+
+
+def test_stance_slips_are_the_loaded_steps_a_sole_travels_more_than_a_centimetre():
+    steps = 6
+    load = np.zeros((steps, 1, 2))
+    load[:, 0, 0] = [0.2, 0.5, 0.5, 0.5, 0.5, 0.5]  # in stance from step 1 on: steps 2 to 4 count
+    load[:, 0, 1] = 1.0  # the other foot is loaded throughout, until the episode ends after step 4
+    sole = np.zeros((steps, 1, 2, 2))
+    sole[:, 0, 0, 0] = [0.0, 0.1, 0.105, 0.125, 0.13, 0.13]  # 0.5 cm, 2 cm, 0.5 cm, 0
+    sole[:, 0, 1, 1] = [0.0, 0.0, 0.02, 0.02, 0.02, 0.5]  # 2 cm over step 2; the jump after the end does not count
+    in_episode = np.array([[True]] * 5 + [[False]])
+    slipped, env, step = stance_slips(load, sole, in_episode)
+    pairs = sorted(zip(step.tolist(), slipped.tolist(), strict=True))
+    assert pairs == [(1, False), (2, False), (2, True), (3, False), (3, True), (4, False), (4, False)]
+    assert env.tolist() == [0] * 7
 
 
 def test_low_friction_makes_the_shipped_policys_feet_slide(tmp_path):

@@ -5,7 +5,8 @@ plan, the longest run of consecutive steps that turn that much; ``falls_by_plan`
 one sweep point (``robustness.run_episodes``: deterministic, randomization off but for the friction) and splits
 its falls by that count, with a one-sided Fisher exact test of "plans with back-to-back maximal turns make it
 fall more often", and the share of touchdowns that slid (``robustness.touchdown_slides``): over all episodes, in
-the ``BEFORE_FALL`` control steps before each fall, and in the episodes without one.
+the ``BEFORE_FALL`` control steps before each fall, and in the episodes without one; and the share of stance
+steps in which the loaded foot slipped (``robustness.stance_slips``), before the falls and without one.
 """
 
 from __future__ import annotations
@@ -17,7 +18,13 @@ from pathlib import Path
 import numpy as np
 
 from envs.planner import Lattice
-from humam_legged.evaluation.robustness import SLIDE_DISTANCE, run_episodes, slid_share
+from humam_legged.evaluation.robustness import (
+    SLIDE_DISTANCE,
+    STANCE_LOAD,
+    STANCE_SLIP,
+    run_episodes,
+    slid_share,
+)
 
 TURN_RUNS = ((0, 1), (2, 2), (3, None))  # the table's bins of the longest run, inclusive (None: no upper end)
 TIGHT = 2  # a plan with a run of at least this many maximal turns is a tight-turn plan
@@ -49,6 +56,11 @@ def fisher_greater(hits_a: int, n_a: int, hits_b: int, n_b: int) -> float:
     return tail / math.comb(total, hits)
 
 
+def share(flags: np.ndarray) -> float:
+    """The share of True in ``flags``; NaN for none."""
+    return float(flags.mean()) if len(flags) else float("nan")
+
+
 def falls_by_plan(policies: dict[str, str], frictions: list[float], episodes: int, seed: int = 0, log=print):
     """Every ONNX policy ``{label: path}`` on ``jvrc_curved`` at each friction, ``episodes`` plans each.
 
@@ -70,6 +82,8 @@ def falls_by_plan(policies: dict[str, str], frictions: list[float], episodes: in
                 bins = [(lo <= runs) & (runs <= (np.inf if hi is None else hi)) for lo, hi in TURN_RUNS]
                 tight = runs >= TIGHT
                 before_fall = e.fell[e.slide_env] & (e.slide_step >= e.length[e.slide_env] - BEFORE_FALL)
+                stance_before = e.fell[e.stance_env] & (e.stance_step >= e.length[e.stance_env] - BEFORE_FALL)
+                stance_no_fall = ~e.fell[e.stance_env]
                 row = {
                     "policy": label,
                     "friction": float(friction),
@@ -83,6 +97,8 @@ def falls_by_plan(policies: dict[str, str], frictions: list[float], episodes: in
                     "slid_share": slid_share(e.slides),
                     "slid_before_fall": slid_share(e.slides[before_fall]),
                     "slid_no_fall": slid_share(e.slides[~e.fell[e.slide_env]]),
+                    "slipped_before_fall": share(e.stance_slipped[stance_before]),
+                    "slipped_no_fall": share(e.stance_slipped[stance_no_fall]),
                 }
                 (tf, tn), (of, on) = row["tight"], row["other"]
                 log(f"{label} friction {friction:g}: falls {row['falls']} of {len(e.fell)}, tight-turn plans {tf} "
@@ -91,9 +107,9 @@ def falls_by_plan(policies: dict[str, str], frictions: list[float], episodes: in
     return rows
 
 
-def percent(share: float) -> str:
-    """``share`` as a whole percentage, "–" where it is NaN (no touchdown to count)."""
-    return f"{share:.0%}" if share == share else "–"
+def percent(value: float, decimals: int = 0) -> str:
+    """``value`` (a share) as a percentage, "–" where it is NaN (nothing to count)."""
+    return f"{value:.{decimals}%}" if value == value else "–"
 
 
 def falls_report(rows: list[dict], command: str) -> str:
@@ -111,19 +127,22 @@ def falls_report(rows: list[dict], command: str) -> str:
         f"(`humam_legged/evaluation/falls.py`). Plans binned by their longest run of consecutive steps turning "
         f"{Lattice().max_turn:g} rad, the planner's maximum per step; slid: touchdowns whose sole travels more "
         f"than {SLIDE_DISTANCE * 100:g} cm in the 75 ms after landing: of all touchdowns, of those in the "
-        f"{BEFORE_FALL} control steps before a fall, of those in the episodes without a fall.",
+        f"{BEFORE_FALL} control steps before a fall, of those in the episodes without a fall; stance slips: the "
+        f"control steps of a foot bearing more than {STANCE_LOAD:.0%} of the weight before and after them in "
+        f"which its sole travels more than {STANCE_SLIP * 100:g} cm, in the same two windows.",
         "",
         "| policy | friction | success | falls | of them leg on leg | "
         + " | ".join(f"falls, run {label(lo, hi)}" for lo, hi in TURN_RUNS)
-        + " | slid | slid before a fall | slid, no fall |",
-        "|---" * (8 + len(TURN_RUNS)) + "|",
+        + " | slid | slid before a fall | slid, no fall | stance slips before a fall | stance slips, no fall |",
+        "|---" * (10 + len(TURN_RUNS)) + "|",
     ]
     for r in rows:
         cells = " | ".join(f"{f} of {n}" for f, n in r["bins"])
         lines.append(
             f"| {r['policy']} | {r['friction']:g} | {r['success']:.0%} | {r['falls']} of {r['episodes']} "
             f"| {r['leg_contact']} | {cells} "
-            f"| {percent(r['slid_share'])} | {percent(r['slid_before_fall'])} | {percent(r['slid_no_fall'])} |"
+            f"| {percent(r['slid_share'])} | {percent(r['slid_before_fall'])} | {percent(r['slid_no_fall'])} "
+            f"| {percent(r['slipped_before_fall'], 1)} | {percent(r['slipped_no_fall'], 1)} |"
         )
     lines += [
         "",

@@ -50,6 +50,8 @@ PAYLOAD_HEIGHT = 0.3  # m above the pelvis origin: the torso
 TOUCHDOWN_LOAD = 0.1  # of the robot's weight: a foot bearing more is on the ground
 SLIDE_WINDOW = 3  # control steps after a touchdown (75 ms at 40 Hz) over which the sole's travel is summed
 SLIDE_DISTANCE = 0.05  # m: a landing whose sole travels further in SLIDE_WINDOW slid
+STANCE_LOAD = 0.3  # of the robot's weight: a foot bearing more at both ends of a control step is in stance
+STANCE_SLIP = 0.01  # m per control step (0.4 m/s at 40 Hz): a stance foot whose sole travels further slips
 
 
 @dataclass(frozen=True)
@@ -144,6 +146,26 @@ def touchdown_slides(
     return np.linalg.norm(np.diff(path, axis=1), axis=-1).sum(axis=1), env, t
 
 
+def stance_slips(
+    load: np.ndarray, sole_xy: np.ndarray, in_episode: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Which control steps of a foot in stance (bearing more than ``STANCE_LOAD`` of the weight before and after
+    the step) see its sole travel more than ``STANCE_SLIP``.
+
+    Args:
+        load: (T, n, 2) each foot's load after control step t, in multiples of the robot's weight.
+        sole_xy, in_episode: as for ``touchdown_slides``.
+
+    Returns:
+        (slipped, env, step), each (k,): one entry per foot and stance step t (from after step t - 1 to after
+        step t) inside the episode.
+    """
+    stance = (load[:-1] > STANCE_LOAD) & (load[1:] > STANCE_LOAD) & in_episode[1:, :, None]
+    t, env, foot = np.nonzero(stance)
+    travel = np.linalg.norm(sole_xy[t + 1, env, foot] - sole_xy[t, env, foot], axis=-1)
+    return travel > STANCE_SLIP, env, t + 1
+
+
 def slid_share(slides: np.ndarray) -> float:
     """The share of touchdown distances (m, ``touchdown_slides``) above ``SLIDE_DISTANCE``; NaN for none."""
     return float(np.mean(slides > SLIDE_DISTANCE)) if len(slides) else float("nan")
@@ -160,6 +182,8 @@ class Episodes:
         plans: (n, k, 4) each episode's footstep plan (world x, y, z in m, yaw in rad); plan_len: (n,) its length.
         slides, slide_env, slide_step: (m,) the sole's travel (m) after each touchdown of every episode, its
             env and its control step (``touchdown_slides``).
+        stance_slipped, stance_env, stance_step: (s,) whether each stance step of a foot slipped, its env and
+            its control step (``stance_slips``).
     """
 
     fell: np.ndarray
@@ -173,6 +197,9 @@ class Episodes:
     slides: np.ndarray
     slide_env: np.ndarray
     slide_step: np.ndarray
+    stance_slipped: np.ndarray
+    stance_env: np.ndarray
+    stance_step: np.ndarray
 
 
 def run_point(
@@ -214,7 +241,7 @@ def run_episodes(actor, cfg: EnvConfig, name: str, value: float, episodes: int, 
     active, fell, leg_contact = np.ones(n, dtype=bool), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
     reached, length = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
     weight = env.mass * 9.81
-    loaded = np.zeros((steps, n, 2), dtype=bool)
+    load = np.zeros((steps, n, 2))  # in multiples of the weight
     sole_xy = np.zeros((steps, n, 2, 2))
     in_episode = np.zeros((steps, n), dtype=bool)
     obs = env.get_observations()["policy"].numpy()
@@ -236,16 +263,15 @@ def run_episodes(actor, cfg: EnvConfig, name: str, value: float, episodes: int, 
         leg_contact |= env.last_leg_contact & active
         length += active
         active &= ~done
-        loaded[t] = env.foot_forces > TOUCHDOWN_LOAD * weight
+        load[t] = env.foot_forces / weight
         sole_xy[t] = env.sole_pos[..., :2]
         in_episode[t] = active
         obs = observations["policy"].numpy()
     reachable = step_pace(cfg, env.cycle).reachable(length, plan_len)
     success = ~fell & (reached >= np.floor(SUCCESS_REACHED * reachable + 1e-9))
-    slides, slide_env, slide_step = touchdown_slides(loaded, sole_xy, in_episode)
-    return Episodes(
-        fell, success, leg_contact, reached, reachable, length, plans, plan_len, slides, slide_env, slide_step
-    )
+    slides = touchdown_slides(load > TOUCHDOWN_LOAD, sole_xy, in_episode)
+    slips = stance_slips(load, sole_xy, in_episode)
+    return Episodes(fell, success, leg_contact, reached, reachable, length, plans, plan_len, *slides, *slips)
 
 
 def sweep(policies: dict[str, str], task: str, names: list[str], episodes: int, seed: int = 0, log=print) -> list[dict]:
