@@ -12,12 +12,9 @@ from __future__ import annotations
 
 import argparse
 import sys
-import tempfile
 from pathlib import Path
 
-from humam_legged.evaluation.command import default_label
-from humam_legged.evaluation.evaluate import resolve_policy
-from humam_legged.evaluation.falls import falls_by_plan, falls_report
+from humam_legged.evaluation.falls import falls_command
 from humam_legged.rl.training import TrainingError
 
 
@@ -33,25 +30,11 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     command = "python scripts/falls_by_plan.py " + " ".join(sys.argv[1:] if argv is None else argv)
     try:
-        if args.episodes < 1:
-            raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
-        if bad := [f for f in args.friction if f <= 0]:
-            raise ValueError(f"--friction must be > 0, got {bad[0]:g}")
-        labels = args.labels or [default_label(source) for source in args.policies]
-        if len(labels) != len(args.policies) or len(set(labels)) != len(labels):
-            raise ValueError(f"--labels must name each of the {len(args.policies)} policies once, got {labels}")
-        out = Path(args.output)
-        with tempfile.TemporaryDirectory() as tmp:
-            policies = {
-                label: str(resolve_policy(source, tmp, label, args.checkpoint))
-                for label, source in zip(labels, args.policies, strict=True)
-            }
-            rows = falls_by_plan(policies, args.friction, args.episodes, args.seed)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "falls_by_plan.md").write_text(falls_report(rows, command))
+        path = falls_command(args.policies, args.labels, args.checkpoint, args.friction, args.episodes, args.seed,
+                             Path(args.output), command)  # fmt: skip
     except (TrainingError, ValueError, FileNotFoundError) as err:
         p.exit(2, f"{p.prog}: error: {err}\n")
-    print(f"report: {out / 'falls_by_plan.md'}")
+    print(f"report: {path}")
     return 0
 
 

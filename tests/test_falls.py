@@ -1,5 +1,5 @@
 """Falls by footstep plan: the runs of maximal turns are counted inside each plan, the Fisher test gives the
-textbook value, and the script's report adds up over a real rollout."""
+textbook value, the script's report adds up over a real rollout, and bad arguments get one-line errors."""
 
 import subprocess
 import sys
@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from in_process import refusal
 
 from humam_legged.evaluation.falls import fisher_greater, max_turn_runs
 
@@ -47,3 +48,14 @@ def test_the_report_adds_up_over_a_real_rollout(tmp_path):
         bins = [tuple(int(x) for x in cell.split(" of ")) for cell in row[5:8]]
         assert episodes == 3 and sum(n for _, n in bins) == 3 and sum(f for f, _ in bins) == falls
         assert 0 <= int(row[4]) <= falls  # the leg-on-leg contacts are some of the falls
+
+
+def test_bad_arguments_get_one_line_errors(tmp_path, capsys):
+    cases = (
+        (["--episodes", "0"], "--episodes must be >= 1, got 0"),
+        (["--friction", "1", "-0.5"], "--friction must be > 0, got -0.5"),
+        (["--labels", "a", "b"], "--labels must name each of the 1 policies once"),
+    )
+    for extra, message in cases:  # in this process: the checks come before any rollout
+        assert message in refusal("falls_by_plan", [MAMBA, "--output", tmp_path, *extra], capsys)
+    assert "ONNX file not found" in refusal("falls_by_plan", [tmp_path / "none.onnx"], capsys)

@@ -160,3 +160,41 @@ def falls_report(rows: list[dict], command: str) -> str:
         lines.append(f"| {friction:g} | {tf} of {tn} ({tf / max(tn, 1):.1%}) | {of} of {on} ({of / max(on, 1):.1%}) "
                      f"| {p:.2g} |")  # fmt: skip
     return "\n".join(lines) + "\n"
+
+
+def falls_command(
+    sources: list[str],
+    labels: list[str] | None,
+    checkpoint: str | None,
+    frictions: list[float],
+    episodes: int,
+    seed: int,
+    output: Path,
+    command: str,
+) -> Path:
+    """``scripts/falls_by_plan.py``: check the arguments, export run directories, run ``falls_by_plan`` and write
+    ``falls_by_plan.md`` into ``output``; returns its path.
+
+    Raises:
+        ValueError: Naming the bad value. FileNotFoundError: A policy that is neither ONNX nor a run directory.
+    """
+    from humam_legged.evaluation.command import default_label
+    from humam_legged.evaluation.evaluate import resolve_policy
+
+    if episodes < 1:
+        raise ValueError(f"--episodes must be >= 1, got {episodes}")
+    if bad := [f for f in frictions if f <= 0]:
+        raise ValueError(f"--friction must be > 0, got {bad[0]:g}")
+    labels = labels or [default_label(source) for source in sources]
+    if len(labels) != len(sources) or len(set(labels)) != len(labels):
+        raise ValueError(f"--labels must name each of the {len(sources)} policies once, got {labels}")
+    with tempfile.TemporaryDirectory() as tmp:
+        policies = {
+            label: str(resolve_policy(source, tmp, label, checkpoint))
+            for label, source in zip(labels, sources, strict=True)
+        }
+        rows = falls_by_plan(policies, frictions, episodes, seed)
+    output.mkdir(parents=True, exist_ok=True)
+    path = output / "falls_by_plan.md"
+    path.write_text(falls_report(rows, command))
+    return path
