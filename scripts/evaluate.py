@@ -19,7 +19,8 @@ import argparse
 import sys
 
 import envs
-from humam_legged.evaluation.command import EvaluateSettings, evaluate
+from humam_legged.evaluation.command import SWEEP_EPISODES, EvaluateSettings, evaluate
+from humam_legged.evaluation.deployment import DISTURBANCE_EPISODES
 from humam_legged.evaluation.evaluate import EVAL_TASKS
 from humam_legged.evaluation.robustness import SWEEPS
 from humam_legged.rl.checkpoints import add_trust_argument
@@ -62,8 +63,8 @@ def main(argv: list[str] | None = None) -> int:
     )  # fmt: skip
     p.add_argument("--sweep-task", default="jvrc_forward", help="task of the sweep (default jvrc_forward)")
     p.add_argument(
-        "--sweep-episodes", type=int, default=None, help="episodes per disturbance point (default 20 for --sweep, "
-        "100 for --deployment)"
+        "--sweep-episodes", type=int, default=None, help="episodes per disturbance point (default "
+        f"{SWEEP_EPISODES} for --sweep, {DISTURBANCE_EPISODES} for --deployment)"
     )  # fmt: skip
     p.add_argument(
         "--sweep-with", nargs="+", default=[], metavar="CSV", help="with --sweep: draw the policies of earlier "

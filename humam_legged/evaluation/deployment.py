@@ -6,7 +6,7 @@ Two conditions, each measured on the exported ONNX policy, deterministic, with f
   forward and curved walking: 20 ms action latency, 30 N·s impulses from the side and from the front, friction
   0.3. A goal is met when at least ``robustness.SURVIVAL`` (90 %) of the episodes succeed at the goal and at every
   sweep point between the nominal value and it, ``DISTURBANCE_EPISODES`` episodes per point (at 20, a policy that
-  succeeds in 94 % of episodes shows 100 % three times in ten, one at 87 % passes two times in five);
+  succeeds in 94 % of episodes shows 100 % three times in ten, one at 87 % passes half the time);
 * **randomized**: the reference randomization, the same for every policy whatever it was trained with (the
   ``fast`` preset's, ``DomainRandConfig``'s defaults: pushes up to 8 N·s, friction 0.6–1.2, masses ±5 %, gains
   ±10 %, observation noise, the start pose ±0.05 rad), one episode per env on every task: falls in at most

@@ -23,7 +23,7 @@ from humam_legged.evaluation.robustness import (
     STANCE_LOAD,
     STANCE_SLIP,
     run_episodes,
-    slid_share,
+    share,
 )
 
 TURN_RUNS = ((0, 1), (2, 2), (3, None))  # the table's bins of the longest run, inclusive (None: no upper end)
@@ -56,18 +56,13 @@ def fisher_greater(hits_a: int, n_a: int, hits_b: int, n_b: int) -> float:
     return tail / math.comb(total, hits)
 
 
-def share(flags: np.ndarray) -> float:
-    """The share of True in ``flags``; NaN for none."""
-    return float(flags.mean()) if len(flags) else float("nan")
-
-
 def falls_by_plan(policies: dict[str, str], frictions: list[float], episodes: int, seed: int = 0, log=print):
     """Every ONNX policy ``{label: path}`` on ``jvrc_curved`` at each friction, ``episodes`` plans each.
 
     Returns rows: policy, friction, episodes, falls, the falls that were leg-on-leg contacts, success,
-    ``(falls, episodes)`` per ``TURN_RUNS`` bin, the
-    fall counts of tight-turn plans and the others (``TIGHT``), and the slid shares (``slid_share``): all
-    touchdowns, those of the ``BEFORE_FALL`` steps before each fall, those of the episodes without a fall.
+    ``(falls, episodes)`` per ``TURN_RUNS`` bin, the fall counts of tight-turn plans and the others (``TIGHT``),
+    the shares of touchdowns that slid (all, those of the ``BEFORE_FALL`` steps before each fall, those of the
+    episodes without a fall) and the shares of stance steps that slipped (before a fall, without one).
     """
     from humam_legged.evaluation.evaluate import OnnxActor
 
@@ -84,6 +79,7 @@ def falls_by_plan(policies: dict[str, str], frictions: list[float], episodes: in
                 before_fall = e.fell[e.slide_env] & (e.slide_step >= e.length[e.slide_env] - BEFORE_FALL)
                 stance_before = e.fell[e.stance_env] & (e.stance_step >= e.length[e.stance_env] - BEFORE_FALL)
                 stance_no_fall = ~e.fell[e.stance_env]
+                slid = e.slides > SLIDE_DISTANCE
                 row = {
                     "policy": label,
                     "friction": float(friction),
@@ -94,9 +90,9 @@ def falls_by_plan(policies: dict[str, str], frictions: list[float], episodes: in
                     "bins": [(int(e.fell[b].sum()), int(b.sum())) for b in bins],
                     "tight": (int(e.fell[tight].sum()), int(tight.sum())),
                     "other": (int(e.fell[~tight].sum()), int((~tight).sum())),
-                    "slid_share": slid_share(e.slides),
-                    "slid_before_fall": slid_share(e.slides[before_fall]),
-                    "slid_no_fall": slid_share(e.slides[~e.fell[e.slide_env]]),
+                    "slid_share": share(slid),
+                    "slid_before_fall": share(slid[before_fall]),
+                    "slid_no_fall": share(slid[~e.fell[e.slide_env]]),
                     "slipped_before_fall": share(e.stance_slipped[stance_before]),
                     "slipped_no_fall": share(e.stance_slipped[stance_no_fall]),
                 }

@@ -18,8 +18,8 @@ Disturbances (``SWEEPS``):
 * ``noise_scale``: observation noise, in multiples of the training noise (``envs.observations.NOISE_STD``).
 
 Every point also counts foot slides (``touchdown_slides``): how far each sole travels in the ``SLIDE_WINDOW``
-control steps after it lands, and the share of landings that slide more than ``SLIDE_DISTANCE``. It is how a
-policy loses its footing on low friction before it falls.
+control steps after it lands, and the share of landings that slide more than ``SLIDE_DISTANCE`` (it rises as
+the friction falls).
 
 The model-side disturbances are edits of our MJCF with ``MjSpec``, run through ``envs.model_adapter`` (so the
 nominal point of every sweep is the same adapted model).
@@ -166,9 +166,9 @@ def stance_slips(
     return travel > STANCE_SLIP, env, t + 1
 
 
-def slid_share(slides: np.ndarray) -> float:
-    """The share of touchdown distances (m, ``touchdown_slides``) above ``SLIDE_DISTANCE``; NaN for none."""
-    return float(np.mean(slides > SLIDE_DISTANCE)) if len(slides) else float("nan")
+def share(flags: np.ndarray) -> float:
+    """The share of True in ``flags``; NaN for none (no touchdown or stance step to count)."""
+    return float(flags.mean()) if len(flags) else float("nan")
 
 
 @dataclass(frozen=True)
@@ -216,7 +216,7 @@ def run_point(
         "targets_per_episode": float(e.reached.mean()),
         "reached_fraction": float(e.reached.sum() / e.reachable.sum()) if e.reachable.sum() else float("nan"),
         "touchdowns_per_episode": len(e.slides) / n,
-        "slid_share": slid_share(e.slides),
+        "slid_share": share(e.slides > SLIDE_DISTANCE),
     }
 
 
