@@ -253,3 +253,29 @@ def test_bench_study_compares_jobs_on_the_same_runs():
     assert rows[0]["first_return_difference"] == [None, None] and rows[0]["iteration0_loss_rel_gap"] == 0.0
     # one thread instead of two changes float rounding at most: the first iteration's losses agree closely
     assert rows[1]["iteration0_loss_rel_gap"] < 1e-3
+
+
+def test_torque_and_energy_claims_need_both_policies_walking():
+    samples = np.arange(1, 201) * 1e5
+    curves = [{"env_samples": samples, "mean_return": np.linspace(0.0, 250.0, 200) + d} for d in (-1.0, 0.0, 1.0)]
+    learning = {g: metrics.learning_statistics(curves) for g in ("mamba", "mlp")}
+
+    def member(j_per_m: float, fall_rate: float) -> dict:
+        forward = {"torque": {"total": {"mean": j_per_m / 20}}, "energy": {"j_per_m": j_per_m}}
+        return {"jvrc_forward": {**forward, "success": {"fall_rate": fall_rate}}}
+
+    def energy_row(mamba_falls: float) -> list[str]:
+        groups = {
+            "mamba": [member(400.0 + d, mamba_falls if d == 0 else 0.0) for d in (-5.0, 0.0, 5.0)],
+            "mlp": [member(560.0 + d, 0.0) for d in (-5.0, 0.0, 5.0)],
+        }
+        section = claims_section(learning, groups)
+        return [row for row in section.splitlines() if "less energy" in row][0].split(" | ")
+
+    walking = energy_row(0.04)
+    assert walking[2].startswith("-160.00 [") and walking[4] == "holds |"
+    falling = energy_row(0.86)  # one seed of three falls: the claim has its numbers but no verdict
+    assert (
+        falling[2].startswith("-160.00 [")
+        and falling[4] == "not comparable (mamba's worst seed falls in 86 % of its forward episodes) |"
+    )

@@ -523,6 +523,11 @@ def _learning_claims(learning: dict[str, dict]) -> list[ClaimTest]:
     return tests
 
 
+WALKING_MAX_FALL_RATE = 0.1
+"""The torque and energy claims compare policies that walk: a seed that falls in more than this share of its
+forward episodes spends its effort falling and getting up, not walking, so the claim gets no verdict."""
+
+
 def _forward_claims(groups: dict[str, list[dict]]) -> list[ClaimTest]:
     j_per_m = paper.ENERGY["jvrc_forward"]["j_per_m"]
     forward = (  # claim, the paper's difference and its format, the per-run value
@@ -539,6 +544,12 @@ def _forward_claims(groups: dict[str, list[dict]]) -> list[ClaimTest]:
             lambda m: m["energy"]["j_per_m"],
         ),
     )
+    falls = {g: max(m["jvrc_forward"]["success"]["fall_rate"] for m in groups[g]) for g in paper.POLICIES}
+    fallers = [
+        f"{g}'s worst seed falls in {rate * 100:.0f} %"
+        for g, rate in falls.items()
+        if not rate <= WALKING_MAX_FALL_RATE
+    ]
     tests = []
     for claim, theirs, paper_format, value in forward:
         a, b = (np.array([value(m["jvrc_forward"]) for m in groups[g]]) for g in paper.POLICIES)
@@ -546,13 +557,16 @@ def _forward_claims(groups: dict[str, list[dict]]) -> list[ClaimTest]:
         relative = metrics.percent_change(float(np.mean(a)), float(np.mean(b)))
         ours, p_value = np.mean(a) - np.mean(b), metrics.permutation_p_value(a, b)
         verdict = _verdict(low, high, True)
+        if fallers:  # the effort of falling down is no figure of walking
+            verdict = f"not comparable ({' and '.join(fallers)} of its forward episodes)"
         tests.append(ClaimTest(claim, theirs, paper_format, ours, "", (low, high), p_value, verdict, relative))
     return tests
 
 
 def claim_tests(learning: dict[str, dict], groups: dict[str, list[dict]]) -> list[ClaimTest] | None:
     """Every claim of the paper that the study can test: the learning claims on ``learning`` (of the finished runs),
-    the forward-walking ones on the evaluation ``groups`` where both policies walked forward. None until both of
+    the forward-walking ones on the evaluation ``groups`` (no verdict unless every seed of both policies walks
+    forward: ``WALKING_MAX_FALL_RATE``). None until both of
     ``paper.POLICIES`` have finished runs."""
     if not set(paper.POLICIES) <= set(learning):
         return None
