@@ -205,7 +205,9 @@ def export_run(
     """Export a run's actor to ``output`` and check onnxruntime against torch (``trust_checkpoint``: ``load_run``).
 
     The check runs ``num_obs`` (>= 1,000) observations from real rollouts through both, at batch 1 and batch
-    1024, and raises ``RuntimeError`` if any action differs by more than ``ONNX_TOLERANCE``.
+    1024, and raises ``RuntimeError`` if any action differs by more than ``ONNX_TOLERANCE`` times the largest
+    torch action's magnitude (at least 1): float32 rounding grows with the values, and a policy whose actions
+    reach several radians (a collapsed one) exports as faithfully as one near the pose.
 
     Returns:
         ``{"max_abs_err_batch1": ..., "max_abs_err_batch1024": ..., "num_obs": ...}``.
@@ -241,6 +243,10 @@ def export_run(
         "num_obs": int(num_obs),
     }
     worst = max(report["max_abs_err_batch1"], report["max_abs_err_batch1024"])
-    if not worst <= ONNX_TOLERANCE:
-        raise RuntimeError(f"ONNX export of {path} differs from torch by {worst:.3g} > {ONNX_TOLERANCE:g}")
+    tolerance = ONNX_TOLERANCE * max(1.0, float(np.abs(reference).max()))
+    if not worst <= tolerance:
+        raise RuntimeError(
+            f"ONNX export of {path} differs from torch by {worst:.3g} > {tolerance:.3g} "
+            f"({ONNX_TOLERANCE:g} of its largest action)"
+        )
     return report
