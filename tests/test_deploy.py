@@ -43,6 +43,30 @@ def test_export_passes_its_check_and_carries_metadata(trained):
     assert len(json.loads(meta["pd_gains"])["kp"]) == 12 and "half-sitting" in meta["action"]
 
 
+def test_export_check_scales_with_the_actions(trained, tmp_path):
+    """A policy whose actions reach hundreds of rad (a collapsed one reaches tens) exports: float32 rounding grows
+    with the values, so the check allows 1e-5 of each observation's largest action, not 1e-5 absolute."""
+    _, run_dir, _, _ = trained
+    copy = shutil.copytree(run_dir, tmp_path / "run")
+    [checkpoint] = copy.glob("model_*.pt")
+    state = torch.load(checkpoint, weights_only=True)
+    actor = state["actor_state_dict"]
+    last = [k for k, v in actor.items() if k.endswith(".weight") and v.shape[0] == 12][-1]
+    actor[last] = actor[last] * 3000.0
+    torch.save(state, checkpoint)
+    report = export_run(copy, copy / "policy.onnx")
+    assert max(report["max_abs_err_batch1"], report["max_abs_err_batch1024"]) > 1e-5  # absolute 1e-5 would refuse
+    assert report["max_scaled_err"] <= 1e-5
+    _, runner, _ = load_run(copy)  # an independent check on other observations, per observation's scale
+    obs = JvrcStepEnv(from_yaml(copy / "config.yaml").env, 64, seed=3).get_observations()
+    with torch.inference_mode():
+        expected = runner.get_inference_policy()(obs).numpy()
+    session = ort.InferenceSession(str(copy / "policy.onnx"), providers=["CPUExecutionProvider"])
+    got = session.run(None, {"obs": obs["policy"].numpy()})[0]
+    scale = np.maximum(1.0, np.abs(expected).max(axis=1, keepdims=True))
+    assert np.abs(expected).max() > 10.0 and (np.abs(got - expected) / scale).max() <= 1e-5
+
+
 def test_onnx_matches_torch_independently_with_a_dynamic_batch(trained):
     _, run_dir, onnx_path, _ = trained
     _, runner, _ = load_run(run_dir)

@@ -206,11 +206,12 @@ def export_run(
 
     The check runs ``num_obs`` (>= 1,000) observations from real rollouts through both, at batch 1 and batch
     1024, and raises ``RuntimeError`` if any action differs by more than ``ONNX_TOLERANCE`` times the largest
-    torch action's magnitude (at least 1): float32 rounding grows with the values, and a policy whose actions
-    reach several radians (a collapsed one) exports as faithfully as one near the pose.
+    magnitude of its observation's torch actions (at least 1): float32 rounding grows with the values, and a
+    policy whose actions reach tens of radians (a collapsed one) exports as faithfully as one near the pose.
 
     Returns:
-        ``{"max_abs_err_batch1": ..., "max_abs_err_batch1024": ..., "num_obs": ...}``.
+        ``{"max_abs_err_batch1": ..., "max_abs_err_batch1024": ..., "max_scaled_err": ..., "num_obs": ...}``;
+        ``max_scaled_err`` is the worst error over that scale, the figure checked against ``ONNX_TOLERANCE``.
     """
     import onnx
     import onnxruntime as ort
@@ -237,16 +238,17 @@ def export_run(
     session = ort.InferenceSession(str(output), options, providers=["CPUExecutionProvider"])
     single = np.concatenate([session.run(None, {"obs": obs[i : i + 1]})[0] for i in range(num_obs)])
     batched = session.run(None, {"obs": obs[:1024]})[0]
+    scale = np.maximum(1.0, np.abs(reference).max(axis=1, keepdims=True))  # (N, 1): each observation's own
+    single_err, batched_err = np.abs(single - reference[:num_obs]), np.abs(batched - reference[:1024])
+    scaled = max((single_err / scale[:num_obs]).max(), (batched_err / scale[:1024]).max())
     report = {
-        "max_abs_err_batch1": float(np.abs(single - reference[:num_obs]).max()),
-        "max_abs_err_batch1024": float(np.abs(batched - reference[:1024]).max()),
+        "max_abs_err_batch1": float(single_err.max()),
+        "max_abs_err_batch1024": float(batched_err.max()),
+        "max_scaled_err": float(scaled),
         "num_obs": int(num_obs),
     }
-    worst = max(report["max_abs_err_batch1"], report["max_abs_err_batch1024"])
-    tolerance = ONNX_TOLERANCE * max(1.0, float(np.abs(reference).max()))
-    if not worst <= tolerance:
+    if not scaled <= ONNX_TOLERANCE:
         raise RuntimeError(
-            f"ONNX export of {path} differs from torch by {worst:.3g} > {tolerance:.3g} "
-            f"({ONNX_TOLERANCE:g} of its largest action)"
+            f"ONNX export of {path} differs from torch by {scaled:.3g} of the action's size > {ONNX_TOLERANCE:g}"
         )
     return report
