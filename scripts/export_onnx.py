@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from humam_legged.policy.metadata import export_run
+from humam_legged.policy.metadata import ONNX_TOLERANCE, export_run
 from humam_legged.rl.checkpoints import add_trust_argument
 from humam_legged.rl.training import TrainingError
 
@@ -36,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"wrote {args.output}: onnxruntime vs torch on {report['num_obs']} rollout observations, "
         f"max abs error {report['max_abs_err_batch1']:.2e} (batch 1), {report['max_abs_err_batch1024']:.2e} "
-        f"(batch 1024)"
+        f"(batch 1024), {report['max_scaled_err']:.2e} of the action's size (checked against {ONNX_TOLERANCE:g})"
     )
     return 0
 
