@@ -391,13 +391,19 @@ def test_resume_restores_the_episode_statistics_instead_of_dipping(tmp_path):
     assert float(rows[3]["mean_return"]) == pytest.approx(sum(saved["Episodes/return"]) / len(saved["Episodes/return"]))
 
 
-def test_a_preset_with_a_base_holds_only_what_it_changes(tmp_path, monkeypatch):
+def flat_config(task: str, policy: str, preset: str) -> dict:
+    """The resolved config of a preset as ``{"dotted.key": value}``."""
+
     def flat(data, prefix=""):
         for key, value in data.items():
             yield from flat(value, f"{prefix}{key}.") if isinstance(value, dict) else [(prefix + key, value)]
 
-    robust = dict(flat(resolve("jvrc_mixed", "mamba", "robust").to_dict()))
-    fast = dict(flat(resolve("jvrc_mixed", "mamba", "fast").to_dict()))
+    return dict(flat(resolve(task, policy, preset).to_dict()))
+
+
+def test_a_preset_with_a_base_holds_only_what_it_changes(tmp_path, monkeypatch):
+    robust = flat_config("jvrc_mixed", "mamba", "robust")
+    fast = flat_config("jvrc_mixed", "mamba", "fast")
     changed = {key for key in fast if robust[key] != fast[key]}
     keys = ("action_latency", "friction", "mass_scale", "init_joint_noise")
     assert changed == {f"env.domain_rand.{k}" for k in keys} | {"preset"}
@@ -407,6 +413,21 @@ def test_a_preset_with_a_base_holds_only_what_it_changes(tmp_path, monkeypatch):
     (tmp_path / "b.yaml").write_text("base: a\n")
     with pytest.raises(ValueError, match="chain of bases comes back to 'a'"):
         config.load_preset("a")
+
+
+@pytest.mark.parametrize("policy", ["mamba", "mlp"])
+def test_fast_paper_arch_is_fast_with_the_papers_networks_and_nothing_else(policy):
+    # issue #27's one-factor pair: against fast, only the networks may change, and each to the paper's value
+    arch, fast, paper = (flat_config("jvrc_mixed", policy, p) for p in ("fast_paper_arch", "fast", "paper"))
+    changed = {key for key in fast if arch[key] != fast[key]} - {"preset"}
+    networks = {"env.critic_privileged", "model.learn_std"}
+    if policy == "mamba":
+        networks |= {"model.projection", "model.shared_encoder", "model.critic_model", "model.critic_hidden_dims"}
+    assert changed == networks
+    assert {key: arch[key] for key in changed} == {key: paper[key] for key in changed}
+    model_keys = {key for key in paper if key.startswith("model.")} | {"env.critic_privileged"}
+    assert {key: arch[key] for key in model_keys} == {key: paper[key] for key in model_keys}
+    assert arch["algorithm.learning_rate"] == fast["algorithm.learning_rate"] != paper["algorithm.learning_rate"]
 
 
 def test_a_resumed_curve_holds_while_only_the_short_episodes_can_have_ended(tmp_path):
