@@ -217,7 +217,7 @@ def run_cli(*args, **kwargs):
     [
         (["--task", "jvrc_moonwalk"], "unknown task 'jvrc_moonwalk'; valid choices: jvrc_forward"),
         (["--policy", "lstm"], "unknown policy 'lstm'; valid choices: mamba, mlp"),
-        (["--preset", "turbo"], "unknown preset 'turbo'; valid choices: fast, paper"),
+        (["--preset", "turbo"], "unknown preset 'turbo'; valid choices: fast, fast_paper_arch, paper, robust"),
         (["--set", "algorithm.learnin_rate=1"], "unknown config key 'algorithm.learnin_rate'"),
         (["--set", "nokey"], "--set expects KEY=VALUE"),
         (["--resume", "--log-dir", "/nonexistent"], "no run with checkpoints"),
