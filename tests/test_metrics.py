@@ -110,6 +110,30 @@ def test_learning_statistics_across_seeds():
     assert out["samples_to_240"]["count"] == 2
 
 
+def test_training_course_finds_a_collapse_where_the_smoothed_return_fell_below_half_its_peak():
+    samples = np.arange(1, 201) * 50_000.0  # 0.05 M per iteration: a 0.5 M window is 10 iterations
+    rises = np.minimum(samples / 10_000.0, 100.0)  # 100 from 1 M on
+    returns = np.where(samples <= 3e6, rises, 10.0)  # falls at once to 10 after 3 M
+    returns[::7] += 40.0  # lucky iterations: no peak of their own after smoothing
+    length = np.where(samples <= 3e6, 300.0, 40.0)
+    surrogate = np.where(samples <= 3e6, -0.01, 0.2)
+    curve = {"env_samples": samples, "mean_return": returns, "mean_episode_length": length, "Loss/surrogate": surrogate}
+    c = metrics.training_course(curve)
+    assert c["collapsed"] and c["final"] == pytest.approx(returns[-20:].mean())
+    assert 100.0 < c["peak"] <= 108.0 and 1e6 <= c["peak_samples"] <= 3e6  # 100, plus at most 2 lucky ones in 10
+    assert c["retained"] == pytest.approx(c["final"] / c["peak"])
+    # the trailing mean drops below half the peak once six or seven of its ten iterations are past 3 M
+    assert 3.3e6 <= c["fell_at_samples"] <= 3.35e6
+    assert c["episode_length_at_peak"] == pytest.approx(300.0) and c["episode_length_final"] == pytest.approx(40.0)
+    assert c["surrogate_to_peak"] == pytest.approx(-0.01) and c["surrogate_after_peak"] > 0.1
+
+    steady = metrics.training_course({"env_samples": samples, "mean_return": rises})
+    assert not steady["collapsed"] and np.isnan(steady["fell_at_samples"]) and steady["final"] == pytest.approx(100.0)
+    assert np.isnan(steady["surrogate_to_peak"]) and np.isnan(steady["episode_length_final"])
+    with pytest.raises(ValueError, match="drop must be in"):
+        metrics.training_course(curve, drop=1.5)
+
+
 def test_bootstrap_ci_brackets_the_mean_and_needs_two_values():
     values = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
     low, high = metrics.bootstrap_ci(values)

@@ -33,11 +33,12 @@ def test_study_trains_resumes_and_reports(tmp_path):
     assert first.returncode == 0, first.stdout + first.stderr
     assert "mamba_seed0: training to 2 iterations" in first.stdout
     report = (tmp_path / "report.md").read_text()
-    for heading in ("The paper's claims, tested", "Learning efficiency and stability (Table 3)",
+    for heading in ("The paper's claims, tested", "Collapses", "Learning efficiency and stability (Table 3)",
                     "Reward decomposition", "Joint torques", "Energy (Table 6)", "Task success"):  # fmt: skip
         assert f"## {heading}" in report
     assert "| mamba_seed0 | finished | 2 | " in report and "| mlp_seed0 | finished | 2 | " in report
     assert "paper HuMam" in report and "in progress" not in report
+    assert "| mamba_seed0 | " in report.split("## Collapses")[1]
     assert (tmp_path / "learning_curves.png").stat().st_size > 0
     assert (tmp_path / "learning_curves_wallclock.png").stat().st_size > 0
     assert (tmp_path / "policies" / "mlp_seed0.onnx").is_file()
@@ -238,6 +239,12 @@ def test_claims_give_each_difference_its_interval_permutation_p_and_verdict():
     assert row_260[3] == "–" and "never reached it" in row_260[4]  # a lower bound is not a value to permute
     two_mlp_seeds = {**learning, "mlp": metrics.learning_statistics(curves(6.0)[:2])}
     assert "with 3 and 2 seeds its smallest value is 0.10, so no claim" in claims_section(two_mlp_seeds, {})
+    assert "collapsed" not in rows["varies less late in training"][4]
+    collapsing = [{**c, "mean_return": np.where(samples > 5e6, 10.0, c["mean_return"])} for c in curves(0.0)[:2]]
+    two_collapsed = {**learning, "mamba": metrics.learning_statistics([*collapsing, curves(0.0)[2]])}
+    assert two_collapsed["mamba"]["collapsed"] == {"value": 2.0, "seeds": 3}
+    late = [row for row in claims_section(two_collapsed, {}).splitlines() if "varies less late" in row][0]
+    assert "2 of 3 Mamba seeds collapsed (see Collapses)" in late
 
 
 def test_bench_study_compares_jobs_on_the_same_runs():

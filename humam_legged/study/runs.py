@@ -303,9 +303,10 @@ def report_study(
 ) -> Path:
     """Write ``<out>/report.md`` from what the study holds now; returns its path.
 
-    Table 3, the claims and the curves cover every run that has logged an iteration (a run short of the budget is
-    marked as such, and its threshold figures are censored at its current samples). Tables 4–6 evaluate the final
-    checkpoint of every finished run (exported to ``policies/<run>.onnx`` once), deterministic, randomization off.
+    Table 3, the collapses, the claims and the curves cover every run that has logged an iteration (a run short of
+    the budget is marked as such, and its threshold figures are censored at its current samples). Tables 4–6
+    evaluate the final checkpoint of every finished run (exported to ``policies/<run>.onnx`` once), deterministic,
+    randomization off.
     """
     from humam_legged.evaluation.evaluate import evaluate_policy, resolve_policy
     from humam_legged.study.report import EvaluationResults, LearningResults, write_report
@@ -359,7 +360,7 @@ def report_study(
     if done < len(spec.members()):
         title += f" (in progress: {done} of {len(spec.members())} runs finished)"
     preamble = study_preamble(out, spec, total_steps, num_envs, best, per_run)
-    claims = claims_section(finished_learning, groups)
+    claims = course_section(per_run) + "\n\n" + claims_section(finished_learning, groups)
     evaluation = EvaluationResults(groups, labels, traces, list(tasks))
     learned = LearningResults(learning, curves, with_paper=True)
     return write_report(out, title, evaluation, learned, preamble=preamble, after_learning=claims)
@@ -501,6 +502,13 @@ def _learning_claims(learning: dict[str, dict]) -> list[ClaimTest]:
         verdict = _verdict(low, high, lower_better, censored)
         if sum(censored) and not verdict.startswith("not testable"):
             verdict += f"; {sum(censored)} seed(s) never reached it, entered at the budget"
+        if key == "late_variance":  # a collapsed return stays low and flat: its small variance is no stability
+            for name, stats in zip(paper.POLICIES.values(), (humam, baseline), strict=True):
+                if stats["collapsed"]["value"]:
+                    verdict += (
+                        f"; {stats['collapsed']['value']:.0f} of {stats['collapsed']['seeds']} {name} seeds "
+                        "collapsed (see Collapses): this is the variance of their collapsed return"
+                    )
         with np.errstate(all="ignore"):
             ours = (
                 np.nanmean(a * scale) - np.nanmean(b * scale)
@@ -583,6 +591,44 @@ def _claim_row(test: ClaimTest) -> str:
     ours = f"{test.ours:+.2f}{test.unit}{interval}{relative}{test.note}" if np.isfinite(test.ours) else "–"
     p_value = f"{test.p_value:.2f}" if np.isfinite(test.p_value) else "–"
     return f"| {test.claim} | {test.paper_format.format(test.paper)} | {ours} | {p_value} | {test.verdict} |"
+
+
+def course_section(per_run: dict[str, tuple[dict[str, np.ndarray], dict, str]]) -> str:
+    """One row per run of ``metrics.training_course``: its smoothed peak, whether it collapsed (final return below
+    half that peak), where it fell, and its episode length and PPO surrogate loss before and after the peak."""
+
+    def number(value: float, fmt: str) -> str:
+        return fmt.format(value) if np.isfinite(value) else "–"
+
+    rows = []
+    for name, (progress, _, state) in per_run.items():
+        c = metrics.training_course(progress)
+        verdict = "**collapsed**" if c["collapsed"] else "no"
+        rows.append(
+            f"| {name}{'' if state == 'done' else ' (in progress)'} | {number(c['peak'], '{:.1f}')} at "
+            f"{number(c['peak_samples'] / 1e6, '{:.2f}')} M | {number(c['final'], '{:.1f}')} "
+            f"({number(100 * c['retained'], '{:.0f}')} %) | {verdict} "
+            f"| {number(c['fell_at_samples'] / 1e6, '{:.2f} M')} "
+            f"| {number(c['episode_length_at_peak'], '{:.0f}')} → {number(c['episode_length_final'], '{:.0f}')} "
+            f"| {number(c['surrogate_to_peak'], '{:+.3f}')} / {number(c['surrogate_after_peak'], '{:+.3f}')} |"
+        )
+    return "\n".join(
+        [
+            "## Collapses",
+            "",
+            "Per run: the peak of the return averaged over 0.5 M samples (and the samples at the end of that window), "
+            "the final return (last 10 % of iterations) and its share of the peak. A run has *collapsed* when it ends "
+            "below half its peak; *fell below half* is the first 0.5 M window after the peak that did. Episode "
+            "length is in control steps (400 is a full episode); the surrogate loss is PPO's clipped objective, "
+            "negated, averaged up to and after the peak (positive: on average the updates did not improve "
+            "the objective they optimize).",
+            "",
+            "| run | peak return at | final return (of peak) | collapsed | fell below half | episode length, peak → "
+            "last | surrogate loss to / after peak |",
+            "|---|---|---|---|---|---|---|",
+            *rows,
+        ]
+    )
 
 
 def claims_section(learning: dict[str, dict], groups: dict[str, list[dict]]) -> str:

@@ -4,7 +4,8 @@
 * ``torque``: per-joint mean, spread and peak of absolute torque (Table 5).
 * ``energy``: mechanical power, energy per distance (Table 6).
 * ``success``: episodes, falls and footstep targets reached.
-* ``learning``: sample efficiency, stability and final performance across seeds (Table 3).
+* ``learning``: sample efficiency, stability and final performance across seeds (Table 3), and whether and
+  when a run collapsed.
 """
 
 from humam_legged.evaluation.metrics.energy import energy_statistics, mechanical_power, pelvis_distance
@@ -17,6 +18,7 @@ from humam_legged.evaluation.metrics.learning import (
     read_progress_rows,
     samples_to_threshold,
     seed_statistics,
+    training_course,
 )
 from humam_legged.evaluation.metrics.reward import reward_decomposition
 from humam_legged.evaluation.metrics.success import StepPace, episode_statistics
@@ -38,5 +40,6 @@ __all__ = [
     "reward_decomposition",
     "samples_to_threshold",
     "seed_statistics",
+    "training_course",
     "torque_statistics",
 ]

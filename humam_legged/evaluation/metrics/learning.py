@@ -139,8 +139,10 @@ def learning_statistics(
 
     Returns:
         ``{"samples_to_<thr>": stats, "peak": stats, "final": stats, "late_variance": stats,
-        "curve_deviation": {"value": float}}`` with ``stats`` from ``seed_statistics``; ``samples_to_<thr>``
-        also has ``censored``, the number of seeds that never reached it (entered at their last sample count).
+        "curve_deviation": {"value": float}, "collapsed": {"value": float, "seeds": int}}`` with ``stats`` from
+        ``seed_statistics``; ``samples_to_<thr>`` also has ``censored``, the number of seeds that never reached it
+        (entered at their last sample count); ``collapsed`` counts the seeds that ``training_course`` calls
+        collapsed.
         The curves are aligned on iteration index and cut to the shortest for the cross-seed deviation.
     """
     if not curves:
@@ -169,4 +171,83 @@ def learning_statistics(
     valid = np.isfinite(stacked).all(axis=0)
     deviation = float(stacked[:, valid].std(axis=0, ddof=1).mean()) if valid.any() and len(curves) > 1 else float("nan")
     out["curve_deviation"] = {"value": deviation, "iterations": int(valid.sum())}
+    collapsed = sum(training_course(c, late_fraction=late_fraction)["collapsed"] for c in curves)
+    out["collapsed"] = {"value": float(collapsed), "seeds": len(curves)}
     return out
+
+
+def training_course(
+    curve: dict[str, np.ndarray], window_samples: float = 0.5e6, drop: float = 0.5, late_fraction: float = 0.1
+) -> dict[str, float | bool]:
+    """Whether and when one run collapsed: its smoothed peak, where its return fell from it, and how.
+
+    The return is smoothed by a trailing mean over ``window_samples`` env samples (so that one lucky
+    iteration is no peak). A run has collapsed when its final return (mean over the last ``late_fraction``
+    of iterations, as in ``learning_statistics``) is below ``drop`` times that peak; it fell at the first
+    iteration after the peak whose smoothed return is below ``drop`` times the peak.
+
+    Args:
+        curve: One ``read_progress`` result; ``env_samples`` and ``mean_return`` are used, and
+            ``mean_episode_length`` and ``Loss/surrogate`` where present.
+
+    Returns:
+        ``peak`` (smoothed return) and ``peak_samples`` (env samples at the end of its window); ``final``;
+        ``retained`` (final / peak); ``collapsed``; ``fell_at_samples`` (NaN if it never fell below ``drop``
+        times the peak); ``episode_length_at_peak`` and ``episode_length_final`` (control steps, smoothed like
+        the return); ``surrogate_to_peak`` and ``surrogate_after_peak``, the mean PPO surrogate loss up to and
+        after the peak (NaN where missing).
+    """
+    if not 0 < drop < 1:
+        raise ValueError(f"drop must be in (0, 1), got {drop}")
+    samples = np.asarray(curve["env_samples"], dtype=np.float64)
+    ret = np.asarray(curve["mean_return"], dtype=np.float64)
+    nan = float("nan")
+    finite = np.isfinite(ret)
+    if not finite.any():
+        return {k: nan for k in ("peak", "peak_samples", "final", "retained", "fell_at_samples")} | {
+            "collapsed": False,
+            "episode_length_at_peak": nan,
+            "episode_length_final": nan,
+            "surrogate_to_peak": nan,
+            "surrogate_after_peak": nan,
+        }
+    per_iteration = float(np.median(np.diff(samples))) if len(samples) > 1 else float(samples[0])
+    width = max(1, int(round(window_samples / per_iteration)))
+
+    def trailing_mean(values: np.ndarray) -> np.ndarray:
+        ok = np.isfinite(values)
+        sums = np.cumsum(np.where(ok, values, 0.0))
+        counts = np.cumsum(ok)
+        sums[width:] = sums[width:] - sums[:-width]
+        counts[width:] = counts[width:] - counts[:-width]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
+
+    smooth = trailing_mean(ret)
+    top = int(np.nanargmax(smooth))
+    peak = float(smooth[top])
+    late = ret[-max(1, int(round(late_fraction * len(ret)))) :]
+    late = late[np.isfinite(late)]
+    final = float(late.mean()) if len(late) else nan
+    fell = np.flatnonzero(np.nan_to_num(smooth[top:], nan=np.inf) < drop * peak)
+    length = curve.get("mean_episode_length")
+    length = trailing_mean(np.asarray(length, dtype=np.float64)) if length is not None else np.full(len(ret), nan)
+    surrogate = curve.get("Loss/surrogate")
+    surrogate = np.asarray(surrogate, dtype=np.float64) if surrogate is not None else np.full(len(ret), nan)
+
+    def mean_of(values: np.ndarray) -> float:
+        values = values[np.isfinite(values)]
+        return float(values.mean()) if len(values) else nan
+
+    return {
+        "peak": peak,
+        "peak_samples": float(samples[top]),
+        "final": final,
+        "retained": final / peak if peak > 0 else nan,
+        "collapsed": bool(peak > 0 and final < drop * peak),
+        "fell_at_samples": float(samples[top + fell[0]]) if len(fell) else nan,
+        "episode_length_at_peak": float(length[top]),
+        "episode_length_final": float(length[-1]),
+        "surrogate_to_peak": mean_of(surrogate[: top + 1]),
+        "surrogate_after_peak": mean_of(surrogate[top + 1 :]),
+    }
