@@ -2,10 +2,14 @@
 
 With ``--modes``, a second row shows the first run's return, episode length and targets reached per walking mode
 (the ``Mode/<mode>/...`` columns: means over each mode's last 100 episodes), so a mode that lags in a mixture shows.
+With ``--table``, it prints a Markdown table instead, or as well: per run, the mean return (and PPO surrogate loss)
+over the ``--window`` of env samples that ends at each mark, so that runs of different studies compare sample
+for sample.
 
 Usage:
     python scripts/plot_progress.py RUN_DIR [RUN_DIR ...] --output curves.png [--x wall|samples|iteration]
         [--target 240|none] [--length-target 390] [--modes]
+    python scripts/plot_progress.py RUN_DIR [RUN_DIR ...] --table 1 2 5 10 [--window 0.5]   # marks in M samples
 """
 
 from __future__ import annotations
@@ -17,8 +21,9 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+import numpy as np
 
-from humam_legged.evaluation.metrics import read_progress
+from humam_legged.evaluation.metrics import read_progress, window_means
 
 MODES = ("forward", "backward", "lateral", "curved", "standing")
 MODE_PANELS = (("return", "return per mode"), ("episode_length", "episode length per mode"))
@@ -31,10 +36,38 @@ def _optional_float(text: str) -> float | None:
     return None if text.lower() == "none" else float(text)
 
 
+def _positive_float(text: str) -> float:
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+    return value
+
+
+def curve_table(runs: list[Path], curves: list[dict[str, np.ndarray]], marks_m: list[float], window_m: float) -> str:
+    """Markdown: one row per run, one column per mark (M samples): the mean return over the window ending there,
+    with the mean surrogate loss in brackets; ``–`` where the run has not got that far."""
+    header = ["run", *(f"{m:g} M" for m in marks_m)]
+    lines = ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
+    marks = np.asarray(marks_m) * 1e6
+    for run, curve in zip(runs, curves, strict=True):
+        returns = window_means(curve, marks, window_m * 1e6)
+        surrogate = window_means(curve, marks, window_m * 1e6, "Loss/surrogate")
+        cells = [
+            "–" if not np.isfinite(r) else f"{r:.0f}" + (f" ({s:+.3f})" if np.isfinite(s) else "")
+            for r, s in zip(returns, surrogate, strict=True)
+        ]
+        lines.append("| " + " | ".join([str(run), *cells]) + " |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("runs", nargs="+", type=Path)
-    parser.add_argument("--output", required=True, type=Path)
+    parser.add_argument("--output", type=Path, help="the figure (needed unless --table is given)")
+    parser.add_argument(
+        "--table", nargs="+", type=_positive_float, metavar="MARK", help="print the table at these M samples"
+    )
+    parser.add_argument("--window", type=_positive_float, default=0.5, help="table window in M samples")
     parser.add_argument("--x", choices=tuple(X_AXES), default="wall")
     parser.add_argument(
         "--target", type=_optional_float, default=240.0, help="line on the return plot ('none': no line)"
@@ -44,12 +77,24 @@ def main() -> None:
     )
     parser.add_argument("--modes", action="store_true", help="add per-mode curves of the first run")
     args = parser.parse_args()
+    if args.output is None and args.table is None:
+        parser.error("give --output (the figure), --table (the table), or both")
+    curves = []
+    for run in args.runs:
+        try:
+            curves.append(read_progress(run / "progress.csv"))
+        except (FileNotFoundError, ValueError) as err:
+            parser.error(str(err))
+    if args.table:
+        print(f"Mean training return (PPO surrogate loss) over the {args.window:g} M samples ending at each mark:\n")
+        print(curve_table(args.runs, curves, args.table, args.window))
+    if args.output is None:
+        return
     key, scale, label = X_AXES[args.x]
     fig, grid = plt.subplots(2 if args.modes else 1, 3, figsize=(15, 8.4 if args.modes else 4.2), squeeze=False)
     axes = grid[0]
     styles = ("-", "--", ":", "-.")
-    for r, run in enumerate(args.runs):
-        data = read_progress(run / "progress.csv")
+    for r, (run, data) in enumerate(zip(args.runs, curves, strict=True)):
         x = [v * scale for v in data[key]]
         axes[0].plot(x, data["mean_return"], label=run.name)
         axes[1].plot(x, data["mean_episode_length"], label=run.name)
@@ -73,7 +118,7 @@ def main() -> None:
         ax.set_xlabel(label)
         ax.grid(alpha=0.3)
     if args.modes:
-        data = read_progress(args.runs[0] / "progress.csv")
+        data = curves[0]
         x = [v * scale for v in data[key]]
         for ax, (stat, title) in zip(grid[1], MODE_PANELS, strict=True):
             for mode in MODES:

@@ -1,10 +1,16 @@
 """Each metric on hand-made arrays with known answers."""
 
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from humam_legged.evaluation import metrics
 from humam_legged.evaluation.metrics import percent_change
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_constant_torque_and_velocity_give_the_exact_power_and_energy():
@@ -132,6 +138,34 @@ def test_training_course_finds_a_collapse_where_the_smoothed_return_fell_below_h
     assert np.isnan(steady["surrogate_to_peak"]) and np.isnan(steady["episode_length_final"])
     with pytest.raises(ValueError, match="drop must be in"):
         metrics.training_course(curve, drop=1.5)
+
+
+def test_window_means_average_the_window_ending_at_each_mark():
+    samples = np.arange(1, 41) * 250_000.0  # 0.25 M per iteration, up to 10 M
+    curve = {"env_samples": samples, "mean_return": samples / 1e5, "Loss/surrogate": np.full(40, 0.01)}
+    curve["mean_return"][0] = np.nan  # no finished episode yet
+    means = metrics.window_means(curve, np.array([0.25e6, 1e6, 10e6, 12e6]), 0.5e6)
+    # (0.75, 1.0] M holds the iterations at 0.75 and 1.0 M: returns 7.5 and 10
+    assert np.isnan(means[0]) and means[1] == pytest.approx(8.75) and means[2] == pytest.approx(98.75)
+    assert np.isnan(means[3])  # not reached yet
+    assert np.isnan(metrics.window_means(curve, np.array([1e6]), 0.5e6, "Loss/value")).all()
+
+
+def test_plot_progress_table_gives_each_run_its_window_means(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    rows = ["iteration,env_samples,mean_return,Loss/surrogate"]
+    rows += [f"{i},{(i + 1) * 100_000},{10.0 * (i + 1)},-0.002" for i in range(30)]  # 0.1 M per iteration
+    (run / "progress.csv").write_text("\n".join(rows) + "\n")
+    script = [sys.executable, str(ROOT / "scripts" / "plot_progress.py")]
+    out = subprocess.run([*script, str(run), "--table", "1", "3", "4"], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    # (0.5, 1.0] M: iterations 5..9, returns 60..100
+    assert f"| {run} | 80 (-0.002) | 280 (-0.002) | – |" in out.stdout
+    missing = subprocess.run([*script, str(tmp_path / "nothing"), "--table", "1"], capture_output=True, text=True)
+    assert missing.returncode == 2 and "no such progress file" in missing.stderr
+    neither = subprocess.run([*script, str(run)], capture_output=True, text=True)
+    assert neither.returncode == 2 and "give --output" in neither.stderr
 
 
 def test_bootstrap_ci_brackets_the_mean_and_needs_two_values():

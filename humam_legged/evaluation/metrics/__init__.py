@@ -19,6 +19,7 @@ from humam_legged.evaluation.metrics.learning import (
     samples_to_threshold,
     seed_statistics,
     training_course,
+    window_means,
 )
 from humam_legged.evaluation.metrics.reward import reward_decomposition
 from humam_legged.evaluation.metrics.success import StepPace, episode_statistics
@@ -41,5 +42,6 @@ __all__ = [
     "samples_to_threshold",
     "seed_statistics",
     "training_course",
+    "window_means",
     "torque_statistics",
 ]

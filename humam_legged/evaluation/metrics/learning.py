@@ -251,3 +251,25 @@ def training_course(
         "surrogate_to_peak": mean_of(surrogate[: top + 1]),
         "surrogate_after_peak": mean_of(surrogate[top + 1 :]),
     }
+
+
+def window_means(
+    curve: dict[str, np.ndarray], marks_samples: np.ndarray, window_samples: float, column: str = "mean_return"
+) -> np.ndarray:
+    """Mean of ``column`` over the iterations whose env samples lie in (mark − window, mark], for each mark.
+
+    Returns:
+        One value per mark; NaN for a mark the run has not reached yet (its last sample count is below it), for a
+        window with no finite value, and for every mark when the curve lacks ``column``.
+    """
+    marks = np.asarray(marks_samples, dtype=np.float64)
+    if column not in curve:
+        return np.full(len(marks), np.nan)
+    samples = np.asarray(curve["env_samples"], dtype=np.float64)
+    values = np.asarray(curve[column], dtype=np.float64)
+    out = np.full(len(marks), np.nan)
+    for i, mark in enumerate(marks):
+        inside = (samples > mark - window_samples) & (samples <= mark) & np.isfinite(values)
+        if samples[-1] >= mark and inside.any():
+            out[i] = values[inside].mean()
+    return out
