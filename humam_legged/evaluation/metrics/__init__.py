@@ -41,7 +41,7 @@ __all__ = [
     "reward_decomposition",
     "samples_to_threshold",
     "seed_statistics",
+    "torque_statistics",
     "training_course",
     "window_means",
-    "torque_statistics",
 ]
