@@ -4,9 +4,10 @@ The env feeds them with complete episodes only (those cut short by a staggered s
 performance); the runner logs their means at the end of each iteration and saves them in its checkpoints, so the
 curve neither restarts after a resume nor hides a mode that lags in a mixture.
 
-After a resume the runner also holds the restored windows (``held``) for an episode length: every env restarts
-then, so the only episodes that can finish in that time are the short ones (falls), and their mean would read as
-a drop of a policy that did not change.
+After a resume from a checkpoint without the envs' state (an older one, or a multi-process run's) the runner also
+holds the restored windows (``held``) for an episode length: every env restarts then, so the only episodes that
+can finish in that time are the short ones (falls), and their mean would read as a drop of a policy that did not
+change. A checkpoint with the envs' state needs no hold: the episodes go on where they were.
 """
 
 from __future__ import annotations

@@ -37,6 +37,12 @@ _BAD_STATE_WARNINGS = [
     mujoco.mjtWarning.mjWARN_BADCTRL.value,
 ]
 _WARNING_COUNT = 1  # mjWarningStat is (lastinfo, number)
+# The episode bookkeeping that ``state()`` saves, as the env's array attributes
+STATE_ARRAYS = (
+    "phase", "mode", "plans", "plan_len", "target_idx", "hold", "stance_soles", "targets_reached", "prev_action",
+    "latency", "_target_history", "_ep_len", "_steps", "_staggered", "_term_sums", "_push_left", "_push_force",
+    "_obs", "_critic_obs",
+)  # fmt: skip
 
 
 class JvrcStepEnv(VecEnv):
@@ -377,6 +383,58 @@ class JvrcStepEnv(VecEnv):
             self.plans[ids] = np.broadcast_to(plans, (len(ids), *self.plans.shape[1:]))
         self.batch.forward(ids)  # sensors (soles, forces, contacts) at the new state, as after a step
         self._compute_observations()
+
+    # ------------------------------------------------------------------ checkpoint state
+    def state(self) -> dict:
+        """Everything the next ``step()`` depends on, for a checkpoint: the simulations' integration state, the
+        randomized robots, the episodes in flight (plans, gait phase, targets, pushes, latency, step counts,
+        reward sums), the last observations and the generator. Tensors (copies) and the generator's state dict,
+        which torch's safe loader reads back; ``load_state`` of it in an env of the same config and size goes on
+        bit for bit as this env would."""
+        out: dict = {name: torch.from_numpy(np.array(getattr(self, name))) for name in STATE_ARRAYS}
+        out["physics"] = torch.from_numpy(self.batch.state.copy())
+        out["rng"] = self.rng.bit_generator.state
+        out["nan_resets"] = self.nan_resets
+        if self._randomizer is not None:
+            out["randomization"] = {k: torch.from_numpy(v) for k, v in self._randomizer.state().items()}
+        if self.push_curriculum is not None:
+            out["push_ages"] = torch.from_numpy(self.push_curriculum.age.copy())
+        return out
+
+    def load_state(self, state: dict) -> None:
+        """Continue from ``state()`` of an env of the same config and size (see ``state``).
+
+        Raises:
+            ValueError: A state of another size, robot or randomization, naming what does not fit; nothing of
+                it is applied then.
+        """
+        physics = np.asarray(state.get("physics"), dtype=np.float64)
+        if physics.shape != self.batch.state.shape:
+            raise ValueError(f"env state of shape {physics.shape}, this env's is {self.batch.state.shape}")
+        arrays = {name: np.asarray(state[name]) for name in STATE_ARRAYS if name in state}
+        for name in STATE_ARRAYS:
+            here = np.shape(getattr(self, name))
+            if name not in arrays or arrays[name].shape != here:
+                got = arrays[name].shape if name in arrays else "missing"
+                raise ValueError(f"env state {name}: {got}, expected shape {here}")
+        for key, present in (("randomization", self._randomizer), ("push_ages", self.push_curriculum)):
+            if (key in state) != (present is not None):
+                has, config = ("has", "off") if key in state else ("lacks", "on")
+                raise ValueError(f"env state {has} {key}, which this env's config has {config}")
+        if self._randomizer is not None:
+            self._randomizer.load_state({k: np.asarray(v) for k, v in state["randomization"].items()})
+        for name, value in arrays.items():
+            getattr(self, name)[...] = value
+        if not self.cfg.critic_privileged:
+            self._critic_obs = self._obs
+        if self.push_curriculum is not None:
+            self.push_curriculum.age[:] = np.asarray(state["push_ages"])
+        self.rng.bit_generator.state = state["rng"]
+        self.nan_resets = int(state["nan_resets"])
+        self.batch.state[:] = physics
+        # the position and velocity stages a step leaves current, from which the next step continues
+        self.batch.forward(None, stage=mujoco.mjtStage.mjSTAGE_VEL)
+        self._warn_seen = self.batch.warning[:, _BAD_STATE_WARNINGS, _WARNING_COUNT].sum(axis=1)
 
     # ------------------------------------------------------------------ task logic
     def _read_state(self) -> dict[str, np.ndarray]:

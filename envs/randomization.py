@@ -32,25 +32,63 @@ class ModelRandomizer:
         self.joint_dofs = robot.qvel_joints
         self.nominal = {name: getattr(model, name).copy() for name in PARAMETERS}
         self.per_env = {name: batch.expand(name) for name in (*PARAMETERS, "geom_friction", "dof_damping")}
-        self.friction = np.ones(batch.nsim)  # (n,) per-env ground friction, for the privileged critic
+        n, joints = batch.nsim, self.joint_dofs.stop - self.joint_dofs.start
+        # what draw() drew for each env, from which per_env is written (and rewritten by load_state)
+        self.draws = {
+            "friction": np.ones(n),  # (n,) ground friction
+            "mass_scale": np.ones((n, len(self.robot_bodies))),  # (n, bodies) link mass and inertia scales
+            "kp_scale": np.ones((n, joints)),  # (n, 12) PD gain scales
+            "kd_scale": np.ones((n, joints)),
+            "joint_damping": np.tile(model.dof_damping[self.joint_dofs], (n, 1)),  # (n, 12) N·m·s/rad
+        }
+
+    @property
+    def friction(self) -> np.ndarray:
+        """(n,) per-env ground friction, for the privileged critic."""
+        return self.draws["friction"]
 
     def draw(self, ids: np.ndarray, cfg: DomainRandConfig, rng: np.random.Generator) -> None:
         """New parameters for envs ``ids`` (k,), drawn from ``cfg``'s ranges, written to the batch."""
-        n, nom, out = len(ids), self.nominal, self.per_env
-        friction = rng.uniform(*cfg.friction, size=n)
-        self.friction[ids] = friction
+        n, joints, draws = len(ids), self.joint_dofs.stop - self.joint_dofs.start, self.draws
+        draws["friction"][ids] = rng.uniform(*cfg.friction, size=n)
+        draws["mass_scale"][ids] = rng.uniform(*cfg.mass_scale, size=(n, len(self.robot_bodies)))
+        draws["kp_scale"][ids] = rng.uniform(*cfg.kp_scale, size=(n, joints))
+        draws["kd_scale"][ids] = rng.uniform(*cfg.kd_scale, size=(n, joints))
+        draws["joint_damping"][ids] = rng.uniform(*cfg.joint_damping, size=(n, joints))
+        self._write(ids)
+
+    def state(self) -> dict[str, np.ndarray]:
+        """Every env's draws (copies), for a checkpoint."""
+        return {name: value.copy() for name, value in self.draws.items()}
+
+    def load_state(self, state: dict[str, np.ndarray]) -> None:
+        """Give every env the robot of ``state()``, exactly.
+
+        Raises:
+            ValueError: A state of other names or shapes (another robot or number of envs).
+        """
+        if set(state) != set(self.draws):
+            raise ValueError(f"randomization state has {sorted(state)}, expected {sorted(self.draws)}")
+        for name, value in state.items():
+            if np.shape(value) != self.draws[name].shape:
+                raise ValueError(f"randomization {name} has shape {np.shape(value)}, expected {self.draws[name].shape}")
+        for name, value in state.items():
+            self.draws[name][:] = value
+        self._write(np.arange(self.batch.nsim))
+
+    def _write(self, ids: np.ndarray) -> None:
+        """The per-env model fields of envs ``ids`` from their draws, and the constants derived from them."""
+        nom, out, draws, bodies = self.nominal, self.per_env, self.draws, self.robot_bodies
         for g in self.friction_geoms:
-            out["geom_friction"][ids, g, 0] = friction
-        scale = rng.uniform(*cfg.mass_scale, size=(n, len(self.robot_bodies)))
-        out["body_mass"][np.ix_(ids, self.robot_bodies)] = nom["body_mass"][self.robot_bodies] * scale
-        out["body_inertia"][np.ix_(ids, self.robot_bodies)] = nom["body_inertia"][self.robot_bodies] * scale[..., None]
-        joints = self.joint_dofs.stop - self.joint_dofs.start
-        kp = rng.uniform(*cfg.kp_scale, size=(n, joints))
-        kd = rng.uniform(*cfg.kd_scale, size=(n, joints))
+            out["geom_friction"][ids, g, 0] = draws["friction"][ids]
+        scale = draws["mass_scale"][ids]
+        out["body_mass"][np.ix_(ids, bodies)] = nom["body_mass"][bodies] * scale
+        out["body_inertia"][np.ix_(ids, bodies)] = nom["body_inertia"][bodies] * scale[..., None]
+        kp, kd = draws["kp_scale"][ids], draws["kd_scale"][ids]
         out["actuator_gainprm"][ids, :, 0] = nom["actuator_gainprm"][:, 0] * kp
         out["actuator_biasprm"][ids, :, 1] = nom["actuator_biasprm"][:, 1] * kp
         out["actuator_biasprm"][ids, :, 2] = nom["actuator_biasprm"][:, 2] * kd
-        out["dof_damping"][ids, self.joint_dofs] = rng.uniform(*cfg.joint_damping, size=(n, joints))
+        out["dof_damping"][ids, self.joint_dofs] = draws["joint_damping"][ids]
         self.batch.set_const(ids)
 
 

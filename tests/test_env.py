@@ -661,3 +661,29 @@ def test_an_integer_key_refuses_an_infinite_or_nan_value_naming_it():
     for value in ("inf", "nan"):
         with pytest.raises(ValueError, match=re.escape("'domain_rand.push_curriculum.pushes' expects an integer")):
             envs.make_config("jvrc_forward", **{"domain_rand.push_curriculum.pushes": value})
+
+
+def test_an_env_state_goes_on_bit_for_bit_in_another_env_and_refuses_another_size():
+    # randomized robots, pushes, latency and observation noise, with falls and resets after the hand-over
+    rand = {"push_interval": 0.1, "action_latency": [0, 20], "obs_noise_scale": 1.0}
+    a = envs.make("jvrc_mixed", 4, seed=1, domain_rand=rand)
+    actions = torch.Generator().manual_seed(0)
+    for _ in range(20):
+        a.step(0.3 * torch.randn(4, 12, generator=actions))
+    b = envs.make("jvrc_mixed", 4, seed=2, domain_rand=rand)  # another seed: other robots, plans and generator
+    b.load_state(a.state())
+    assert torch.equal(a.get_observations()["policy"], b.get_observations()["policy"])
+    resets = 0
+    for _ in range(40):
+        act = 0.3 * torch.randn(4, 12, generator=actions)
+        (obs_a, rew_a, done_a, _), (obs_b, rew_b, done_b, _) = a.step(act), b.step(act)
+        assert torch.equal(obs_a["policy"], obs_b["policy"]) and torch.equal(obs_a["critic"], obs_b["critic"])
+        assert torch.equal(rew_a, rew_b) and torch.equal(done_a, done_b)
+        resets += int(done_a.sum())
+    assert resets > 0 and np.array_equal(a.qpos, b.qpos) and np.array_equal(a.term_sums, b.term_sums)
+    with pytest.raises(ValueError, match=r"env state of shape \(4, \d+\), this env's is \(3, \d+\)"):
+        envs.make("jvrc_mixed", 3, seed=0, domain_rand=rand).load_state(a.state())
+    with pytest.raises(ValueError, match="lacks randomization"):
+        plain = a.state()
+        del plain["randomization"]
+        envs.make("jvrc_mixed", 4, seed=0, domain_rand=rand).load_state(plain)

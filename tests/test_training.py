@@ -4,6 +4,7 @@ import copy
 import csv
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -293,7 +294,7 @@ def test_sigint_leaves_a_loadable_checkpoint(tmp_path):
     assert f"run directory: {run_dir}" in head[2]
     assert "MLP(" not in log and "git" not in log.lower()
     iterations = [line for line in log.splitlines() if line.startswith("it ")]
-    assert iterations[0].endswith("ETA after warm-up") and "ETA 0:" in iterations[2]
+    assert iterations[0].endswith("ETA after warm-up") and re.search(r"ETA \d+:\d\d:\d\d$", iterations[2])
 
 
 def test_the_plain_command_runs_one_rank_per_core_with_the_envs_split(tmp_path):
@@ -370,9 +371,17 @@ def test_plain_command_ctrl_c_stops_its_ranks_and_exits_130(tmp_path):
     assert log.count("Ctrl-C: finishing this iteration") == 1 and "Synchronizing parameters" not in log, log[-3000:]
 
 
+def without_env_state(path: Path) -> None:
+    """Rewrite checkpoint ``path`` as a run that saved no env state writes it (an older or multi-process one)."""
+    saved = torch.load(path, weights_only=True)
+    del saved["infos"]["env_state"], saved["infos"]["torch_rng_state"]
+    torch.save(saved, path)
+
+
 def test_resume_restores_the_episode_statistics_instead_of_dipping(tmp_path):
     short = {**TINY, "runner.max_iterations": 3, "env.episode_length": 6}
     train("jvrc_forward", "mlp", "fast", overrides=short, run_dir=tmp_path)
+    without_env_state(tmp_path / "model_2.pt")  # every env restarts
     saved = torch.load(tmp_path / "model_2.pt", weights_only=True)["infos"]["episode_buffers"]
     assert len(saved["Episodes/return"]) > 0 and len(saved["Mode/forward/return"]) == len(saved["Episodes/return"])
     # one env step per iteration: no episode can finish in the resumed iteration, so its mean is the stored one
@@ -431,8 +440,9 @@ def test_fast_paper_arch_is_fast_with_the_papers_networks_and_nothing_else(polic
 
 
 def test_a_resumed_curve_holds_while_only_the_short_episodes_can_have_ended(tmp_path):
-    # Every env restarts on a resume, so for an episode length only the short episodes can end: falls, here made
-    # frequent by hard pushes. Their mean must not reach the curve until a full-length episode can end as well.
+    # Every env restarts on a resume from a checkpoint without the envs' state, so for an episode length only the
+    # short episodes can end: falls, here made frequent by hard pushes. Their mean must not reach the curve until a
+    # full-length episode can end as well.
     length, steps = 24, 4
     pushes = {
         "env.domain_rand.enabled": True,
@@ -441,6 +451,7 @@ def test_a_resumed_curve_holds_while_only_the_short_episodes_can_have_ended(tmp_
     }
     fresh = {**TINY, **pushes, "runner.max_iterations": 4, "env.episode_length": length}
     train("jvrc_forward", "mlp", "fast", overrides=fresh, run_dir=tmp_path)
+    without_env_state(tmp_path / "model_3.pt")
     saved = torch.load(tmp_path / "model_3.pt", weights_only=True)["infos"]["episode_buffers"]["Episodes/return"]
     assert saved
     runner = train(
@@ -501,3 +512,31 @@ def test_grad_norms_refuses_what_it_cannot_measure_in_one_line(tmp_path, capsys)
     both = refusal("grad_norms", [tmp_path, "--init", "--checkpoint", "3"], capsys)
     assert "--init measures fresh weights; --checkpoint names trained ones" in both
     assert "--minibatches must be >= 1, got 0" in refusal("grad_norms", [tmp_path, "--minibatches", "0"], capsys)
+
+
+# progress.csv columns that a resume may change: when and how fast, not what was learned
+TIMING_COLUMNS = {"wall_s", "resumed", "fps", "collect_s", "learn_s"}
+
+
+@pytest.mark.parametrize("policy", ["mamba", "mlp"])
+def test_a_resumed_run_goes_on_bit_for_bit_as_one_that_never_stopped(tmp_path, policy):
+    # short episodes with pushes and randomized robots: falls, time-outs and new draws on both sides of the stop
+    settings = {**TINY, "env.episode_length": 10, "env.domain_rand.push_interval": 0.1}
+    train_tiny(tmp_path / "straight", policy, iterations=4, overrides=settings)
+    train_tiny(tmp_path / "stopped", policy, iterations=2, overrides=settings)
+    resumed = train(
+        "jvrc_forward", policy, "fast", overrides={"runner.max_iterations": 4},
+        resume_from=tmp_path / "stopped" / "model_1.pt",
+    )  # fmt: skip
+    assert resumed.next_iteration == 4 and not resumed.episode_windows.held
+    straight, stopped = (list(csv.DictReader((tmp_path / d / "progress.csv").open())) for d in ("straight", "stopped"))
+    assert [r["resumed"] for r in stopped] == ["0", "0", "1", "0"]
+    learned = [key for key in straight[0] if key not in TIMING_COLUMNS]
+    assert [[r[k] for k in learned] for r in stopped] == [[r[k] for k in learned] for r in straight]
+    assert all(0 < float(r["mean_episode_length"]) <= 10 for r in straight[1:])  # episodes end across the stop
+    a, b = (torch.load(tmp_path / d / "model_3.pt", weights_only=True) for d in ("straight", "stopped"))
+    for name in ("actor_state_dict", "critic_state_dict"):
+        assert all(torch.equal(a[name][k], b[name][k]) for k in a[name])
+    env_a, env_b = a["infos"]["env_state"], b["infos"]["env_state"]
+    assert env_a["rng"] == env_b["rng"] and torch.equal(env_a["physics"], env_b["physics"])
+    assert torch.equal(env_a["randomization"]["mass_scale"], env_b["randomization"]["mass_scale"])

@@ -5,9 +5,11 @@
   iteration, so none is left waiting in a collective. torchrun kills its ranks 30 s after forwarding the signal
   (``--shutdown_timeout``), ample for our presets.
 - Multi-process training on CPU (gloo) as well as GPU (NCCL); rsl-rl's own set-up is NCCL on CUDA only.
-- Checkpoints written whole and then renamed into place, carrying the env's episode windows and its push
-  curriculum's level, so a resumed run's curve continues where it stopped (held for the first
-  ``held_iterations`` after the restart, see ``envs.episode_stats``) and its pushes stay as hard; read once
+- Checkpoints written whole and then renamed into place, carrying the envs' state (``JvrcStepEnv.state``),
+  torch's generator, the episode windows and the push curriculum's level, so that a resumed run goes on bit for
+  bit as if it had not stopped. A checkpoint without the envs' state (an older one, or a multi-process run's)
+  restarts every env instead: the curve then continues from the windows, held for the first
+  ``held_iterations`` after the restart (see ``envs.episode_stats``), and the pushes stay as hard; read once
   with torch's safe loader (``read_checkpoint``), never by rsl-rl's own ``load``, which would run whatever code
   a crafted file names.
 
@@ -105,6 +107,7 @@ class HumamRunner(OnPolicyRunner):
         self.iteration_callbacks += [self._log_episode_windows, self._stop_on_request]
         self.interrupted = False
         self._restored = False  # load() restored episode windows, which the next learn() holds for a while
+        self.env_restored = False  # load() restored the envs and torch's generator: the run goes on bit for bit
         self._held_left = 0  # iterations the windows are still held for
         self._stop_requested = False
         self._stop_time = 0.0
@@ -133,6 +136,9 @@ class HumamRunner(OnPolicyRunner):
         curriculum = self.env.unwrapped.push_curriculum
         if curriculum is not None:
             saved["infos"]["push_curriculum"] = curriculum.state()
+        if not self.is_distributed:  # one rank's envs would not be the run's
+            saved["infos"]["env_state"] = self.env.unwrapped.state()
+            saved["infos"]["torch_rng_state"] = torch.get_rng_state()
         partial = f"{path}.partial"  # a save cut short never leaves a torn checkpoint
         torch.save(saved, partial)
         os.replace(partial, path)
@@ -158,9 +164,11 @@ class HumamRunner(OnPolicyRunner):
         strict: bool = True,
         map_location: str | None = None,
         trust: bool = False,
+        envs: bool = False,
     ) -> dict | None:
         """Restore models, optimizer, iteration, episode windows and the push curriculum's level from a checkpoint
-        read once, safely.
+        read once, safely; with ``envs`` (a resume) also the envs' state and torch's generator, where the
+        checkpoint holds them for envs like these (``env_restored`` says whether it did).
 
         rsl-rl's own ``load`` unpickles the file with ``weights_only=False``, which runs any code a crafted file
         names; this reads it with ``read_checkpoint`` (the safe loader unless ``trust``) and hands the dict to the
@@ -186,8 +194,24 @@ class HumamRunner(OnPolicyRunner):
                 curriculum.load(infos["push_curriculum"])
             except ValueError as err:
                 raise ValueError(f"checkpoint {path}: {err}") from None
+        self.env_restored = envs and self._load_env_state(infos or {}, path)
         self._restored = True
         return infos
+
+    def _load_env_state(self, infos: dict, path: str) -> bool:
+        """The envs and torch's generator as the checkpoint left them, so that the run goes on bit for bit; False
+        (every env restarts) for a checkpoint without them (an older one, or of a multi-process run) or one whose
+        envs do not fit this run's (another ``num_envs``)."""
+        if "env_state" not in infos or self.is_distributed:
+            return False
+        try:
+            self.env.unwrapped.load_state(infos["env_state"])
+        except (ValueError, KeyError, TypeError) as err:
+            if self.gpu_global_rank == 0:
+                print(f"checkpoint {path}: its envs do not fit this run ({first_line(err)}): every env restarts")
+            return False
+        torch.set_rng_state(infos["torch_rng_state"])
+        return True
 
     def init_from(self, path: str, trust: bool = False) -> None:
         """Start a new run from the actor, critic and optimizer of another run's checkpoint (a fine-tune, e.g.
@@ -236,8 +260,11 @@ class HumamRunner(OnPolicyRunner):
                 flush=True,
             )
         self._stop_requested = self._stopping = self.interrupted = False
-        self._held_left = self.held_iterations if self._restored else 0
+        restarted = self._restored and not self.env_restored
+        self._held_left = self.held_iterations if restarted else 0
         self.episode_windows.held, self._restored = self._held_left > 0, False
+        if self.env_restored:  # the episodes go on where they were: no new staggered starts
+            init_at_random_ep_len, self.env_restored = False, False
         save_interval = self.cfg["save_interval"]
         previous = signal.signal(signal.SIGINT, self._on_sigint)
         try:

@@ -198,25 +198,28 @@ def _train(
         if rank == 0:
             print(f"Starting from the actor, critic and optimizer of {cfg.runner.init_checkpoint} (iteration 0)")
     if resume_from is not None:
-        runner.load(str(resume_from), trust=trust_checkpoint)
+        runner.load(str(resume_from), trust=trust_checkpoint, envs=True)
         if "algorithm.learning_rate" in overrides:
             # rsl-rl restores the checkpoint's optimizer learning rate; an explicit override wins
             runner.alg.learning_rate = cfg.algorithm.learning_rate
             for group in runner.alg.optimizer.param_groups:
                 group["lr"] = cfg.algorithm.learning_rate
         restored = len(runner.episode_windows)
-        if rank == 0:
+        if rank == 0 and runner.env_restored:
+            print(f"Resuming {resume_from} at iteration {runner.next_iteration}: the envs go on where they stopped")
+        elif rank == 0:
             print(
-                f"Resuming {resume_from} at iteration {runner.next_iteration}: {restored} episodes' statistics "
-                f"restored from the checkpoint and held for {runner.held_iterations} iterations (an episode length; "
-                "the first episodes to end after a restart are the falls), episode starts staggered"
+                f"Resuming {resume_from} at iteration {runner.next_iteration}: the checkpoint holds no state of these "
+                f"envs, so every env restarts; {restored} episodes' statistics restored from it and held for "
+                f"{runner.held_iterations} iterations (an episode length; the first episodes to end after a restart "
+                "are the falls), episode starts staggered"
             )
     remaining = cfg.runner.max_iterations - runner.next_iteration
     if remaining <= 0:
         if rank == 0:
             print(f"Nothing to do: the run has {runner.next_iteration} of {cfg.runner.max_iterations} iterations")
         return runner
-    # Resumed runs stagger their episode starts too (all envs restart at step 0), which keeps time-outs spread over
-    # iterations as in the run before the stop; the checkpoint's episode statistics bridge the restart.
+    # A resume without the envs' state staggers its episode starts too (all envs restart at step 0), which keeps
+    # time-outs spread over iterations as before the stop; the checkpoint's episode statistics bridge the restart.
     runner.learn(remaining, init_at_random_ep_len=cfg.runner.init_at_random_ep_len)
     return runner
