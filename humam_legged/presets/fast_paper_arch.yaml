@@ -1,7 +1,8 @@
 # The fast recipe (PPO, rollouts, randomization) with the paper's networks (issue #27's one-factor regime pair):
 # one Mamba encoder shared by actor and critic over the concatenated state, the critic on the policy's observation
 # through it, a one-hidden-layer critic head, the action std fixed at 0.223 for both policies. Set against
-# `fast` and `paper`, it tells whether the networks or the PPO settings decide where the two regimes disagree.
+# `fast` and `paper`, it tells whether the networks or the training settings (PPO, rollouts, randomization) decide
+# where the two regimes disagree.
 # Only what changes is here; the rest is fast.yaml. The values are paper.yaml's (and the defaults it keeps).
 base: fast
 env:
