@@ -390,7 +390,8 @@ class JvrcStepEnv(VecEnv):
         randomized robots, the episodes in flight (plans, gait phase, targets, pushes, latency, step counts,
         reward sums), the last observations and the generator. Tensors (copies) and the generator's state dict,
         which torch's safe loader reads back; ``load_state`` of it in an env of the same config and size goes on
-        bit for bit as this env would."""
+        bit for bit as this env would. A push curriculum's level (``push_curriculum.state()``) is not in it: the
+        runner saves it on its own, as it did before env states were saved."""
         out: dict = {name: torch.from_numpy(np.array(getattr(self, name))) for name in STATE_ARRAYS}
         out["physics"] = torch.from_numpy(self.batch.state.copy())
         out["rng"] = self.rng.bit_generator.state
@@ -408,29 +409,40 @@ class JvrcStepEnv(VecEnv):
             ValueError: A state of another size, robot or randomization, naming what does not fit; nothing of
                 it is applied then.
         """
-        physics = np.asarray(state.get("physics"), dtype=np.float64)
+        missing = sorted({"physics", "rng", "nan_resets", *STATE_ARRAYS} - set(state))
+        if missing:
+            raise ValueError(f"env state lacks {', '.join(missing)}")
+        physics = np.asarray(state["physics"], dtype=np.float64)
         if physics.shape != self.batch.state.shape:
             raise ValueError(f"env state of shape {physics.shape}, this env's is {self.batch.state.shape}")
-        arrays = {name: np.asarray(state[name]) for name in STATE_ARRAYS if name in state}
-        for name in STATE_ARRAYS:
-            here = np.shape(getattr(self, name))
-            if name not in arrays or arrays[name].shape != here:
-                got = arrays[name].shape if name in arrays else "missing"
-                raise ValueError(f"env state {name}: {got}, expected shape {here}")
+        arrays = {name: np.asarray(state[name]) for name in STATE_ARRAYS}
+        for name, value in arrays.items():
+            if value.shape != np.shape(getattr(self, name)):
+                raise ValueError(f"env state {name} has shape {value.shape}, expected {np.shape(getattr(self, name))}")
         for key, present in (("randomization", self._randomizer), ("push_ages", self.push_curriculum)):
             if (key in state) != (present is not None):
                 has, config = ("has", "off") if key in state else ("lacks", "on")
                 raise ValueError(f"env state {has} {key}, which this env's config has {config}")
+        ages = None if self.push_curriculum is None else np.asarray(state["push_ages"])
+        if ages is not None and ages.shape != self.push_curriculum.age.shape:
+            raise ValueError(f"env state push_ages has shape {ages.shape}, expected {self.push_curriculum.age.shape}")
+        try:
+            type(self.rng.bit_generator)().state = state["rng"]  # checked on a scratch generator
+            nan_resets = int(state["nan_resets"])
+        except (TypeError, ValueError, KeyError) as err:
+            raise ValueError(f"env state rng or nan_resets is not this env's kind: {err}") from None
+        # everything is checked: from here on it is applied (the randomizer checks its own part before writing)
         if self._randomizer is not None:
             self._randomizer.load_state({k: np.asarray(v) for k, v in state["randomization"].items()})
         for name, value in arrays.items():
-            getattr(self, name)[...] = value
-        if not self.cfg.critic_privileged:
-            self._critic_obs = self._obs
-        if self.push_curriculum is not None:
-            self.push_curriculum.age[:] = np.asarray(state["push_ages"])
+            if name in ("_obs", "_critic_obs"):  # replaced, not written into: they may be one array
+                setattr(self, name, value.astype(np.float64))
+            else:
+                getattr(self, name)[...] = value
+        if ages is not None:
+            self.push_curriculum.age[:] = ages
         self.rng.bit_generator.state = state["rng"]
-        self.nan_resets = int(state["nan_resets"])
+        self.nan_resets = nan_resets
         self.batch.state[:] = physics
         # the position and velocity stages a step leaves current, from which the next step continues
         self.batch.forward(None, stage=mujoco.mjtStage.mjSTAGE_VEL)

@@ -672,7 +672,10 @@ def test_an_env_state_goes_on_bit_for_bit_in_another_env_and_refuses_another_siz
         a.step(0.3 * torch.randn(4, 12, generator=actions))
     b = envs.make("jvrc_mixed", 4, seed=2, domain_rand=rand)  # another seed: other robots, plans and generator
     b.load_state(a.state())
-    assert torch.equal(a.get_observations()["policy"], b.get_observations()["policy"])
+    before = a.get_observations(), b.get_observations()
+    # with observation noise the critic's (clean) observation is not the policy's, and both must come back
+    assert not torch.equal(before[0]["policy"], before[0]["critic"])
+    assert all(torch.equal(before[0][group], before[1][group]) for group in ("policy", "critic"))
     resets = 0
     for _ in range(40):
         act = 0.3 * torch.randn(4, 12, generator=actions)

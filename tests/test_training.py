@@ -518,10 +518,12 @@ def test_grad_norms_refuses_what_it_cannot_measure_in_one_line(tmp_path, capsys)
 TIMING_COLUMNS = {"wall_s", "resumed", "fps", "collect_s", "learn_s"}
 
 
-@pytest.mark.parametrize("policy", ["mamba", "mlp"])
-def test_a_resumed_run_goes_on_bit_for_bit_as_one_that_never_stopped(tmp_path, policy):
-    # short episodes with pushes and randomized robots: falls, time-outs and new draws on both sides of the stop
+@pytest.mark.parametrize(("policy", "privileged"), [("mamba", True), ("mlp", False)])
+def test_a_resumed_run_goes_on_bit_for_bit_as_one_that_never_stopped(tmp_path, policy, privileged):
+    # short episodes with pushes and randomized robots: falls, time-outs and new draws on both sides of the stop;
+    # the privileged critic's observation, or the clean one the policy's noise is added to
     settings = {**TINY, "env.episode_length": 10, "env.domain_rand.push_interval": 0.1}
+    settings["env.critic_privileged"] = privileged
     train_tiny(tmp_path / "straight", policy, iterations=4, overrides=settings)
     train_tiny(tmp_path / "stopped", policy, iterations=2, overrides=settings)
     resumed = train(

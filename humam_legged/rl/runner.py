@@ -6,9 +6,10 @@
   (``--shutdown_timeout``), ample for our presets.
 - Multi-process training on CPU (gloo) as well as GPU (NCCL); rsl-rl's own set-up is NCCL on CUDA only.
 - Checkpoints written whole and then renamed into place, carrying the envs' state (``JvrcStepEnv.state``),
-  torch's generator, the episode windows and the push curriculum's level, so that a resumed run goes on bit for
-  bit as if it had not stopped. A checkpoint without the envs' state (an older one, or a multi-process run's)
-  restarts every env instead: the curve then continues from the windows, held for the first
+  torch's generators, the episode windows and the push curriculum's level, so that a resumed run goes on bit for
+  bit as if it had not stopped (``progress.csv`` and the weights; rsl-rl's own tensorboard reward and
+  episode-length curves start their buffers again). A checkpoint without the envs' state (an older one, or a
+  multi-process run's) restarts every env instead: the curve then continues from the windows, held for the first
   ``held_iterations`` after the restart (see ``envs.episode_stats``), and the pushes stay as hard; read once
   with torch's safe loader (``read_checkpoint``), never by rsl-rl's own ``load``, which would run whatever code
   a crafted file names.
@@ -139,6 +140,8 @@ class HumamRunner(OnPolicyRunner):
         if not self.is_distributed:  # one rank's envs would not be the run's
             saved["infos"]["env_state"] = self.env.unwrapped.state()
             saved["infos"]["torch_rng_state"] = torch.get_rng_state()
+            if str(self.device).startswith("cuda"):  # the learner's action noise and minibatch order draw from it
+                saved["infos"]["cuda_rng_state"] = torch.cuda.get_rng_state(self.device)
         partial = f"{path}.partial"  # a save cut short never leaves a torn checkpoint
         torch.save(saved, partial)
         os.replace(partial, path)
@@ -202,7 +205,7 @@ class HumamRunner(OnPolicyRunner):
         """The envs and torch's generator as the checkpoint left them, so that the run goes on bit for bit; False
         (every env restarts) for a checkpoint without them (an older one, or of a multi-process run) or one whose
         envs do not fit this run's (another ``num_envs``)."""
-        if "env_state" not in infos or self.is_distributed:
+        if not {"env_state", "torch_rng_state"} <= set(infos) or self.is_distributed:
             return False
         try:
             self.env.unwrapped.load_state(infos["env_state"])
@@ -211,6 +214,8 @@ class HumamRunner(OnPolicyRunner):
                 print(f"checkpoint {path}: its envs do not fit this run ({first_line(err)}): every env restarts")
             return False
         torch.set_rng_state(infos["torch_rng_state"])
+        if str(self.device).startswith("cuda") and "cuda_rng_state" in infos:
+            torch.cuda.set_rng_state(infos["cuda_rng_state"], self.device)
         return True
 
     def init_from(self, path: str, trust: bool = False) -> None:
