@@ -32,7 +32,8 @@ class ModelRandomizer:
         self.joint_dofs = robot.qvel_joints
         self.nominal = {name: getattr(model, name).copy() for name in PARAMETERS}
         self.per_env = {name: batch.expand(name) for name in (*PARAMETERS, "geom_friction", "dof_damping")}
-        n, joints = batch.nsim, self.joint_dofs.stop - self.joint_dofs.start
+        self.num_joints = self.joint_dofs.stop - self.joint_dofs.start
+        n, joints = batch.nsim, self.num_joints
         # what draw() drew for each env, from which per_env is written (and rewritten by load_state)
         self.draws = {
             "friction": np.ones(n),  # (n,) ground friction
@@ -49,7 +50,7 @@ class ModelRandomizer:
 
     def draw(self, ids: np.ndarray, cfg: DomainRandConfig, rng: np.random.Generator) -> None:
         """New parameters for envs ``ids`` (k,), drawn from ``cfg``'s ranges, written to the batch."""
-        n, joints, draws = len(ids), self.joint_dofs.stop - self.joint_dofs.start, self.draws
+        n, joints, draws = len(ids), self.num_joints, self.draws
         draws["friction"][ids] = rng.uniform(*cfg.friction, size=n)
         draws["mass_scale"][ids] = rng.uniform(*cfg.mass_scale, size=(n, len(self.robot_bodies)))
         draws["kp_scale"][ids] = rng.uniform(*cfg.kp_scale, size=(n, joints))
