@@ -125,7 +125,9 @@ def test_training_course_finds_a_collapse_where_the_smoothed_return_fell_below_h
     surrogate = np.where(samples <= 3e6, -0.01, 0.2)
     curve = {"env_samples": samples, "mean_return": returns, "mean_episode_length": length, "Loss/surrogate": surrogate}
     c = metrics.training_course(curve)
-    assert c["collapsed"] and c["final"] == pytest.approx(returns[-20:].mean())
+    assert (
+        c["collapsed"] and c["final"] == pytest.approx(returns[-20:].mean()) and 10.0 <= c["end"] <= 18.0
+    )  # 10, plus at most 2 lucky
     assert 100.0 < c["peak"] <= 108.0 and 1e6 <= c["peak_samples"] <= 3e6  # 100, plus at most 2 lucky ones in 10
     assert c["retained"] == pytest.approx(c["final"] / c["peak"])
     # the trailing mean drops below half the peak once six or seven of its ten iterations are past 3 M
@@ -138,6 +140,20 @@ def test_training_course_finds_a_collapse_where_the_smoothed_return_fell_below_h
     assert np.isnan(steady["surrogate_to_peak"]) and np.isnan(steady["episode_length_final"])
     with pytest.raises(ValueError, match="drop must be in"):
         metrics.training_course(curve, drop=1.5)
+
+
+def test_a_run_that_falls_inside_its_final_tenth_has_collapsed_and_one_that_came_back_has_not():
+    samples = np.arange(1, 201) * 50_000.0  # 0.05 M per iteration: 20 iterations are the final 10 %, 10 a window
+    late_fall = np.where(np.arange(200) < 188, 100.0, 30.0)  # the last 12 iterations, 0.6 M samples, at 30
+    c = metrics.training_course({"env_samples": samples, "mean_return": late_fall})
+    # final (8 * 100 + 12 * 30) / 20 = 58 is above half the peak; the end (30) is below it
+    assert c["final"] == pytest.approx(58.0) and c["end"] == pytest.approx(30.0) and c["collapsed"]
+    # a window of 3 at 100 and 7 at 30 averages 51; the next, 2 at 100 and 8 at 30, 44
+    assert c["fell_at_samples"] == pytest.approx(samples[188 + 7])
+
+    dip = np.where((np.arange(200) >= 100) & (np.arange(200) < 130), 10.0, 100.0)  # down for 1.5 M, then back
+    back = metrics.training_course({"env_samples": samples, "mean_return": dip})
+    assert np.isfinite(back["fell_at_samples"]) and back["end"] == pytest.approx(100.0) and not back["collapsed"]
 
 
 def test_window_means_average_the_window_ending_at_each_mark():

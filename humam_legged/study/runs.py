@@ -594,8 +594,9 @@ def _claim_row(test: ClaimTest) -> str:
 
 
 def course_section(per_run: dict[str, tuple[dict[str, np.ndarray], dict, str]]) -> str:
-    """One row per run of ``metrics.training_course``: its smoothed peak, whether it collapsed (final return below
-    half that peak), where it fell, and its episode length and PPO surrogate loss before and after the peak."""
+    """One row per run of ``metrics.training_course``: its smoothed peak, its end and final return, whether it
+    collapsed (ends below half that peak), where it fell, and its episode length and PPO surrogate loss before and
+    after the peak."""
 
     def number(value: float, fmt: str) -> str:
         return fmt.format(value) if np.isfinite(value) else "–"
@@ -606,7 +607,9 @@ def course_section(per_run: dict[str, tuple[dict[str, np.ndarray], dict, str]]) 
         verdict = "**collapsed**" if c["collapsed"] else "no"
         rows.append(
             f"| {name}{'' if state == 'done' else ' (in progress)'} | {number(c['peak'], '{:.1f}')} at "
-            f"{number(c['peak_samples'] / 1e6, '{:.2f}')} M | {number(c['final'], '{:.1f}')} "
+            f"{number(c['peak_samples'] / 1e6, '{:.2f}')} M | {number(c['end'], '{:.1f}')} "
+            f"({number(100 * c['end'] / c['peak'] if c['peak'] > 0 else np.nan, '{:.0f}')} %) "
+            f"| {number(c['final'], '{:.1f}')} "
             f"({number(100 * c['retained'], '{:.0f}')} %) | {verdict} "
             f"| {number(c['fell_at_samples'] / 1e6, '{:.2f} M')} "
             f"| {number(c['episode_length_at_peak'], '{:.0f}')} → {number(c['episode_length_final'], '{:.0f}')} "
@@ -617,15 +620,17 @@ def course_section(per_run: dict[str, tuple[dict[str, np.ndarray], dict, str]]) 
             "## Collapses",
             "",
             "Per run: the peak of the return averaged over 0.5 M samples (and the samples at the end of that window), "
-            "the final return (last 10 % of iterations) and its share of the peak. A run has *collapsed* when it ends "
-            "below half its peak; *fell below half* is the first 0.5 M window after the peak that did. Episode "
+            "the end (the same average over the last 0.5 M samples) and the final return (last 10 % of iterations, "
+            "as in Table 3), each with its share of the peak. A run has *collapsed* when its end is below half its "
+            "peak; *fell below half* is the first 0.5 M window after the peak that was (a run that came back above "
+            "half has not collapsed). Episode "
             "length is in control steps (400 is a full episode); the surrogate loss is PPO's clipped objective, "
             "negated, averaged up to and after the peak (positive: on average the updates did not improve "
             "the objective they optimize).",
             "",
-            "| run | peak return at | final return (of peak) | collapsed | fell below half | episode length, peak → "
-            "last | surrogate loss to / after peak |",
-            "|---|---|---|---|---|---|---|",
+            "| run | peak return at | end (of peak) | final return (of peak) | collapsed | fell below half "
+            "| episode length, peak → last | surrogate loss to / after peak |",
+            "|---|---|---|---|---|---|---|---|",
             *rows,
         ]
     )

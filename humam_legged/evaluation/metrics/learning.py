@@ -182,20 +182,23 @@ def training_course(
     """Whether and when one run collapsed: its smoothed peak, where its return fell from it, and how.
 
     The return is smoothed by a trailing mean over ``window_samples`` env samples (so that one lucky
-    iteration is no peak). A run has collapsed when its final return (mean over the last ``late_fraction``
-    of iterations, as in ``learning_statistics``) is below ``drop`` times that peak; it fell at the first
-    iteration after the peak whose smoothed return is below ``drop`` times the peak.
+    iteration is no peak). A run has collapsed when it ends below ``drop`` times that peak: its smoothed return
+    at the last iteration (``end``, the same trailing mean as the peak) is below it. It fell at the first
+    iteration after the peak whose smoothed return is below ``drop`` times the peak; a run that fell and came back
+    above has not collapsed. The end, not the final return (mean over the last ``late_fraction`` of iterations,
+    as in ``learning_statistics``), decides, because a fall inside that last fraction can leave the final return
+    above ``drop`` times the peak: the last 10 % of a 10 M-sample run is 1 M samples, good ones and fallen ones.
 
     Args:
         curve: One ``read_progress`` result; ``env_samples`` and ``mean_return`` are used, and
             ``mean_episode_length`` and ``Loss/surrogate`` where present.
 
     Returns:
-        ``peak`` (smoothed return) and ``peak_samples`` (env samples at the end of its window); ``final``;
-        ``retained`` (final / peak); ``collapsed``; ``fell_at_samples`` (NaN if it never fell below ``drop``
-        times the peak); ``episode_length_at_peak`` and ``episode_length_final`` (control steps, smoothed like
-        the return); ``surrogate_to_peak`` and ``surrogate_after_peak``, the mean PPO surrogate loss up to and
-        after the peak (NaN where missing).
+        ``peak`` (smoothed return) and ``peak_samples`` (env samples at the end of its window); ``end``
+        (smoothed return at the last iteration); ``final``; ``retained`` (final / peak); ``collapsed``;
+        ``fell_at_samples`` (NaN if it never fell below ``drop`` times the peak); ``episode_length_at_peak`` and
+        ``episode_length_final`` (control steps, smoothed like the return); ``surrogate_to_peak`` and
+        ``surrogate_after_peak``, the mean PPO surrogate loss up to and after the peak (NaN where missing).
     """
     if not 0 < drop < 1:
         raise ValueError(f"drop must be in (0, 1), got {drop}")
@@ -204,7 +207,7 @@ def training_course(
     nan = float("nan")
     finite = np.isfinite(ret)
     if not finite.any():
-        return {k: nan for k in ("peak", "peak_samples", "final", "retained", "fell_at_samples")} | {
+        return {k: nan for k in ("peak", "peak_samples", "end", "final", "retained", "fell_at_samples")} | {
             "collapsed": False,
             "episode_length_at_peak": nan,
             "episode_length_final": nan,
@@ -229,6 +232,7 @@ def training_course(
     late = ret[-max(1, int(round(late_fraction * len(ret)))) :]
     late = late[np.isfinite(late)]
     final = float(late.mean()) if len(late) else nan
+    end = float(smooth[-1])
     fell = np.flatnonzero(np.nan_to_num(smooth[top:], nan=np.inf) < drop * peak)
     length = curve.get("mean_episode_length")
     length = trailing_mean(np.asarray(length, dtype=np.float64)) if length is not None else np.full(len(ret), nan)
@@ -242,9 +246,10 @@ def training_course(
     return {
         "peak": peak,
         "peak_samples": float(samples[top]),
+        "end": end,
         "final": final,
         "retained": final / peak if peak > 0 else nan,
-        "collapsed": bool(peak > 0 and final < drop * peak),
+        "collapsed": bool(peak > 0 and end < drop * peak),
         "fell_at_samples": float(samples[top + fell[0]]) if len(fell) else nan,
         "episode_length_at_peak": float(length[top]),
         "episode_length_final": float(length[-1]),
