@@ -15,7 +15,7 @@ from tiny import TINY
 from humam_legged.evaluation import metrics
 from humam_legged.evaluation.metrics import read_progress
 from humam_legged.policy.metadata import CHECKPOINT_DIGEST_KEY, checkpoint_digest, exported_checkpoint
-from humam_legged.study.runs import claims_section
+from humam_legged.study.runs import claims_section, course_section
 
 ROOT = Path(__file__).resolve().parent.parent
 SETS = [arg for key, value in TINY.items() for arg in ("--set", f"{key}={value}")]
@@ -245,6 +245,22 @@ def test_claims_give_each_difference_its_interval_permutation_p_and_verdict():
     assert two_collapsed["mamba"]["collapsed"] == {"value": 2.0, "seeds": 3}
     late = [row for row in claims_section(two_collapsed, {}).splitlines() if "varies less late" in row][0]
     assert "2 of 3 Mamba seeds collapsed (see Collapses)" in late
+
+
+def test_the_collapses_table_calls_a_run_that_ends_below_half_its_peak_collapsed():
+    samples = np.arange(1, 201) * 50_000.0  # 10 M samples; the last 0.5 M is 10 iterations, the last 10 % is 20
+    late_fall = np.where(np.arange(200) < 188, 100.0, 30.0)  # its last 10 % averages 58, its end is 30
+    steady = np.full(200, 100.0)
+    section = course_section(
+        {
+            "mamba_seed0": ({"env_samples": samples, "mean_return": late_fall}, {}, "done"),
+            "mlp_seed0": ({"env_samples": samples[:100], "mean_return": steady[:100]}, {}, "training"),
+        }
+    )
+    rows = {row.split(" | ")[0].removeprefix("| "): row.split(" | ") for row in section.splitlines() if "_seed" in row}
+    assert rows["mamba_seed0"][2:5] == ["30.0 (30 %)", "58.0 (58 %)", "**collapsed**"]
+    assert rows["mamba_seed0"][5] == "9.80 M"  # the first 0.5 M window below 50: 2 iterations at 100, 8 at 30
+    assert rows["mlp_seed0 (in progress)"][2:6] == ["100.0 (100 %)", "100.0 (100 %)", "no", "–"]
 
 
 def test_bench_study_compares_jobs_on_the_same_runs():
