@@ -107,6 +107,30 @@ def test_resume_continues_numbering_and_progress(tmp_path):
     assert torch.load(tmp_path / "model_3.pt", weights_only=True)["iter"] == 3
 
 
+def test_a_checkpoint_falls_due_by_wall_clock_between_save_intervals(tmp_path):
+    def saved(run_dir):
+        return sorted(int(p.stem.split("_")[1]) for p in run_dir.glob("model_*.pt"))
+
+    train_tiny(tmp_path / "interval", "mlp", iterations=3, overrides={"runner.save_interval": 100})
+    assert saved(tmp_path / "interval") == [0, 2]  # the interval's first iteration and the final one
+    # a due time saves every iteration it is due at, whatever the interval
+    train_tiny(
+        tmp_path / "timed",
+        "mlp",
+        iterations=3,
+        overrides={"runner.save_interval": 100, "runner.save_every_minutes": 1e-9},
+    )
+    assert saved(tmp_path / "timed") == [0, 1, 2]
+    # a time not yet due leaves the interval as it was
+    train_tiny(
+        tmp_path / "not_due",
+        "mlp",
+        iterations=3,
+        overrides={"runner.save_interval": 100, "runner.save_every_minutes": 60},
+    )
+    assert saved(tmp_path / "not_due") == [0, 2]
+
+
 def test_init_from_starts_a_new_run_from_another_runs_weights(tmp_path):
     train_tiny(tmp_path / "source", "mlp", iterations=2)
     weights = torch.load(tmp_path / "source" / "model_1.pt", weights_only=True)
@@ -221,6 +245,7 @@ def run_cli(*args, **kwargs):
         (["--preset", "turbo"], "unknown preset 'turbo'; valid choices: fast, fast_paper_arch, paper, robust"),
         (["--set", "algorithm.learnin_rate=1"], "unknown config key 'algorithm.learnin_rate'"),
         (["--set", "nokey"], "--set expects KEY=VALUE"),
+        (["--set", "runner.save_every_minutes=-1"], "runner.save_every_minutes must be >= 0 (0: off), got -1"),
         (["--resume", "--log-dir", "/nonexistent"], "no run with checkpoints"),
     ],
 )

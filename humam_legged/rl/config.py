@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -64,6 +65,9 @@ class RunnerConfig:
     num_steps_per_env: int = 50
     max_iterations: int = 3000
     save_interval: int = 50
+    # also save once this many minutes of wall clock have passed since the last checkpoint (0: off), so that a
+    # machine shut down mid-run loses at most that much training; a study sets it (its iterations can be slow)
+    save_every_minutes: float = 0.0
     keep_checkpoints: int = 0  # 0: keep every model_<it>.pt; N: only the newest N (a study commits its latest)
     init_at_random_ep_len: bool = True
     logger: str = "tensorboard"
@@ -116,6 +120,7 @@ class TrainConfig:
         return {
             "num_steps_per_env": self.runner.num_steps_per_env,
             "save_interval": self.runner.save_interval,
+            "save_every_minutes": self.runner.save_every_minutes,
             "keep_checkpoints": self.runner.keep_checkpoints,
             # the critic sees the policy's observation (the paper's shared representation) unless it is privileged
             "obs_groups": {"actor": ["policy"], "critic": ["critic" if self.env.critic_privileged else "policy"]},
@@ -190,6 +195,8 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     for key in ("num_envs", "num_steps_per_env", "max_iterations", "save_interval"):
         if getattr(cfg.runner, key) < 1:
             raise ValueError(f"runner.{key} must be >= 1, got {getattr(cfg.runner, key)}")
+    if not (math.isfinite(cfg.runner.save_every_minutes) and cfg.runner.save_every_minutes >= 0):
+        raise ValueError(f"runner.save_every_minutes must be >= 0 (0: off), got {cfg.runner.save_every_minutes}")
     if cfg.runner.keep_checkpoints < 0:
         raise ValueError(f"runner.keep_checkpoints must be >= 0 (0 keeps all), got {cfg.runner.keep_checkpoints}")
     check_choice("algorithm.schedule", cfg.algorithm.schedule, ("fixed", "adaptive"))

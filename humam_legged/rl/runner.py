@@ -105,7 +105,7 @@ class HumamRunner(OnPolicyRunner):
         )
         # rsl-rl stores the git diff of its own install; ours is what reproduces a run (none outside a checkout)
         self.logger.git_status_repos = [str(PROJECT_ROOT)] if (PROJECT_ROOT / ".git").exists() else []
-        self.iteration_callbacks += [self._log_episode_windows, self._stop_on_request]
+        self.iteration_callbacks += [self._log_episode_windows, self._save_on_time, self._stop_on_request]
         self.interrupted = False
         self._restored = False  # load() restored episode windows, which the next learn() holds for a while
         self.env_restored = False  # load() restored the envs and torch's generator: the run goes on bit for bit
@@ -113,6 +113,8 @@ class HumamRunner(OnPolicyRunner):
         self._stop_requested = False
         self._stop_time = 0.0
         self._stopping = False
+        self._save_interval = int(self.cfg["save_interval"])  # the iteration interval; a due save sets 1 for one
+        self._last_save_time = time.monotonic()
 
     @property
     def next_iteration(self) -> int:
@@ -147,6 +149,7 @@ class HumamRunner(OnPolicyRunner):
         os.replace(partial, path)
         self._drop_old_checkpoints(Path(path))
         self.logger.save_model(path, self.current_learning_iteration)
+        self._last_save_time = time.monotonic()
         if self._stopping:
             raise _StopRequested
 
@@ -270,7 +273,8 @@ class HumamRunner(OnPolicyRunner):
         self.episode_windows.held, self._restored = self._held_left > 0, False
         if self.env_restored:  # the episodes go on where they were: no new staggered starts
             init_at_random_ep_len, self.env_restored = False, False
-        save_interval = self.cfg["save_interval"]
+        save_interval = self._save_interval = int(self.cfg["save_interval"])
+        self._last_save_time = time.monotonic()
         previous = signal.signal(signal.SIGINT, self._on_sigint)
         try:
             with _without_sync_notice():
@@ -294,6 +298,13 @@ class HumamRunner(OnPolicyRunner):
         if self.logger.writer is not None:
             for key, value in self.episode_windows.means().items():
                 self.logger.writer.add_scalar(key, value, it)
+
+    def _save_on_time(self, runner: HumamRunner, it: int, loss_dict: dict, stats_dict: dict) -> None:
+        """Iteration callback (before rsl-rl saves): with ``save_every_minutes`` set, make rsl-rl save this
+        iteration's checkpoint once that much wall-clock time has passed since the last one."""
+        minutes = float(self.cfg.get("save_every_minutes") or 0.0)
+        due = minutes > 0 and time.monotonic() - self._last_save_time >= 60.0 * minutes
+        self.cfg["save_interval"] = 1 if due else self._save_interval
 
     def _stop_on_request(self, runner: HumamRunner, it: int, loss_dict: dict, stats_dict: dict) -> None:
         """Iteration callback (after the update, before rsl-rl logs and saves): once a stop is agreed, make rsl-rl

@@ -41,8 +41,9 @@ from humam_legged.rl.config import POLICIES, check_choice, presets, resolve
 from humam_legged.rl.training import TrainingError
 from humam_legged.study import paper
 
-RUN_SETTINGS: dict[str, Any] = {"runner.keep_checkpoints": 1, "runner.logger": "csv"}
-"""Set by the study for every run: the newest checkpoint only and no event files, so ``<out>`` can be committed."""
+RUN_SETTINGS: dict[str, Any] = {"runner.keep_checkpoints": 1, "runner.save_every_minutes": 5.0, "runner.logger": "csv"}
+"""Set by the study for every run: the newest checkpoint only and no event files, so ``<out>`` can be committed, and
+a checkpoint at least every 5 minutes, so a machine shut down mid-stop costs at most that much training."""
 STUDY_GITIGNORE = "# written by the study: logs stay local, the resumable state is committed\n" + "\n".join(
     ("train.log", "*.partial", "git/", "events.out.tfevents.*", "policies/.*")
 )
