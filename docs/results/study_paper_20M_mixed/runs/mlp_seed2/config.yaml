@@ -38,6 +38,7 @@ runner:
   num_steps_per_env: 400
   max_iterations: 4167
   save_interval: 100
+  save_every_minutes: 5.0
   keep_checkpoints: 1
   init_at_random_ep_len: false
   logger: csv
