@@ -113,7 +113,7 @@ class HumamRunner(OnPolicyRunner):
         self._stop_requested = False
         self._stop_time = 0.0
         self._stopping = False
-        self._save_interval = int(self.cfg["save_interval"])  # the iteration interval; a due save sets 1 for one
+        self._save_interval = int(self.cfg["save_interval"])  # the configured interval; a due save sets 1 for one
         self._last_save_time = time.monotonic()
 
     @property
@@ -273,7 +273,7 @@ class HumamRunner(OnPolicyRunner):
         self.episode_windows.held, self._restored = self._held_left > 0, False
         if self.env_restored:  # the episodes go on where they were: no new staggered starts
             init_at_random_ep_len, self.env_restored = False, False
-        save_interval = self._save_interval = int(self.cfg["save_interval"])
+        self._save_interval = int(self.cfg["save_interval"])
         self._last_save_time = time.monotonic()
         previous = signal.signal(signal.SIGINT, self._on_sigint)
         try:
@@ -286,7 +286,7 @@ class HumamRunner(OnPolicyRunner):
         finally:
             signal.signal(signal.SIGINT, previous)
             self.episode_windows.held = False
-            self.cfg["save_interval"] = save_interval
+            self.cfg["save_interval"] = self._save_interval
             self._stopping = self._stop_requested = False
 
     def _log_episode_windows(self, runner: HumamRunner, it: int, loss_dict: dict, stats_dict: dict) -> None:
