@@ -24,7 +24,7 @@ def model_cfgs(policy: str, options: MLPPolicyOptions | None = None, **overrides
     """
     base = options.to_dict() if options is not None else {}
     o = model_options(policy, **{**base, **overrides})
-    dist = gaussian_distribution_cfg(o.init_std, o.learn_std)
+    dist = gaussian_distribution_cfg(o.init_std, o.learn_std, tuple(o.std_range))
     common = dict(activation=o.activation, obs_normalization=o.obs_normalization, head_init=o.head_init)
     mlp_critic = dict(class_name="humam_legged.models:MLPCritic", hidden_dims=list(o.critic_hidden_dims), **common)
     if not isinstance(o, MambaPolicyOptions):

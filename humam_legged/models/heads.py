@@ -14,20 +14,24 @@ from tensordict import TensorDict
 
 from envs.choices import check_choice
 
-from .options import DEFAULT_INIT_STD, HEAD_INIT_CHOICES
+from .options import DEFAULT_INIT_STD, DEFAULT_STD_RANGE, HEAD_INIT_CHOICES
 
 
-def gaussian_distribution_cfg(init_std: float = DEFAULT_INIT_STD, learn_std: bool = False) -> dict:
+def gaussian_distribution_cfg(
+    init_std: float = DEFAULT_INIT_STD, learn_std: bool = False, std_range: tuple[float, float] = DEFAULT_STD_RANGE
+) -> dict:
     """rsl-rl ``distribution_cfg`` for a state-independent Gaussian.
 
     ``learn_std=False`` (the reference's fixed noise) makes rsl-rl's ``std_param`` a ``requires_grad=False``
     parameter: it never receives a gradient, so Adam never changes it, and it is still saved/loaded.
     A learned std is parameterized in log space: an Adam step then changes it by a fraction of its value, where a
-    scalar std of 0.223 could be driven to rsl-rl's 1e-6 floor by a few dozen steps at lr 3e-4.
+    scalar std of 0.223 could be driven to rsl-rl's 1e-6 floor by a few dozen steps at lr 3e-4. ``std_range``
+    clamps the std (in log space for a learned one, so that a clamped std gets no gradient).
     """
     return {
         "class_name": "rsl_rl.modules.distribution:GaussianDistribution",
         "init_std": float(init_std),
+        "std_range": [float(std_range[0]), float(std_range[1])],
         "std_type": "log" if learn_std else "scalar",
         "learn_std": bool(learn_std),
     }

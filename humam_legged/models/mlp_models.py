@@ -13,7 +13,7 @@ class NormalizedMLPModel(HeadModel):
     """MLPModel with the selectable HuMam obs normalization and head init: normalized obs (B, obs_dim) -> MLP.
 
     Args (cfg keys): ``hidden_dims`` (default: the role's, (256, 256)), ``activation`` "relu",
-    ``obs_normalization`` "fixed" | "empirical" | "none", ``distribution_cfg`` (actor only; None -> Gaussian,
+    ``obs_normalization`` "fixed" | "empirical" | "running" | "none", ``distribution_cfg`` (actor only; None -> Gaussian,
     std 0.223, fixed), ``head_init`` "lhw" | "torch", ``output_init_scale`` (default: 0.01 actor, 1.0 critic).
     """
 
@@ -45,7 +45,7 @@ class NormalizedMLPModel(HeadModel):
         self.obs_normalization_mode = mode
         # MLPModel's flag means "has running statistics"; its JIT/ONNX wrappers deep-copy obs_normalizer, so
         # the fixed constants are baked into exports.
-        self.obs_normalization = mode == "empirical"
+        self.obs_normalization = mode in ("empirical", "running")
         self.obs_normalizer = make_obs_normalizer(mode, self.obs_dim)
 
     def update_normalization(self, obs: TensorDict) -> None:

@@ -45,7 +45,7 @@ OBS_STD: tuple[float, ...] = tuple(NORMALIZATION_STD[:OBS_DIM].tolist())
 PRIVILEGED_MEAN: tuple[float, ...] = tuple(NORMALIZATION_MEAN[OBS_DIM:].tolist())
 PRIVILEGED_STD: tuple[float, ...] = tuple(NORMALIZATION_STD[OBS_DIM:].tolist())
 
-OBS_NORMALIZATION_CHOICES = ("fixed", "empirical", "none")
+OBS_NORMALIZATION_CHOICES = ("fixed", "empirical", "running", "none")
 
 
 def obs_mean(privileged: bool = False) -> torch.Tensor:
@@ -84,6 +84,26 @@ class FixedNormalization(nn.Module):
         """Constants: nothing to learn (present so all normalizers share one interface)."""
 
 
+class RunningNormalization(EmpiricalNormalization):
+    """The paper author's ``NormObs``: running mean and variance over every training sample, then
+    ``clip((x - mean) / (std + 1e-4), -10, 10)`` (``allenwang-git/mamba_quad``, ``torchrl/env/base_wrapper.py``).
+
+    The statistics are rsl-rl's ``EmpiricalNormalization`` (buffers in the state dict, merged over ranks, updated
+    in train mode only); rsl-rl's PPO updates them once per iteration from the whole rollout, after the update,
+    where the author's wrapper updates them at every env step before normalizing it. Frozen, they are constants
+    of the checkpoint and of the ONNX export.
+
+    Forward: (..., D) -> (..., D), each value in [-clip, clip].
+    """
+
+    def __init__(self, shape: int, eps: float = 1e-4, clip: float = 10.0) -> None:
+        super().__init__(shape, eps=eps)
+        self.clip = float(clip)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.clamp((x - self._mean) / (self._std + self.eps), -self.clip, self.clip)
+
+
 class NoNormalization(nn.Identity):
     """Identity normalizer with the ``update`` interface."""
 
@@ -104,10 +124,12 @@ def resolve_obs_normalization(mode: str | bool) -> str:
 
 
 def make_obs_normalizer(mode: str | bool, obs_dim: int) -> nn.Module:
-    """Build the observation normalizer for ``mode`` ("fixed" | "empirical" | "none") over ``obs_dim`` inputs.
+    """Build the observation normalizer for ``mode`` ("fixed" | "empirical" | "running" | "none") over ``obs_dim``
+    inputs.
 
     "fixed" needs the 39-dim HuMam layout or the 48-dim privileged critic layout; "empirical" is rsl-rl's
-    running mean/std (updated by ``update``, in train mode only); "none" is the identity. Every returned module
+    running mean/std (updated by ``update``, in train mode only); "running" is the paper author's (the same
+    statistics, clipped at 10 std); "none" is the identity. Every returned module
     has ``forward`` and ``update(x)``.
     """
     mode = resolve_obs_normalization(mode)
@@ -121,4 +143,6 @@ def make_obs_normalizer(mode: str | bool, obs_dim: int) -> nn.Module:
         return FixedNormalization(obs_mean(privileged), obs_std(privileged))
     if mode == "empirical":
         return EmpiricalNormalization(obs_dim)
+    if mode == "running":
+        return RunningNormalization(obs_dim)
     return NoNormalization()

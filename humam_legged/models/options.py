@@ -9,6 +9,7 @@ and every stored run config keep their keys. The Mamba options take the encoder'
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -29,6 +30,8 @@ CRITIC_MODEL_CHOICES = ("mamba", "mlp")
 
 DEFAULT_INIT_STD = 0.223
 """Action noise std of the reference (LearningHumanoidWalking), rad."""
+DEFAULT_STD_RANGE = (1e-6, 1e6)
+"""rsl-rl's clamp of the action std, rad: wide enough never to act."""
 
 
 @dataclass
@@ -43,7 +46,7 @@ class EncoderConfig:
         norm: "prenorm_residual" (``RMSNorm(tok + mixer(RMSNorm(tok)))``) or "post_ln" (``LayerNorm(mixer(tok))``).
         token_order: "robot_first" or "external_first" (only the second token's output sees both tokens).
         projection: "split" (each token from its own part of the obs) or "concat" (both from the whole obs).
-        obs_normalization: "fixed" (reference constants) | "empirical" | "none"; rsl-rl's booleans are accepted
+        obs_normalization: "fixed" (reference constants) | "empirical" | "running" | "none"; rsl-rl's booleans are accepted
             and stored as "empirical" / "none".
     """
 
@@ -94,8 +97,10 @@ class MLPPolicyOptions:
     """Options of the feed-forward baseline (reference 2 x 256 ReLU actor and critic); common to both policies.
 
     Attributes:
-        obs_normalization: "fixed" | "empirical" | "none".
+        obs_normalization: "fixed" | "empirical" | "running" (the paper author's, clipped at 10) | "none".
         init_std, learn_std: Gaussian action noise (0.223 rad, fixed).
+        std_range: (min, max) the std is clamped to, rad (rsl-rl's (1e-6, 1e6); the author's log-std clamp
+            [-5, 2] is (exp(-5), exp(2))).
         head_init: "lhw" (normc, last actor layer x 0.01) or "torch".
         activation: Head activation ("relu").
         actor_hidden_dims, critic_hidden_dims: Head hidden sizes.
@@ -105,6 +110,7 @@ class MLPPolicyOptions:
     obs_normalization: str = "fixed"
     init_std: float = DEFAULT_INIT_STD
     learn_std: bool = False
+    std_range: tuple[float, float] = DEFAULT_STD_RANGE
     head_init: str = "lhw"
     activation: str = "relu"
     actor_hidden_dims: tuple[int, ...] = (256, 256)
@@ -117,6 +123,11 @@ class MLPPolicyOptions:
         """Raise ``ValueError`` on a value outside its choices (also after ``apply_overrides``, which sets fields)."""
         check_choice("obs_normalization", self.obs_normalization, OBS_NORMALIZATION_CHOICES)
         check_choice("head_init", self.head_init, HEAD_INIT_CHOICES)
+        low, high = (float(x) for x in self.std_range) if len(self.std_range) == 2 else (math.nan, math.nan)
+        if not (0 < low < high and math.isfinite(high)):
+            raise ValueError(f"std_range must be [min, max] with 0 < min < max, got {list(self.std_range)}")
+        if not low <= self.init_std <= high:
+            raise ValueError(f"init_std {self.init_std} lies outside std_range {list(self.std_range)}")
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)

@@ -96,3 +96,10 @@ def shared_latent(encoder: nn.Module, groups: list[torch.Tensor]) -> torch.Tenso
     latent = encoder(torch.cat(groups, dim=-1))
     _LATENT_CACHE[encoder] = (groups, key, latent)
     return latent
+
+
+def forget_latents() -> None:
+    """Drop every cached latent: the next call runs its encoder. For an update that steps an encoder between
+    the critic's and the actor's call on the same obs (a fused Adam step does not bump the parameters' versions,
+    so the cache key alone would not see it)."""
+    _LATENT_CACHE.clear()

@@ -23,6 +23,7 @@ from envs.config import (
 from humam_legged.models import MLPPolicyOptions, model_cfgs, model_options
 from humam_legged.models.options import POLICY_CHOICES
 from humam_legged.rl.checkpoints import first_line
+from humam_legged.rl.ppo import OPTIMIZERS, SCHEDULES
 
 PRESET_DIR = Path(__file__).resolve().parents[1] / "presets"
 POLICIES = POLICY_CHOICES
@@ -39,7 +40,8 @@ class AlgorithmConfig:
     """PPO settings (rsl-rl ``PPO`` keyword arguments, ``adam_eps`` for ``HumamPPO``) plus the symmetry extension."""
 
     learning_rate: float = 1e-4
-    schedule: str = "fixed"  # "fixed" | "adaptive"
+    schedule: str = "fixed"  # "fixed" | "adaptive" | "linear" (to 0 over runner.max_iterations)
+    optimizers: str = "joint"  # "joint" (rsl-rl: one Adam) | "per_network" (the paper author's: one per network)
     desired_kl: float = 0.01
     num_learning_epochs: int = 3
     num_mini_batches: int = 75
@@ -110,6 +112,7 @@ class TrainConfig:
         alg = dataclasses.asdict(self.algorithm)
         symmetry, coeff = alg.pop("symmetry"), alg.pop("mirror_loss_coeff")
         alg["class_name"] = "humam_legged.rl.ppo:HumamPPO"
+        alg["total_iterations"] = self.runner.max_iterations  # what the linear schedule decays over
         if symmetry != "off":
             alg["symmetry_cfg"] = {
                 "data_augmentation_func": mirror_augmentation,
@@ -199,7 +202,8 @@ def validate(cfg: TrainConfig) -> TrainConfig:
         raise ValueError(f"runner.save_every_minutes must be >= 0 (0: off), got {cfg.runner.save_every_minutes}")
     if cfg.runner.keep_checkpoints < 0:
         raise ValueError(f"runner.keep_checkpoints must be >= 0 (0 keeps all), got {cfg.runner.keep_checkpoints}")
-    check_choice("algorithm.schedule", cfg.algorithm.schedule, ("fixed", "adaptive"))
+    check_choice("algorithm.schedule", cfg.algorithm.schedule, SCHEDULES)
+    check_choice("algorithm.optimizers", cfg.algorithm.optimizers, OPTIMIZERS)
     check_choice("algorithm.symmetry", cfg.algorithm.symmetry, ("off", "augment", "mirror_loss"))
     check_choice("runner.logger", cfg.runner.logger, LOG_BACKENDS)
     check_latency(cfg.env)

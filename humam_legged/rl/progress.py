@@ -45,6 +45,8 @@ COLUMNS: tuple[tuple[str, str | None], ...] = (
     ("Loss/value", "Loss/value"),
     ("Loss/surrogate", "Loss/surrogate"),
     ("Loss/entropy", None),  # rsl-rl 6 logs the entropy loss (minus the entropy); the column keeps the entropy
+    ("kl", "Policy/kl"),  # KL(rollout policy || updated policy), mean over the rollout's samples
+    ("clip_fraction", "Policy/clip_fraction"),  # share of those samples whose ratio left [1 - clip, 1 + clip]
     ("nan_resets", "Episode/nan_resets"),
     ("push_impulse_max", "Curriculum/push_impulse_max"),  # N·s, with a push curriculum
     *((k, k) for k in MODE_KEYS),

@@ -105,7 +105,12 @@ class HumamRunner(OnPolicyRunner):
         )
         # rsl-rl stores the git diff of its own install; ours is what reproduces a run (none outside a checkout)
         self.logger.git_status_repos = [str(PROJECT_ROOT)] if (PROJECT_ROOT / ".git").exists() else []
-        self.iteration_callbacks += [self._log_episode_windows, self._save_on_time, self._stop_on_request]
+        self.iteration_callbacks += [
+            self._log_episode_windows,
+            self._save_on_time,
+            self._stop_on_request,
+            self._schedule_next_update,
+        ]
         self.interrupted = False
         self._restored = False  # load() restored episode windows, which the next learn() holds for a while
         self.env_restored = False  # load() restored the envs and torch's generator: the run goes on bit for bit
@@ -275,6 +280,7 @@ class HumamRunner(OnPolicyRunner):
             init_at_random_ep_len, self.env_restored = False, False
         self._save_interval = int(self.cfg["save_interval"])
         self._last_save_time = time.monotonic()
+        self.alg.set_iteration(start_it)  # the linear schedule's rate for the first update (a resume's too)
         previous = signal.signal(signal.SIGINT, self._on_sigint)
         try:
             with _without_sync_notice():
@@ -305,6 +311,10 @@ class HumamRunner(OnPolicyRunner):
         minutes = float(self.cfg.get("save_every_minutes") or 0.0)
         due = minutes > 0 and time.monotonic() - self._last_save_time >= 60.0 * minutes
         self.cfg["save_interval"] = 1 if due else self._save_interval
+
+    def _schedule_next_update(self, runner: HumamRunner, it: int, loss_dict: dict, stats_dict: dict) -> None:
+        """Iteration callback: the learning rate of the next iteration's update (``HumamPPO.set_iteration``)."""
+        self.alg.set_iteration(it + 1)
 
     def _stop_on_request(self, runner: HumamRunner, it: int, loss_dict: dict, stats_dict: dict) -> None:
         """Iteration callback (after the update, before rsl-rl logs and saves): once a stop is agreed, make rsl-rl

@@ -201,9 +201,8 @@ def _train(
         runner.load(str(resume_from), trust=trust_checkpoint, envs=True)
         if "algorithm.learning_rate" in overrides:
             # rsl-rl restores the checkpoint's optimizer learning rate; an explicit override wins
-            runner.alg.learning_rate = cfg.algorithm.learning_rate
-            for group in runner.alg.optimizer.param_groups:
-                group["lr"] = cfg.algorithm.learning_rate
+            runner.alg.initial_learning_rate = cfg.algorithm.learning_rate
+            runner.alg.set_learning_rate(cfg.algorithm.learning_rate)
         restored = len(runner.episode_windows)
         if rank == 0 and runner.env_restored:
             print(f"Resuming {resume_from} at iteration {runner.next_iteration}: the envs go on where they stopped")
