@@ -13,8 +13,8 @@ class NormalizedMLPModel(HeadModel):
     """MLPModel with the selectable HuMam obs normalization and head init: normalized obs (B, obs_dim) -> MLP.
 
     Args (cfg keys): ``hidden_dims`` (default: the role's, (256, 256)), ``activation`` "relu",
-    ``obs_normalization`` "fixed" | "empirical" | "running" | "none", ``distribution_cfg`` (actor only; None -> Gaussian,
-    std 0.223, fixed), ``head_init`` "lhw" | "torch", ``output_init_scale`` (default: 0.01 actor, 1.0 critic).
+    ``obs_normalization`` "fixed" | "empirical" | "running" | "none", ``distribution_cfg`` (actor only; None ->
+    Gaussian, std 0.223, fixed), ``head_init`` "lhw" | "torch", ``output_init_scale`` (default: 0.01 actor, 1.0 critic).
     """
 
     def __init__(

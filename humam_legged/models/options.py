@@ -46,8 +46,8 @@ class EncoderConfig:
         norm: "prenorm_residual" (``RMSNorm(tok + mixer(RMSNorm(tok)))``) or "post_ln" (``LayerNorm(mixer(tok))``).
         token_order: "robot_first" or "external_first" (only the second token's output sees both tokens).
         projection: "split" (each token from its own part of the obs) or "concat" (both from the whole obs).
-        obs_normalization: "fixed" (reference constants) | "empirical" | "running" | "none"; rsl-rl's booleans are accepted
-            and stored as "empirical" / "none".
+        obs_normalization: "fixed" (reference constants) | "empirical" | "running" | "none"; rsl-rl's booleans
+            are accepted and stored as "empirical" / "none".
     """
 
     robot_obs_dim: int = ROBOT_OBS_DIM

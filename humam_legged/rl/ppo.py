@@ -154,7 +154,9 @@ class HumamPPO(PPO):
             self._step(self.value_optimizer, self.value_loss_coef * value_loss, value_params)
             forget_latents()  # the actor must see the encoder the critic's step has just changed
 
-            self.actor(batch.observations, masks=batch.masks, hidden_state=batch.hidden_states[0], stochastic_output=True)
+            self.actor(
+                batch.observations, masks=batch.masks, hidden_state=batch.hidden_states[0], stochastic_output=True
+            )
             actions_log_prob = self.actor.get_output_log_prob(batch.actions)
             distribution_params = tuple(p[:original_batch_size] for p in self.actor.output_distribution_params)
             entropy = self.actor.output_entropy[:original_batch_size]
@@ -217,9 +219,10 @@ class HumamPPO(PPO):
 
     @torch.no_grad()
     def policy_change(self) -> dict[str, float]:
-        """``Policy/kl``: mean KL(rollout policy || updated policy) over the rollout's samples; ``Policy/clip_fraction``:
-        the share of them whose probability ratio lies outside ``[1 - clip_param, 1 + clip_param]``. NaN for a
-        recurrent actor, whose rollout cannot be replayed sample by sample."""
+        """``Policy/kl``: mean KL(rollout policy || updated policy) over the rollout's samples;
+        ``Policy/clip_fraction``: the share of them whose probability ratio lies outside
+        ``[1 - clip_param, 1 + clip_param]``. NaN for a recurrent actor, whose rollout cannot be replayed sample by
+        sample."""
         if self.actor.is_recurrent:
             return {"Policy/kl": float("nan"), "Policy/clip_fraction": float("nan")}
         storage = self.storage
