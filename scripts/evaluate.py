@@ -24,7 +24,7 @@ from humam_legged.evaluation.deployment import DISTURBANCE_EPISODES
 from humam_legged.evaluation.evaluate import EVAL_TASKS
 from humam_legged.evaluation.robustness import SWEEPS
 from humam_legged.rl.checkpoints import add_trust_argument
-from humam_legged.rl.training import TrainingError
+from humam_legged.rl.errors import TrainingError
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -14,7 +14,7 @@ import sys
 
 from humam_legged.policy.metadata import ONNX_TOLERANCE, export_run
 from humam_legged.rl.checkpoints import add_trust_argument
-from humam_legged.rl.training import TrainingError
+from humam_legged.rl.errors import TrainingError
 
 
 def main(argv: list[str] | None = None) -> int:

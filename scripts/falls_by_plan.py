@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 from humam_legged.evaluation.falls import falls_command
-from humam_legged.rl.training import TrainingError
+from humam_legged.rl.errors import TrainingError
 
 
 def main(argv: list[str] | None = None) -> int:

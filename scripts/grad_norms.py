@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 
 from humam_legged.rl.checkpoints import add_trust_argument
-from humam_legged.rl.training import TrainingError
+from humam_legged.rl.errors import TrainingError
 
 
 def main(argv: list[str] | None = None) -> int:

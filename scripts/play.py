@@ -34,7 +34,7 @@ if any(a.split("=")[0] in RENDERING_FLAGS for a in sys.argv[1:]) and __name__ ==
 import envs  # noqa: E402 (after the GL choice)
 from humam_legged.policy.play import PlaySettings, play, shipped_policies  # noqa: E402
 from humam_legged.rl.checkpoints import add_trust_argument  # noqa: E402
-from humam_legged.rl.training import TrainingError  # noqa: E402
+from humam_legged.rl.errors import TrainingError  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -20,7 +20,7 @@ from envs.model_adapter import ModelFileError
 from humam_legged.evaluation.evaluate import EVAL_TASKS
 from humam_legged.evaluation.sim2sim import VARIANTS
 from humam_legged.evaluation.sim2sim_report import SHIPPED, Sim2SimSettings, sim2sim
-from humam_legged.rl.training import TrainingError
+from humam_legged.rl.errors import TrainingError
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -23,7 +23,8 @@ from pathlib import Path
 import envs
 from humam_legged.evaluation.evaluate import EVAL_TASKS, check_tasks
 from humam_legged.rl.config import POLICIES, presets
-from humam_legged.rl.training import TrainingError, parse_set
+from humam_legged.rl.errors import TrainingError
+from humam_legged.rl.training import parse_set
 from humam_legged.study.runs import StudySpec, prepare, report_study, train_all
 
 

@@ -17,8 +17,9 @@ import sys
 import envs
 from humam_legged.rl.checkpoints import add_trust_argument
 from humam_legged.rl.config import POLICIES, presets
+from humam_legged.rl.errors import TrainingError
 from humam_legged.rl.launch import TrainSettings, run_training
-from humam_legged.rl.training import MAX_AUTO_RANKS, TrainingError
+from humam_legged.rl.training import MAX_AUTO_RANKS
 
 
 def build_parser() -> argparse.ArgumentParser:

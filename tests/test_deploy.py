@@ -19,6 +19,11 @@ from humam_legged.policy.metadata import export_run, load_run
 from humam_legged.rl.config import from_yaml
 
 ROOT = Path(__file__).resolve().parent.parent
+DEPLOY_REQUIREMENTS = [  # the README's deploy install: what the torch-free loop imports
+    line.strip()
+    for line in (ROOT / "requirements-deploy.txt").read_text().splitlines()
+    if line.strip() and not line.startswith("#")
+]
 # default torch init: actions of a useful size, so comparisons are not trivial
 TORCH_INIT = {"model.head_init": "torch"}
 
@@ -87,6 +92,39 @@ def test_onnx_matches_torch_independently_with_a_dynamic_batch(trained):
 def test_deploy_loop_imports_no_torch():
     code = "import sys, humam_legged.policy.deploy; assert 'torch' not in sys.modules, sorted(sys.modules)"
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
+
+
+PLAY_ONNX = ["scripts/play.py", "--onnx", "resources/policies/mamba/policy.onnx", "--steps", "50"]
+
+
+def test_play_onnx_runs_50_steps_where_torch_cannot_be_imported(tmp_path):
+    # None in sys.modules makes every ``import torch`` (and of its submodules' parent) raise ImportError
+    code = (
+        "import runpy, sys; sys.modules['torch'] = None; sys.argv = sys.argv[1:]; "
+        "runpy.run_path(sys.argv[0], run_name='__main__')"
+    )
+    argv = [sys.executable, "-c", code, *PLAY_ONNX, "--out-dir", str(tmp_path)]
+    done = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "over 50 steps" in done.stdout and (tmp_path / "trace_0.npz").is_file()
+
+
+@pytest.mark.slow
+def test_play_onnx_runs_in_a_fresh_venv_without_torch(tmp_path):
+    """The README's deploy install, in a new venv: numpy, mujoco, onnxruntime, pyyaml, matplotlib and the project
+    without its dependencies; torch is absent there, and play.py --onnx walks 50 steps. ``.ci/run`` runs it."""
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    python = str(venv / "bin" / "python")
+    pip = [python, "-m", "pip", "install", "--quiet", "--disable-pip-version-check"]
+    subprocess.run([*pip, *DEPLOY_REQUIREMENTS], check=True, timeout=900)
+    subprocess.run([*pip, "--no-deps", "-e", str(ROOT)], check=True, timeout=300)
+    assert subprocess.run([python, "-c", "import torch"], capture_output=True).returncode != 0
+    done = subprocess.run(
+        [python, *PLAY_ONNX, "--out-dir", str(tmp_path / "play")], cwd=ROOT, capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
+    assert "over 50 steps" in done.stdout
 
 
 @pytest.mark.parametrize("latency", [0, 13, 30])

@@ -100,7 +100,8 @@ def load_run(
             safe loader refuses it (``UnsafeCheckpointError``).
     """
     from humam_legged.rl.config import from_yaml
-    from humam_legged.rl.training import TrainingError, find_checkpoint, make_runner
+    from humam_legged.rl.errors import TrainingError
+    from humam_legged.rl.training import find_checkpoint, make_runner
 
     run_dir = Path(run_dir)
     if not (run_dir / "config.yaml").is_file():

@@ -106,7 +106,8 @@ def find_replayed_checkpoint(
     Raises:
         TrainingError: No such run or checkpoint.
     """
-    from humam_legged.rl.training import TrainingError, find_checkpoint, find_run
+    from humam_legged.rl.errors import TrainingError
+    from humam_legged.rl.training import find_checkpoint, find_run
 
     task_dir = Path(log_dir) / (task or "")
     if checkpoint and not checkpoint.isdigit() and Path(checkpoint).is_file():

@@ -250,13 +250,21 @@ class HumamPPO(PPO):
         return saved
 
     def load(self, loaded_dict: dict, load_cfg: dict | None, strict: bool) -> bool:
+        """rsl-rl's ``load``, with the value network's Adam where there is one.
+
+        Raises:
+            ValueError: The checkpoint's optimizers are of the other ``algorithm.optimizers`` layout (checked
+                before anything is loaded).
+        """
+        with_optimizer = load_cfg is None or bool(load_cfg.get("optimizer"))
+        saved_two = "value_optimizer_state_dict" in loaded_dict
+        if with_optimizer and saved_two != (self.value_optimizer is not None):
+            saved = "two optimizers" if saved_two else "one optimizer"
+            here = "one" if saved_two else "two"
+            raise ValueError(f"it holds {saved}, not the {here} of algorithm.optimizers={self.optimizers}")
         load_iteration = super().load(loaded_dict, load_cfg, strict)
-        if (load_cfg is None or load_cfg.get("optimizer")) and self.value_optimizer is not None:
-            if "value_optimizer_state_dict" not in loaded_dict:
-                raise ValueError("it holds one optimizer, not the two of algorithm.optimizers=per_network")
+        if with_optimizer and self.value_optimizer is not None:
             self.value_optimizer.load_state_dict(loaded_dict["value_optimizer_state_dict"])
-        elif (load_cfg is None or load_cfg.get("optimizer")) and "value_optimizer_state_dict" in loaded_dict:
-            raise ValueError("it holds the two optimizers of algorithm.optimizers=per_network, not one")
         for optimizer in self._optimizers():
             fuse_adam(optimizer)
         return load_iteration

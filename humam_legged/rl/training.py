@@ -20,11 +20,8 @@ from envs.config import apply_overrides
 from envs.jvrc_env import JvrcStepEnv
 from humam_legged.rl.checkpoints import checkpoint_iteration
 from humam_legged.rl.config import TrainConfig, from_yaml, resolve, save_yaml, validate
+from humam_legged.rl.errors import TrainingError
 from humam_legged.rl.runner import HumamRunner
-
-
-class TrainingError(Exception):
-    """A user error in the training command line (bad run, checkpoint or ``--set`` value)."""
 
 
 def parse_set(items: list[str]) -> dict[str, Any]:

@@ -38,7 +38,7 @@ from humam_legged.evaluation import metrics
 from humam_legged.policy.metadata import checkpoint_digest, exported_checkpoint
 from humam_legged.rl.checkpoints import checkpoint_iteration
 from humam_legged.rl.config import POLICIES, check_choice, presets, resolve
-from humam_legged.rl.training import TrainingError
+from humam_legged.rl.errors import TrainingError
 from humam_legged.study import paper
 
 RUN_SETTINGS: dict[str, Any] = {"runner.keep_checkpoints": 1, "runner.save_every_minutes": 5.0, "runner.logger": "csv"}
