@@ -29,7 +29,8 @@ if any(a.split("=")[0] in RENDERING_FLAGS for a in sys.argv[1:]) and __name__ ==
     try:
         choose_gl_backend()
     except RuntimeError as err:
-        sys.exit(f"play.py: error: {err}")
+        print(f"play.py: error: {err}", file=sys.stderr)
+        sys.exit(2)
 
 import envs  # noqa: E402 (after the GL choice)
 from humam_legged.policy.play import PlaySettings, play, shipped_policies  # noqa: E402
@@ -56,8 +57,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--steps", type=int, help="control steps per episode (default: the task's episode length)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--domain-rand", action="store_true", help="randomize friction, masses, gains, damping")
-    p.add_argument("--video", help="write an mp4 of the first episode only (offscreen rendering)")
-    p.add_argument("--contact-sheet", help="write a PNG of the first episode only, one frame per second")
+    p.add_argument(
+        "--video", help="write an mp4 of the first episode only (offscreen rendering); a bare file name goes into "
+        "--out-dir, beside the traces"
+    )  # fmt: skip
+    p.add_argument("--contact-sheet", help="write a PNG of the first episode only, one frame per second (as --video)")
     p.add_argument("--viewer", action="store_true", help="open MuJoCo's interactive viewer")
     p.add_argument("--model", metavar="PATH.xml", help="another MJCF of JVRC-1 to run on (adapted, see README)")
     p.add_argument("--keep-actuators", action="store_true", help="with --model: keep its own leg servos")

@@ -165,8 +165,8 @@ def play(*args):
 
 def test_play_writes_video_trace_and_plots(trained, tmp_path):
     _, run_dir, onnx_path, _ = trained
-    video = tmp_path / "walk.mp4"
-    result = play("--load-run", str(run_dir), "--steps", "12", "--video", str(video), "--out-dir", str(tmp_path))
+    video = tmp_path / "walk.mp4"  # a bare file name goes beside the traces, not into the working directory
+    result = play("--load-run", str(run_dir), "--steps", "12", "--video", "walk.mp4", "--out-dir", str(tmp_path))
     assert result.returncode == 0, result.stderr
     assert "episode 0" in result.stdout and "targets reached" in result.stdout
     import imageio.v2 as imageio

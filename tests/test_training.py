@@ -242,11 +242,17 @@ def run_cli(*args, **kwargs):
     [
         (["--task", "jvrc_moonwalk"], "unknown task 'jvrc_moonwalk'; valid choices: jvrc_forward"),
         (["--policy", "lstm"], "unknown policy 'lstm'; valid choices: mamba, mlp"),
-        (["--preset", "turbo"], "unknown preset 'turbo'; valid choices: fast, fast_paper_arch, paper, robust"),
+        (
+            ["--preset", "turbo"],
+            "unknown preset 'turbo'; valid choices: fast, fast_paper_arch, paper, paper_author, robust",
+        ),
         (["--set", "algorithm.learnin_rate=1"], "unknown config key 'algorithm.learnin_rate'"),
         (["--set", "nokey"], "--set expects KEY=VALUE"),
         (["--set", "runner.save_every_minutes=-1"], "runner.save_every_minutes must be >= 0 (0: off), got -1"),
-        (["--resume", "--log-dir", "/nonexistent"], "no run with checkpoints"),
+        (
+            ["--resume", "--log-dir", "/nonexistent"],
+            "no runs: /nonexistent/jvrc_forward (/nonexistent/jvrc_forward) does not exist",
+        ),
     ],
 )
 def test_cli_rejects_bad_values_with_exit_code_2(args, message, capsys):
@@ -567,3 +573,26 @@ def test_a_resumed_run_goes_on_bit_for_bit_as_one_that_never_stopped(tmp_path, p
     env_a, env_b = a["infos"]["env_state"], b["infos"]["env_state"]
     assert env_a["rng"] == env_b["rng"] and torch.equal(env_a["physics"], env_b["physics"])
     assert torch.equal(env_a["randomization"]["mass_scale"], env_b["randomization"]["mass_scale"])
+
+
+def test_a_two_rank_run_resumes_bit_for_bit_as_one_that_never_stopped(tmp_path):
+    # the plain command's two ranks: each rank's envs and generators travel in rank 0's checkpoint
+    sets = [f"--set={k}={v}" for k, v in {**TINY, "env.episode_length": 10}.items()]
+    common = ["--policy", "mlp", "--ranks", "2", *sets]
+    straight = run_cli(*common, "--max-iterations", "4", "--log-dir", str(tmp_path / "straight"))
+    stopped = run_cli(*common, "--max-iterations", "2", "--log-dir", str(tmp_path / "stopped"))
+    assert straight.returncode == 0 and stopped.returncode == 0, stopped.stderr[-2000:]
+    resumed = run_cli(
+        "--policy", "mlp", "--ranks", "2", "--resume", "--max-iterations", "4", "--log-dir", str(tmp_path / "stopped")
+    )  # fmt: skip
+    assert resumed.returncode == 0, resumed.stdout[-2000:] + resumed.stderr[-2000:]
+    assert "the envs go on where they stopped" in resumed.stdout
+    runs = {d: next((tmp_path / d / "jvrc_forward").iterdir()) for d in ("straight", "stopped")}
+    rows = {d: list(csv.DictReader((run / "progress.csv").open())) for d, run in runs.items()}
+    learned = [key for key in rows["straight"][0] if key not in TIMING_COLUMNS]
+    assert [[r[k] for k in learned] for r in rows["stopped"]] == [[r[k] for k in learned] for r in rows["straight"]]
+    assert all(0 < float(r["mean_episode_length"]) <= 10 for r in rows["straight"][1:])  # episodes end across it
+    a, b = (torch.load(runs[d] / "model_3.pt", weights_only=True) for d in ("straight", "stopped"))
+    for name in ("actor_state_dict", "critic_state_dict"):
+        assert all(torch.equal(a[name][k], b[name][k]) for k in a[name])
+    assert len(a["infos"]["rank_states"]) == 2

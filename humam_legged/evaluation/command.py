@@ -89,6 +89,12 @@ def task_line(task: str, r: dict) -> str:
     )
 
 
+TASK_LINE_LEGEND = (
+    "  (targets/episode: footstep targets reached per finished episode; reachable: how many the gait clock's pace "
+    "allows in the same episode length, which a policy stepping faster than its clock can exceed)"
+)
+
+
 def unfinished_tasks(results: dict[str, dict]) -> list[str]:
     """Tasks of ``{task: trace_metrics}`` in which no episode ended inside the evaluation window."""
     return [task for task, r in results.items() if r["success"]["episodes"] == 0]
@@ -172,6 +178,7 @@ def evaluate(s: EvaluateSettings, command: str) -> Path:
         )  # fmt: skip
         for task, r in results.items():
             print(task_line(task, r))
+        print(TASK_LINE_LEGEND)
         for task in unfinished_tasks(results):
             unfinished.setdefault(task, []).append(label)
             print(

@@ -8,6 +8,7 @@ in) with a symbolic batch, as one self-contained file.
 from __future__ import annotations
 
 import inspect
+import logging
 import os
 import warnings
 
@@ -16,6 +17,9 @@ import torch.nn as nn
 
 EXPORT_BATCH = 3
 """Batch of the tracing input: not 1 (specialised by torch.export) and not 2 (the token count)."""
+
+TORCHVISION_LOGGER = "torch.onnx._internal.exporter._registration"
+"""The logger of torch's exporter that warns once per torchvision op when torchvision is not installed."""
 
 SOURCE_TRACE_KEY = "pkg.torch.onnx.stack_trace"
 """Node metadata in which torch's exporter records the Python stack (absolute source paths) of each op."""
@@ -91,18 +95,23 @@ def export_policy_onnx(
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     if dynamo:
         batch = torch.export.Dim("batch", min=1)
-        torch.onnx.export(
-            module,
-            dummy,
-            path,
-            input_names=input_names,
-            output_names=output_names,
-            opset_version=opset_version,
-            dynamo=True,
-            external_data=False,
-            dynamic_shapes=tuple({0: batch} for _ in dummy),
-            verbose=verbose,
-        )
+        # torch's exporter logs a warning per torchvision op it cannot register (we export none) and torch.export
+        # a FutureWarning of its own pytree code: neither is about this policy, and both read like errors
+        logging.getLogger(TORCHVISION_LOGGER).setLevel(logging.ERROR)
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=r".*isinstance\(treespec, LeafSpec\)", category=FutureWarning)
+            torch.onnx.export(
+                module,
+                dummy,
+                path,
+                input_names=input_names,
+                output_names=output_names,
+                opset_version=opset_version,
+                dynamo=True,
+                external_data=False,
+                dynamic_shapes=tuple({0: batch} for _ in dummy),
+                verbose=verbose,
+            )
     else:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", DeprecationWarning)  # the legacy exporter warns on every call

@@ -53,7 +53,8 @@ class PlaySettings:
         episodes, steps, seed: Episodes to replay, control steps per episode (None: the task's episode length),
             and the seed of episode ``i`` (``seed + i``).
         domain_rand: One draw of the env's randomization per episode.
-        video, contact_sheet: mp4 / PNG of the first episode. viewer: MuJoCo's interactive viewer.
+        video, contact_sheet: mp4 / PNG of the first episode (a bare file name goes into ``out_dir``, beside the
+            traces). viewer: MuJoCo's interactive viewer.
         model, keep_actuators: Another MJCF of the robot (adapted), keeping its own leg servos or not.
         latency_ms: Action latency (whole physics steps).
         out_dir: Where traces and plots go (default: ``output_root``).
@@ -110,6 +111,9 @@ def find_replayed_checkpoint(
     from humam_legged.rl.training import find_checkpoint, find_run
 
     task_dir = Path(log_dir) / (task or "")
+    named_path = checkpoint and not checkpoint.isdigit() and Path(checkpoint).parent != Path(".")
+    if named_path and not Path(checkpoint).is_file() and not (load_run and (Path(log_dir) / load_run).is_dir()):
+        raise TrainingError(f"checkpoint {checkpoint}: no such file")
     if checkpoint and not checkpoint.isdigit() and Path(checkpoint).is_file():
         if not load_run:
             run_dir = Path(checkpoint).parent
@@ -194,6 +198,10 @@ def play(settings: PlaySettings) -> Path:
     removed = clear_replay(out_dir)
     if removed:
         print(f"removed {removed} files of an older replay from {out_dir}")
+    # a bare file name goes beside the traces and plots; a path with a folder is where the user put it
+    s.video, s.contact_sheet = (
+        str(out_dir / name) if name and Path(name).parent == Path(".") else name for name in (s.video, s.contact_sheet)
+    )
     if (s.video or s.contact_sheet) and "MUJOCO_GL" not in os.environ:
         raise RuntimeError("set MUJOCO_GL (egl or osmesa) before mujoco is imported, or run play.py as a script")
 

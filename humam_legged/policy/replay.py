@@ -17,10 +17,21 @@ def choose_gl_backend() -> str:
     """Pick an offscreen OpenGL backend that works here (``MUJOCO_GL`` if set, else EGL, then OSMesa).
 
     Each candidate is tried in a subprocess, since a failed GL context can take the process down with it.
+
+    Raises:
+        RuntimeError: One line: the ``MUJOCO_GL`` that was set cannot render here, or no backend can.
     """
-    if os.environ.get("MUJOCO_GL"):
-        return os.environ["MUJOCO_GL"]
     probe = "import mujoco; m = mujoco.MjModel.from_xml_string('<mujoco/>'); mujoco.Renderer(m, 8, 8).render()"
+    chosen = os.environ.get("MUJOCO_GL")
+    if chosen:
+        result = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=60)
+        if result.returncode != 0:
+            lines = [line.strip() for line in result.stderr.splitlines() if line.strip()]
+            raise RuntimeError(
+                f"MUJOCO_GL={chosen} cannot render here ({lines[-1] if lines else 'it failed'}); for offscreen "
+                "rendering use MUJOCO_GL=egl or MUJOCO_GL=osmesa, or unset it to let this pick one"
+            )
+        return chosen
     for backend in GL_BACKENDS:
         env = {**os.environ, "MUJOCO_GL": backend}
         if backend == "osmesa":

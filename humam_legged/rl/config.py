@@ -183,6 +183,54 @@ def resolve(
     return validate(apply_overrides(cfg, overrides or {}))
 
 
+SIGNED_KEYS = ("seed", "env.rewards.")
+"""Keys (or key prefixes) whose numbers may be negative: a seed, and reward weights (a penalty term's is)."""
+POSITIVE_KEYS = (
+    "algorithm.learning_rate",
+    "algorithm.clip_param",
+    "algorithm.max_grad_norm",
+    "algorithm.desired_kl",
+    "algorithm.gamma",
+    "env.sim.physics_dt",
+    "env.sim.control_dt",
+    "env.episode_length",
+)
+AT_MOST_ONE_KEYS = ("algorithm.gamma", "algorithm.lam")
+
+
+def flat_items(data: dict[str, Any], prefix: str = "") -> list[tuple[str, Any]]:
+    """``{"a": {"b": 1}}`` -> ``[("a.b", 1)]``: the dotted key of every leaf."""
+    items: list[tuple[str, Any]] = []
+    for key, value in data.items():
+        items += flat_items(value, f"{prefix}{key}.") if isinstance(value, dict) else [(prefix + key, value)]
+    return items
+
+
+def check_numbers(cfg: TrainConfig) -> None:
+    """Refuse, in one line naming the key, a number that is not finite, a negative one (but for a seed or a reward
+    weight), a zero one where only a positive one works, a discount above 1, and a randomization range
+    ``[low, high]`` with low above high.
+
+    Raises:
+        ValueError: Naming the key and the value.
+    """
+    for key, value in flat_items(cfg.to_dict()):
+        numbers = [x for x in (value if isinstance(value, list) else [value]) if type(x) in (int, float)]
+        if not numbers:
+            continue
+        shown = value if isinstance(value, list) else f"{value!r}"
+        if not all(math.isfinite(x) for x in numbers):
+            raise ValueError(f"{key} must be finite, got {shown}")
+        if not key.startswith(SIGNED_KEYS) and min(numbers) < 0:
+            raise ValueError(f"{key} must be >= 0, got {shown}")
+        if key in POSITIVE_KEYS and min(numbers) <= 0:
+            raise ValueError(f"{key} must be > 0, got {shown}")
+        if key in AT_MOST_ONE_KEYS and max(numbers) > 1:
+            raise ValueError(f"{key} must be <= 1, got {shown}")
+        if key.startswith("env.domain_rand.") and len(numbers) == 2 and numbers[0] > numbers[1]:
+            raise ValueError(f"{key} must be [low, high] with low <= high, got {shown}")
+
+
 def validate(cfg: TrainConfig) -> TrainConfig:
     """Check the values that overrides set one by one (``resolve``, ``from_yaml`` and a resume's ``--set``).
 
@@ -212,6 +260,7 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     check_choice("env.domain_rand.init_joint_noise_dist", dist, INIT_NOISE_DISTRIBUTIONS)
     if cfg.algorithm.adam_eps <= 0:
         raise ValueError(f"algorithm.adam_eps must be > 0, got {cfg.algorithm.adam_eps}")
+    check_numbers(cfg)  # after the checks with their own words
     return cfg
 
 

@@ -14,8 +14,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from envs.config import apply_overrides
 from humam_legged.rl.checkpoints import read_checkpoint
-from humam_legged.rl.config import from_yaml, resolve
+from humam_legged.rl.config import from_yaml, resolve, validate
 from humam_legged.rl.training import (
     TrainingError,
     auto_ranks,
@@ -54,7 +55,7 @@ class TrainSettings:
 def launch_ranks(args: TrainSettings, overrides: dict, run_dir: Path | None) -> tuple[int, int | None]:
     """How many processes to train with and the envs each gets (None: as configured) for a plain command."""
     if args.resume:
-        saved = from_yaml(run_dir / "config.yaml")
+        saved = validate(apply_overrides(from_yaml(run_dir / "config.yaml"), overrides))  # before any spawn
         if args.ranks and args.ranks != saved.runner.num_ranks and args.num_envs is None:
             print(
                 f"warning: {run_dir} was trained as {saved.runner.num_ranks} rank(s) x {saved.runner.num_envs} envs; "

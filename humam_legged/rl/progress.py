@@ -52,8 +52,25 @@ COLUMNS: tuple[tuple[str, str | None], ...] = (
     *((k, k) for k in MODE_KEYS),
 )
 PROGRESS_FIELDS = [column for column, _ in COLUMNS]
-ETA_WINDOW = 20  # iterations behind the ETA (a moving mean)
+ETA_WINDOW = 100  # iterations behind the ETA: their median, so that a slow spell (a save, a busy core) moves it little
 WARMUP_ITERATIONS = 2  # the first iterations of a session compile and allocate: kept out of the ETA
+WALKING_TARGETS = 4.0
+"""Targets per episode from which the console calls the robot walking: about half of the 9 that a 400-step
+forward episode's gait clock allows (``evaluation.metrics.success.StepPace``)."""
+
+
+def stage(mean_episode_length: float, targets_per_episode: float, episode_length: int) -> str:
+    """What the robot does, in words, from the episodes' mean length and targets reached: for a reader who does not
+    know the curve (at a return of 100 a policy may still be stepping in place)."""
+    if not (mean_episode_length == mean_episode_length and targets_per_episode == targets_per_episode):
+        return "no episode finished yet"
+    if episode_length and mean_episode_length < 0.5 * episode_length:
+        return f"falls early (episodes last {mean_episode_length / episode_length:.0%} of their length)"
+    if targets_per_episode < 1.0:
+        return "keeps its balance, not yet stepping to its targets"
+    if targets_per_episode < WALKING_TARGETS:
+        return "starts stepping to its targets"
+    return "walks to its targets"
 
 
 def write_progress_rows(path: Path, rows: list[dict]) -> None:
@@ -82,6 +99,7 @@ class ProgressWriter(LogWriter):
             older checkpoint redoes them) and the totals continue from the last row kept.
         total_iterations: Iterations of the whole run, for the ETA.
         backend: ``"tensorboard"`` (events next to the CSV) or ``"csv"`` (``progress.csv`` only).
+        episode_length: The env's episode length in control steps (for the console's stage; 0: unknown).
     """
 
     def __init__(
@@ -91,8 +109,10 @@ class ProgressWriter(LogWriter):
         start_iteration: int = 0,
         total_iterations: int = 0,
         backend: str = "tensorboard",
+        episode_length: int = 0,
     ) -> None:
         check_choice("runner.logger", backend, LOG_BACKENDS)
+        self.episode_length = episode_length
         self.path = Path(log_dir) / "progress.csv"
         self.samples_per_iteration = samples_per_iteration
         self.total_iterations = total_iterations
@@ -168,7 +188,7 @@ class ProgressWriter(LogWriter):
     def _console_line(self, it: int, row: dict, s: dict[str, float]) -> str:
         if self._iteration_s:
             remaining = max(self.total_iterations - it - 1, 0)
-            eta = str(datetime.timedelta(seconds=int(statistics.mean(self._iteration_s) * remaining)))
+            eta = str(datetime.timedelta(seconds=int(statistics.median(self._iteration_s) * remaining)))
         else:
             eta = "after warm-up"
         modes = [m for m in WALKING_MODES if f"Mode/{m}/return" in s]
@@ -178,6 +198,7 @@ class ProgressWriter(LogWriter):
             f"ep len {row['mean_episode_length']:6.1f} | targets {row['targets_reached']:5.2f} | "
             f"fps {row['fps']:6.0f} | collect {row['collect_s']:5.2f}s learn {row['learn_s']:5.2f}s | "
             f"samples {self.samples / 1e6:6.2f}M | ETA {eta}"
+            + f" | {stage(row['mean_episode_length'], row['targets_reached'], self.episode_length)}"
             + (f" | per mode: {per_mode}" if len(modes) > 1 else "")
             + (" | resumed: episode statistics from the checkpoint" if row["resumed"] else "")
         )

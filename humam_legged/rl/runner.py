@@ -6,13 +6,13 @@
   (``--shutdown_timeout``), ample for our presets.
 - Multi-process training on CPU (gloo) as well as GPU (NCCL); rsl-rl's own set-up is NCCL on CUDA only.
 - Checkpoints written whole and then renamed into place, carrying the envs' state (``JvrcStepEnv.state``),
-  torch's generators, the episode windows and the push curriculum's level, so that a resumed run goes on bit for
-  bit as if it had not stopped (``progress.csv`` and the weights; rsl-rl's own tensorboard reward and
-  episode-length curves start their buffers again). A checkpoint without the envs' state (an older one, or a
-  multi-process run's) restarts every env instead: the curve then continues from the windows, held for the first
-  ``held_iterations`` after the restart (see ``envs.episode_stats``), and the pushes stay as hard; read once
-  with torch's safe loader (``read_checkpoint``), never by rsl-rl's own ``load``, which would run whatever code
-  a crafted file names.
+  torch's generators (of every rank, gathered on rank 0, in a multi-process run), the episode windows and the push
+  curriculum's level, so that a resumed run goes on bit for bit as if it had not stopped (``progress.csv`` and
+  the weights; rsl-rl's own tensorboard reward and episode-length curves start their buffers again). A checkpoint
+  without the envs' state (an older one, or one of another number of ranks) restarts every env instead: the
+  curve then continues from the windows, held for the first ``held_iterations`` after the restart (see
+  ``envs.episode_stats``), and the pushes stay as hard; read once with torch's safe loader
+  (``read_checkpoint``), never by rsl-rl's own ``load``, which would run whatever code a crafted file names.
 
 Iteration numbering across resumes, the learning loop and the averaging of what the env reports are rsl-rl's;
 ``progress.csv`` and the console line come from its log-writer extension point (``humam_legged.rl.progress``).
@@ -110,6 +110,7 @@ class HumamRunner(OnPolicyRunner):
             self._save_on_time,
             self._stop_on_request,
             self._schedule_next_update,
+            self._gather_rank_states,
         ]
         self.interrupted = False
         self._restored = False  # load() restored episode windows, which the next learn() holds for a while
@@ -120,6 +121,8 @@ class HumamRunner(OnPolicyRunner):
         self._stopping = False
         self._save_interval = int(self.cfg["save_interval"])  # the configured interval; a due save sets 1 for one
         self._last_save_time = time.monotonic()
+        self._last_iteration = -1  # the last iteration of the current learn(), whose checkpoint rsl-rl always writes
+        self._rank_states: tuple[int, list[dict]] | None = None  # (iteration, every rank's envs and generator)
 
     @property
     def next_iteration(self) -> int:
@@ -144,11 +147,10 @@ class HumamRunner(OnPolicyRunner):
         curriculum = self.env.unwrapped.push_curriculum
         if curriculum is not None:
             saved["infos"]["push_curriculum"] = curriculum.state()
-        if not self.is_distributed:  # one rank's envs would not be the run's
-            saved["infos"]["env_state"] = self.env.unwrapped.state()
-            saved["infos"]["torch_rng_state"] = torch.get_rng_state()
-            if str(self.device).startswith("cuda"):  # the learner's action noise and minibatch order draw from it
-                saved["infos"]["cuda_rng_state"] = torch.cuda.get_rng_state(self.device)
+        if not self.is_distributed:
+            saved["infos"].update(self._rank_state())
+        elif self._rank_states is not None and self._rank_states[0] == self.current_learning_iteration:
+            saved["infos"]["rank_states"] = self._rank_states[1]  # gathered from every rank for this iteration
         partial = f"{path}.partial"  # a save cut short never leaves a torn checkpoint
         torch.save(saved, partial)
         os.replace(partial, path)
@@ -157,6 +159,14 @@ class HumamRunner(OnPolicyRunner):
         self._last_save_time = time.monotonic()
         if self._stopping:
             raise _StopRequested
+
+    def _rank_state(self) -> dict:
+        """This process's envs and torch's generators (the learner's action noise and minibatch order draw from
+        them): what a resume needs, besides the models, to go on bit for bit."""
+        state = {"env_state": self.env.unwrapped.state(), "torch_rng_state": torch.get_rng_state()}
+        if str(self.device).startswith("cuda"):
+            state["cuda_rng_state"] = torch.cuda.get_rng_state(self.device)
+        return state
 
     def _drop_old_checkpoints(self, newest: Path) -> None:
         """With ``keep_checkpoints`` N > 0, delete all but the newest N ``model_<it>.pt`` next to ``newest``."""
@@ -210,20 +220,31 @@ class HumamRunner(OnPolicyRunner):
         return infos
 
     def _load_env_state(self, infos: dict, path: str) -> bool:
-        """The envs and torch's generator as the checkpoint left them, so that the run goes on bit for bit; False
-        (every env restarts) for a checkpoint without them (an older one, or of a multi-process run) or one whose
+        """The envs and torch's generator as the checkpoint left them, so that the run goes on bit for bit: in a
+        multi-process run each rank takes its own from the checkpoint's ``rank_states``. False (every env
+        restarts) for a checkpoint without them (an older one, or one of another number of ranks) or one whose
         envs do not fit this run's (another ``num_envs``)."""
-        if not {"env_state", "torch_rng_state"} <= set(infos) or self.is_distributed:
+        if self.is_distributed:
+            states = infos.get("rank_states") or []
+            if len(states) != self.gpu_world_size:
+                if states and self.gpu_global_rank == 0:
+                    ranks = f"saved by {len(states)} ranks, not {self.gpu_world_size}"
+                    print(f"checkpoint {path}: {ranks}: every env restarts")
+                return False
+            mine = states[self.gpu_global_rank]
+        else:
+            mine = infos
+        if not {"env_state", "torch_rng_state"} <= set(mine):
             return False
         try:
-            self.env.unwrapped.load_state(infos["env_state"])
+            self.env.unwrapped.load_state(mine["env_state"])
         except (ValueError, KeyError, TypeError) as err:
             if self.gpu_global_rank == 0:
                 print(f"checkpoint {path}: its envs do not fit this run ({first_line(err)}): every env restarts")
             return False
-        torch.set_rng_state(infos["torch_rng_state"])
-        if str(self.device).startswith("cuda") and "cuda_rng_state" in infos:
-            torch.cuda.set_rng_state(infos["cuda_rng_state"], self.device)
+        torch.set_rng_state(mine["torch_rng_state"])
+        if str(self.device).startswith("cuda") and "cuda_rng_state" in mine:
+            torch.cuda.set_rng_state(mine["cuda_rng_state"], self.device)
         return True
 
     def init_from(self, path: str, trust: bool = False) -> None:
@@ -263,6 +284,7 @@ class HumamRunner(OnPolicyRunner):
         start_it = self.next_iteration
         self.cfg["logger"].update(
             samples_per_iteration=self.cfg["num_steps_per_env"] * self.env.num_envs * self.gpu_world_size,
+            episode_length=int(self.env.max_episode_length),
             start_iteration=start_it,
             total_iterations=start_it + num_learning_iterations,
         )
@@ -281,6 +303,7 @@ class HumamRunner(OnPolicyRunner):
         self._save_interval = int(self.cfg["save_interval"])
         self._last_save_time = time.monotonic()
         self.alg.set_iteration(start_it)  # the linear schedule's rate for the first update (a resume's too)
+        self._last_iteration, self._rank_states = start_it + num_learning_iterations - 1, None
         previous = signal.signal(signal.SIGINT, self._on_sigint)
         try:
             with _without_sync_notice():
@@ -310,20 +333,36 @@ class HumamRunner(OnPolicyRunner):
         iteration's checkpoint once that much wall-clock time has passed since the last one."""
         minutes = float(self.cfg.get("save_every_minutes") or 0.0)
         due = minutes > 0 and time.monotonic() - self._last_save_time >= 60.0 * minutes
+        if minutes > 0 and self.is_distributed:  # rank 0's clock decides, so every rank knows a save is coming
+            flag = torch.tensor([float(due and self.gpu_global_rank == 0)], device=self.device)
+            torch.distributed.all_reduce(flag, op=torch.distributed.ReduceOp.MAX)
+            due = bool(flag.item())
+            self._last_save_time = time.monotonic() if due else self._last_save_time
         self.cfg["save_interval"] = 1 if due else self._save_interval
 
     def _schedule_next_update(self, runner: HumamRunner, it: int, loss_dict: dict, stats_dict: dict) -> None:
         """Iteration callback: the learning rate of the next iteration's update (``HumamPPO.set_iteration``)."""
         self.alg.set_iteration(it + 1)
 
+    def _gather_rank_states(self, runner: HumamRunner, it: int, loss_dict: dict, stats_dict: dict) -> None:
+        """Iteration callback (the last, once the save is decided): in a multi-process run, when this iteration's
+        checkpoint is written, gather every rank's envs and generators on rank 0, which writes them into it. Nothing
+        draws from the generators or steps the envs between here and the save."""
+        if self.is_distributed and (it % int(self.cfg["save_interval"]) == 0 or it == self._last_iteration):
+            gathered: list[dict] | None = [{}] * self.gpu_world_size if self.gpu_global_rank == 0 else None
+            torch.distributed.gather_object(self._rank_state(), gathered, dst=0)
+            self._rank_states = (it, gathered) if gathered is not None else None
+        elif self.is_distributed:
+            self._rank_states = None
+        if self._stopping and self.logger.writer is None:  # this rank neither logs nor saves: it leaves now
+            raise _StopRequested
+
     def _stop_on_request(self, runner: HumamRunner, it: int, loss_dict: dict, stats_dict: dict) -> None:
         """Iteration callback (after the update, before rsl-rl logs and saves): once a stop is agreed, make rsl-rl
         save this iteration's checkpoint, whose ``save()`` then ends the loop."""
         if not self._stop_agreed():
             return
-        if self.logger.writer is None:  # a rank that neither logs nor saves leaves at once
-            raise _StopRequested
-        self._stopping = True
+        self._stopping = True  # a rank that neither logs nor saves leaves once its state is gathered
         self.cfg["save_interval"] = 1
 
     def _stop_agreed(self) -> bool:

@@ -43,9 +43,11 @@ def find_run(task_dir: Path, load_run: str | None) -> Path:
         if not path.is_dir():
             raise TrainingError(f"run {load_run!r} not found (looked in {task_dir})")
         return path
+    if not task_dir.is_dir():
+        raise TrainingError(f"no runs: {task_dir} ({task_dir.absolute()}) does not exist; train one or pass --log-dir")
     runs = sorted(p for p in task_dir.glob("*") if p.is_dir() and list(p.glob("model_*.pt")))
     if not runs:
-        raise TrainingError(f"no run with checkpoints under {task_dir}")
+        raise TrainingError(f"no run with checkpoints under {task_dir} ({task_dir.absolute()})")
     return runs[-1]
 
 
