@@ -1,6 +1,7 @@
 """Export, torch-free deployment and replay on real trained checkpoints, a real onnxruntime session and MuJoCo."""
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -11,6 +12,7 @@ import onnx
 import onnxruntime as ort
 import pytest
 import torch
+from in_process import refusal
 
 from envs.jvrc_env import JvrcStepEnv
 from envs.observations import OBS_NAMES
@@ -245,3 +247,25 @@ def test_evaluation_labels_a_shipped_policy_by_its_folder(tmp_path):
     assert result.returncode == 0, result.stderr
     assert "evaluating mamba (" in result.stdout
     assert "mamba,mamba,jvrc_standing," in (tmp_path / "success.csv").read_text()
+
+
+def test_play_names_a_missing_checkpoint_file_and_an_absent_log_folder(tmp_path, capsys):
+    missing = tmp_path / "no" / "such" / "model_5.pt"
+    assert f"checkpoint {missing}: no such file" in refusal("play", ["--checkpoint", missing], capsys)
+    logs = tmp_path / "logs"
+    stderr = refusal("play", ["--task", "jvrc_forward", "--log-dir", logs], capsys)
+    assert f"no runs: {logs / 'jvrc_forward'}" in stderr and "does not exist" in stderr
+
+
+@pytest.mark.skipif(bool(os.environ.get("DISPLAY")), reason="glfw renders where there is a display")
+def test_play_with_a_mujoco_gl_that_cannot_render_fails_in_one_line_naming_egl_and_osmesa(tmp_path):
+    env = {**os.environ, "MUJOCO_GL": "glfw"}
+    env.pop("DISPLAY", None)
+    argv = [sys.executable, "scripts/play.py", "--onnx", "resources/policies/mamba/policy.onnx", "--steps", "5"]
+    done = subprocess.run(
+        [*argv, "--video", "walk.mp4", "--out-dir", str(tmp_path)], cwd=ROOT, env=env, capture_output=True, text=True
+    )
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2 and len(lines) == 1, done.stderr
+    assert lines[0].startswith("play.py: error: MUJOCO_GL=glfw cannot render here") and "MUJOCO_GL=egl" in lines[0]
+    assert "osmesa" in lines[0]

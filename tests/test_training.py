@@ -253,6 +253,13 @@ def run_cli(*args, **kwargs):
             ["--resume", "--log-dir", "/nonexistent"],
             "no runs: /nonexistent/jvrc_forward (/nonexistent/jvrc_forward) does not exist",
         ),
+        (
+            ["--set", "env.domain_rand.friction=[1.2,0.6]"],
+            "env.domain_rand.friction must be [low, high] with low <= high, got [1.2, 0.6]",
+        ),
+        (["--set", "algorithm.learning_rate=nan"], "algorithm.learning_rate must be finite, got nan"),
+        (["--set", "env.domain_rand.push_duration=-0.2"], "env.domain_rand.push_duration must be >= 0, got -0.2"),
+        (["--set", "algorithm.gamma=1.5"], "algorithm.gamma must be <= 1, got 1.5"),
     ],
 )
 def test_cli_rejects_bad_values_with_exit_code_2(args, message, capsys):
@@ -596,3 +603,22 @@ def test_a_two_rank_run_resumes_bit_for_bit_as_one_that_never_stopped(tmp_path):
     for name in ("actor_state_dict", "critic_state_dict"):
         assert all(torch.equal(a[name][k], b[name][k]) for k in a[name])
     assert len(a["infos"]["rank_states"]) == 2
+
+
+def test_a_bad_value_is_refused_once_before_the_ranks_start_and_writes_nothing(tmp_path):
+    # the plain command's two ranks would each print it, after the run directory was made
+    result = run_cli("--ranks", "2", "--set", "env.domain_rand.friction=[1.2,0.6]", "--log-dir", str(tmp_path))
+    assert result.returncode == 2 and result.stderr.strip().splitlines() == [
+        "train.py: error: env.domain_rand.friction must be [low, high] with low <= high, got [1.2, 0.6]"
+    ]
+    assert not any(tmp_path.iterdir())
+    # a resume's --set is checked against the run's config before its ranks start, too
+    train_tiny(tmp_path / "jvrc_forward" / "run", "mlp", overrides={"runner.max_iterations": 1})
+    result = run_cli("--ranks", "2", "--resume", "--policy", "mlp", "--log-dir", str(tmp_path), "--set", "gamma=x")
+    assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1, result.stderr
+    result = run_cli(
+        "--ranks", "2", "--resume", "--policy", "mlp", "--log-dir", str(tmp_path), "--set", "algorithm.lam=-1"
+    )  # fmt: skip
+    assert result.returncode == 2 and result.stderr.strip().splitlines() == [
+        "train.py: error: algorithm.lam must be >= 0, got -1.0"
+    ]
