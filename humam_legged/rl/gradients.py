@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from humam_legged.rl.ppo import value_network_parameters
+
 GROUPS = ("policy head", "shared encoder", "critic")
 LOSSES = ("surrogate", "value", "total")
 
@@ -83,11 +85,11 @@ def gradient_norms(runner, minibatches: int = 20) -> dict[str, dict[str, float]]
             break
         losses = ppo_losses(alg, batch)
         for loss_name in LOSSES:
-            alg.optimizer.zero_grad()
+            _zero_grad(alg)
             losses[loss_name].backward(retain_graph=loss_name != LOSSES[-1])
             rows[loss_name].append([_norm(groups[g]) for g in GROUPS])
         clip_rows.append([_norm(actor_params), _norm(groups["critic"]), _norm(groups["policy head"])])
-    alg.optimizer.zero_grad()
+    _zero_grad(alg)
     result = {loss: dict(zip(GROUPS, np.median(np.array(r), axis=0).tolist(), strict=True)) for loss, r in rows.items()}
     actor_norm, critic_norm, head_norm = np.array(clip_rows).T
     limit = alg.max_grad_norm
@@ -99,6 +101,13 @@ def gradient_norms(runner, minibatches: int = 20) -> dict[str, dict[str, float]]
         "policy head share of the actor step": float(np.median(head_norm / actor_norm)),
     }
     return result
+
+
+def _zero_grad(alg) -> None:
+    """Clear every gradient of the actor, the critic and a shared encoder (with ``algorithm.optimizers=per_network``
+    no one optimizer holds them all)."""
+    for param in [*alg.actor.parameters(), *value_network_parameters(alg.critic)]:
+        param.grad = None
 
 
 def gradient_table(norms: dict[str, dict[str, float]], max_grad_norm: float) -> str:
