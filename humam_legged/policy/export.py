@@ -93,40 +93,20 @@ def export_policy_onnx(
     output_names = list(module.output_names)
     path = os.fspath(path)
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    if dynamo:
-        batch = torch.export.Dim("batch", min=1)
-        # torch's exporter logs a warning per torchvision op it cannot register (we export none) and torch.export
-        # a FutureWarning of its own pytree code: neither is about this policy, and both read like errors
-        logging.getLogger(TORCHVISION_LOGGER).setLevel(logging.ERROR)
-        with warnings.catch_warnings():
+    common = dict(input_names=input_names, output_names=output_names, opset_version=opset_version, verbose=verbose)
+    with warnings.catch_warnings():
+        if dynamo:
+            # torch's exporter logs a warning per torchvision op it cannot register (we export none) and
+            # torch.export a FutureWarning of its own pytree code: neither is about this policy; both read like errors
+            logging.getLogger(TORCHVISION_LOGGER).setLevel(logging.ERROR)
             warnings.filterwarnings("ignore", message=r".*isinstance\(treespec, LeafSpec\)", category=FutureWarning)
-            torch.onnx.export(
-                module,
-                dummy,
-                path,
-                input_names=input_names,
-                output_names=output_names,
-                opset_version=opset_version,
-                dynamo=True,
-                external_data=False,
-                dynamic_shapes=tuple({0: batch} for _ in dummy),
-                verbose=verbose,
-            )
-    else:
-        with warnings.catch_warnings():
+            batch = torch.export.Dim("batch", min=1)
+            options = dict(dynamo=True, external_data=False, dynamic_shapes=tuple({0: batch} for _ in dummy))
+        else:
             warnings.simplefilter("ignore", DeprecationWarning)  # the legacy exporter warns on every call
             # The closed form is selected by the (constant) token count; the tracer warns about that branch.
             warnings.simplefilter("ignore", torch.jit.TracerWarning)
-            torch.onnx.export(
-                module,
-                dummy,
-                path,
-                input_names=input_names,
-                output_names=output_names,
-                opset_version=opset_version,
-                dynamo=False,
-                dynamic_axes={name: {0: "batch"} for name in input_names + output_names},
-                verbose=verbose,
-            )
+            options = dict(dynamo=False, dynamic_axes={name: {0: "batch"} for name in input_names + output_names})
+        torch.onnx.export(module, dummy, path, **common, **options)
     strip_source_traces(path)
     return path
