@@ -43,19 +43,25 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _brackets(surrogate: float, kl: float) -> str:
+    parts = [f"{surrogate:+.3f}"] if np.isfinite(surrogate) else []
+    parts += [f"KL {kl:.4f}"] if np.isfinite(kl) else []
+    return f" ({'; '.join(parts)})" if parts else ""
+
+
 def curve_table(runs: list[Path], curves: list[dict[str, np.ndarray]], marks_m: list[float], window_m: float) -> str:
     """Markdown: one row per run, one column per mark (M samples): the mean return over the window ending there,
-    with the mean surrogate loss in brackets; ``–`` where the run has not got that far."""
+    with the mean surrogate loss in brackets and, for a run that logs it, the mean KL of its updates after a
+    semicolon; ``–`` where the run has not got that far."""
     header = ["run", *(f"{m:g} M" for m in marks_m)]
     lines = ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
     marks = np.asarray(marks_m) * 1e6
     for run, curve in zip(runs, curves, strict=True):
         returns = window_means(curve, marks, window_m * 1e6)
         surrogate = window_means(curve, marks, window_m * 1e6, "Loss/surrogate")
-        cells = [
-            "–" if not np.isfinite(r) else f"{r:.0f}" + (f" ({s:+.3f})" if np.isfinite(s) else "")
-            for r, s in zip(returns, surrogate, strict=True)
-        ]
+        kl = window_means(curve, marks, window_m * 1e6, "kl")
+        rows = zip(returns, surrogate, kl, strict=True)
+        cells = ["–" if not np.isfinite(r) else f"{r:.0f}" + _brackets(s, k) for r, s, k in rows]
         lines.append("| " + " | ".join([str(run), *cells]) + " |")
     return "\n".join(lines)
 
@@ -86,7 +92,9 @@ def main() -> None:
         except (FileNotFoundError, ValueError) as err:
             parser.error(str(err))
     if args.table:
-        print(f"Mean training return (PPO surrogate loss) over the {args.window:g} M samples ending at each mark:\n")
+        print(
+            f"Mean training return (PPO surrogate loss; KL) over the {args.window:g} M samples ending at each mark:\n"
+        )
         print(curve_table(args.runs, curves, args.table, args.window))
     if args.output is None:
         return

@@ -170,14 +170,14 @@ def test_window_means_average_the_window_ending_at_each_mark():
 def test_plot_progress_table_gives_each_run_its_window_means(tmp_path):
     run = tmp_path / "run"
     run.mkdir()
-    rows = ["iteration,env_samples,mean_return,Loss/surrogate"]
-    rows += [f"{i},{(i + 1) * 100_000},{10.0 * (i + 1)},-0.002" for i in range(30)]  # 0.1 M per iteration
+    rows = ["iteration,env_samples,mean_return,Loss/surrogate,kl"]
+    rows += [f"{i},{(i + 1) * 100_000},{10.0 * (i + 1)},-0.002,{0.001 * i}" for i in range(30)]  # 0.1 M each
     (run / "progress.csv").write_text("\n".join(rows) + "\n")
     script = [sys.executable, str(ROOT / "scripts" / "plot_progress.py")]
     out = subprocess.run([*script, str(run), "--table", "1", "3", "4"], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     # (0.5, 1.0] M: iterations 5..9, returns 60..100
-    assert f"| {run} | 80 (-0.002) | 280 (-0.002) | – |" in out.stdout
+    assert f"| {run} | 80 (-0.002; KL 0.0070) | 280 (-0.002; KL 0.0270) | – |" in out.stdout
     missing = subprocess.run([*script, str(tmp_path / "nothing"), "--table", "1"], capture_output=True, text=True)
     assert missing.returncode == 2 and "no such progress file" in missing.stderr
     neither = subprocess.run([*script, str(run)], capture_output=True, text=True)
