@@ -40,7 +40,10 @@ class AlgorithmConfig:
     """PPO settings (rsl-rl ``PPO`` keyword arguments, ``adam_eps`` for ``HumamPPO``) plus the symmetry extension."""
 
     learning_rate: float = 1e-4
-    schedule: str = "fixed"  # "fixed" | "adaptive" | "linear" (to 0 over runner.max_iterations)
+    schedule: str = "fixed"  # "fixed" | "adaptive" | "linear" (to 0 over schedule_iterations)
+    # the iterations the linear schedule decays over (0: runner.max_iterations, the run's budget); a screen of a
+    # longer study sets the study's, so that its first iterations learn at the study's rates
+    schedule_iterations: int = 0
     optimizers: str = "joint"  # "joint" (rsl-rl: one Adam) | "per_network" (the paper author's: one per network)
     desired_kl: float = 0.01
     num_learning_epochs: int = 3
@@ -112,7 +115,7 @@ class TrainConfig:
         alg = dataclasses.asdict(self.algorithm)
         symmetry, coeff = alg.pop("symmetry"), alg.pop("mirror_loss_coeff")
         alg["class_name"] = "humam_legged.rl.ppo:HumamPPO"
-        alg["total_iterations"] = self.runner.max_iterations  # what the linear schedule decays over
+        alg["total_iterations"] = alg.pop("schedule_iterations") or self.runner.max_iterations  # the linear decay's
         if symmetry != "off":
             alg["symmetry_cfg"] = {
                 "data_augmentation_func": mirror_augmentation,
