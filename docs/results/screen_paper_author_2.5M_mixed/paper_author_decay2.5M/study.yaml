@@ -1,0 +1,8 @@
+task: jvrc_mixed
+policies:
+- mamba
+seeds:
+- 0
+budget_samples: 2500000
+preset: paper_author
+overrides: {}
