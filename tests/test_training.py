@@ -332,7 +332,9 @@ def test_sigint_leaves_a_loadable_checkpoint(tmp_path):
     assert f"run directory: {run_dir}" in head[2]
     assert "MLP(" not in log and "git" not in log.lower()
     iterations = [line for line in log.splitlines() if line.startswith("it ")]
-    assert iterations[0].endswith("ETA after warm-up") and re.search(r"ETA \d+:\d\d:\d\d$", iterations[2])
+    assert "| ETA after warm-up | " in iterations[0] and re.search(r"\| ETA \d+:\d\d:\d\d \| ", iterations[2])
+    # the last field says what the robot does (an untrained one: it falls, or no episode has ended yet)
+    assert all(line.endswith(("no episode finished yet", "of their length)")) for line in iterations), iterations
 
 
 def test_the_plain_command_runs_one_rank_per_core_with_the_envs_split(tmp_path):
@@ -622,3 +624,13 @@ def test_a_bad_value_is_refused_once_before_the_ranks_start_and_writes_nothing(t
     assert result.returncode == 2 and result.stderr.strip().splitlines() == [
         "train.py: error: algorithm.lam must be >= 0, got -1.0"
     ]
+
+
+def test_the_console_stage_reads_the_episodes_length_and_targets():
+    from humam_legged.rl.progress import stage
+
+    assert stage(float("nan"), float("nan"), 400) == "no episode finished yet"
+    assert stage(100.0, 0.0, 400) == "falls early (episodes last 25% of their length)"
+    assert stage(390.0, 0.4, 400) == "keeps its balance, not yet stepping to its targets"
+    assert stage(390.0, 2.0, 400) == "starts stepping to its targets"
+    assert stage(390.0, 9.0, 400) == "walks to its targets"
