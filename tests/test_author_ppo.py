@@ -185,3 +185,21 @@ def test_bad_author_options_are_refused_in_one_line(key, value, message, capsys,
         "1",
     ]
     assert message in refusal("train", argv, capsys)
+
+
+def test_a_critic_that_does_not_train_the_shared_encoder_leaves_it_to_the_policy_loss():
+    runner = make_runner(
+        resolve("jvrc_mixed", "mamba", "paper_author", {**SMALL, "model.critic_trains_encoder": False}), None
+    )
+    alg = runner.alg
+    encoder = list(alg.actor.encoder.parameters())
+    assert not {id(p) for p in encoder} & {id(p) for g in alg.value_optimizer.param_groups for p in g["params"]}
+    obs = runner.env.get_observations()
+    alg.critic(obs).pow(2).mean().backward()
+    assert all(p.grad is None for p in encoder)  # the value loss stops at the encoder's output
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in alg.critic.parameters())
+    alg.actor(obs).pow(2).mean().backward()
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in encoder)
+    runner.learn(1)  # and it trains
+    with pytest.raises(ValueError, match="critic_trains_encoder=False needs shared_encoder=True"):
+        resolve("jvrc_mixed", "mamba", "fast", {"model.critic_trains_encoder": False})

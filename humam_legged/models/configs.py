@@ -38,5 +38,6 @@ def model_cfgs(policy: str, options: MLPPolicyOptions | None = None, **overrides
     shared = dict(shared_encoder=bool(o.shared_encoder))
     actor = dict(class_name="humam_legged.models:MambaActor", hidden_dims=list(o.actor_hidden_dims))
     mamba_critic = dict(class_name="humam_legged.models:MambaCritic", hidden_dims=list(o.critic_hidden_dims))
-    critic = mlp_critic if o.critic_model == "mlp" else {**mamba_critic, **common, **encoder, **shared}
+    trains = {} if o.critic_trains_encoder else {"trains_encoder": False}  # configs of earlier runs keep their keys
+    critic = mlp_critic if o.critic_model == "mlp" else {**mamba_critic, **common, **encoder, **shared, **trains}
     return {**actor, **common, **encoder, **shared, "distribution_cfg": dist}, critic

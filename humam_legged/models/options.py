@@ -143,6 +143,9 @@ class MambaPolicyOptions(MLPPolicyOptions):
         shared_encoder: The critic uses the actor's encoder (paper default).
         critic_model: "mamba" or "mlp" (a feed-forward critic of ``critic_hidden_dims``; needs
             ``shared_encoder=False``).
+        critic_trains_encoder: With a shared encoder, the value loss's gradient reaches it (the paper's shared
+            representation); False stops it at the encoder's output, so that the policy loss alone trains the
+            encoder (a diagnostic of the collapse, not the paper's model).
     """
 
     policy: ClassVar[str] = "mamba"
@@ -159,6 +162,7 @@ class MambaPolicyOptions(MLPPolicyOptions):
     projection: str = _ENCODER.projection
     shared_encoder: bool = True
     critic_model: str = "mamba"
+    critic_trains_encoder: bool = True
 
     def check(self) -> None:
         super().check()
@@ -166,6 +170,10 @@ class MambaPolicyOptions(MLPPolicyOptions):
         check_choice("critic_model", self.critic_model, CRITIC_MODEL_CHOICES)
         if self.critic_model == "mlp" and self.shared_encoder:
             raise ValueError("critic_model='mlp' has no encoder to share: set shared_encoder=False")
+        if not self.critic_trains_encoder and not self.shared_encoder:
+            raise ValueError(
+                "critic_trains_encoder=False needs shared_encoder=True: a critic's own encoder is its to train"
+            )
 
     def encoder(self) -> EncoderConfig:
         """The actor's encoder."""

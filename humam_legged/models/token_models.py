@@ -93,6 +93,7 @@ class TokenEncoderModel(HeadModel):
         shared_encoder: bool = True,
         head_init: str = "lhw",
         output_init_scale: float | None = None,
+        trains_encoder: bool = True,
         **encoder_options: Any,
     ) -> None:
         given = {k: v for k, v in encoder_options.items() if v is not None}
@@ -131,6 +132,8 @@ class TokenEncoderModel(HeadModel):
         )
 
         self.shared_encoder = bool(shared_encoder)
+        # a critic that borrows the encoder and does not train it: its value loss stops at the encoder's output
+        self.trains_encoder = bool(trains_encoder) or borrowed is None
         self.obs_normalization_mode: str = config.obs_normalization
         if borrowed is not None:
             if borrowed.obs_dim != self.obs_dim:
@@ -164,7 +167,8 @@ class TokenEncoderModel(HeadModel):
         groups = [obs[g] for g in self.obs_groups]
         if not self.shared_encoder:
             return self.encoder(torch.cat(groups, dim=-1))
-        return shared_latent(self.encoder, groups)
+        latent = shared_latent(self.encoder, groups)
+        return latent if self.trains_encoder else latent.detach()
 
     def update_normalization(self, obs: TensorDict) -> None:
         """Update empirical obs statistics; only the encoder's owner does it (a shared one updates once)."""

@@ -48,9 +48,12 @@ def fuse_adam(optimizer: torch.optim.Optimizer) -> None:
 
 def value_network_parameters(critic: nn.Module) -> list[nn.Parameter]:
     """The value network's parameters: the critic's own and, where it borrows the actor's encoder (a shared
-    encoder is registered in the actor only, ``humam_legged.models.sharing``), the encoder's."""
+    encoder is registered in the actor only, ``humam_legged.models.sharing``) and trains it, the encoder's."""
     encoder = getattr(critic, "encoder", None)
-    borrowed = encoder.parameters() if encoder is not None and not getattr(critic, "owns_encoder", True) else ()
+    trains = (
+        encoder is not None and not getattr(critic, "owns_encoder", True) and getattr(critic, "trains_encoder", True)
+    )
+    borrowed = encoder.parameters() if trains else ()
     return list(dict.fromkeys(chain(critic.parameters(), borrowed)))
 
 
