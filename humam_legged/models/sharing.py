@@ -81,7 +81,9 @@ def shared_latent(encoder: nn.Module, groups: list[torch.Tensor]) -> torch.Tenso
 
     The second of two calls on the same obs reuses the first call's latent (and its autograd graph). The cache
     holds one entry per encoder, is consumed by the next matching call, and only matches the same tensor
-    objects, unmodified, with unchanged encoder parameters and the same grad mode.
+    objects, unmodified, in the same grad mode, with unchanged parameter versions. A fused Adam step (what
+    ``HumamPPO`` uses) changes the parameters without bumping their versions, so an update that steps the encoder
+    between two calls on the same obs must drop the entry itself (``forget_latents``).
     """
     key = (
         torch.is_grad_enabled(),

@@ -14,7 +14,7 @@ A shared encoder belongs to both networks, so both step it. Each minibatch first
 loss (its gradient clipped over the value network), then evaluates the actor through the updated encoder and
 steps it on the surrogate and entropy terms (clipped over the policy network). ``"joint"`` is rsl-rl's update: one
 Adam over everything, stepped once on the summed loss. With networks that share nothing the two are the same
-update (each Adam moment is per parameter), which ``tests/test_training.py`` checks.
+update (each Adam moment is per parameter), which ``tests/test_author_ppo.py`` checks.
 """
 
 from __future__ import annotations

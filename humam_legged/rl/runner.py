@@ -337,7 +337,6 @@ class HumamRunner(OnPolicyRunner):
             flag = torch.tensor([float(due and self.gpu_global_rank == 0)], device=self.device)
             torch.distributed.all_reduce(flag, op=torch.distributed.ReduceOp.MAX)
             due = bool(flag.item())
-            self._last_save_time = time.monotonic() if due else self._last_save_time
         self.cfg["save_interval"] = 1 if due else self._save_interval
 
     def _schedule_next_update(self, runner: HumamRunner, it: int, loss_dict: dict, stats_dict: dict) -> None:
