@@ -1,13 +1,16 @@
-"""Batched MuJoCo environments for JVRC-1 footstep following (rsl-rl ``VecEnv``).
+"""Batched MuJoCo environments for humanoid footstep following (rsl-rl ``VecEnv``), JVRC-1 by default.
 
 Example:
     >>> import envs
     >>> env = envs.make("jvrc_forward", num_envs=64)
     >>> obs = env.get_observations()  # TensorDict: "policy" (64, 39), "critic" (64, 39)
+    >>> h1 = envs.make("jvrc_forward", num_envs=64, sim={"robot": "h1"})  # (64, 35): 10 leg joints
 
-The submodules ``robot``, ``gait``, ``footsteps``, ``observations`` and ``rewards`` use only numpy and mujoco;
-torch and rsl-rl are imported on first use of ``make`` or ``JvrcStepEnv``, so the torch-free deployment loop
-(``humam_legged.policy.deploy``) can share the observation code.
+Four parts, by what each is: ``envs.robot`` (the spec, the compiled model, the adapter, model randomization),
+``envs.task`` (gait clock, footstep plans and planner, episodes, what ends one), ``envs.mdp`` (the observation
+layout built from a robot's spec, the reward terms) and ``envs.batched`` (the ``VecEnv``). Only ``envs.batched``
+imports torch and rsl-rl, on first use of ``make`` or ``StepEnv``, so the torch-free deployment loop
+(``humam_legged.policy.deploy``) shares everything else.
 """
 
 from __future__ import annotations
@@ -15,19 +18,21 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from envs.config import TASKS, EnvConfig, apply_overrides, get_task_config
-from envs.observations import NUM_OBS, OBS_NAMES
+from envs.mdp.observations import ObservationLayout, observation_layout
 
 if TYPE_CHECKING:
-    from envs.jvrc_env import JvrcStepEnv
+    from envs.batched.step_env import StepEnv
 
-__all__ = ["TASKS", "EnvConfig", "JvrcStepEnv", "NUM_OBS", "OBS_NAMES", "make", "make_config"]
+__all__ = [
+    "TASKS", "EnvConfig", "ObservationLayout", "StepEnv", "make", "make_config", "observation_layout", "reward_table",
+]  # fmt: skip
 
 
 def __getattr__(name: str) -> Any:
-    if name == "JvrcStepEnv":
-        from envs.jvrc_env import JvrcStepEnv
+    if name == "StepEnv":
+        from envs.batched.step_env import StepEnv
 
-        return JvrcStepEnv
+        return StepEnv
     raise AttributeError(f"module 'envs' has no attribute {name!r}")
 
 
@@ -36,7 +41,7 @@ def make_config(task: str, **overrides: Any) -> EnvConfig:
     return apply_overrides(get_task_config(task), overrides)
 
 
-def make(task: str, num_envs: int, seed: int = 0, device: str = "cpu", **overrides: Any) -> JvrcStepEnv:
+def make(task: str, num_envs: int, seed: int = 0, device: str = "cpu", **overrides: Any) -> StepEnv:
     """Build the batched env of a registered task.
 
     Args:
@@ -49,6 +54,18 @@ def make(task: str, num_envs: int, seed: int = 0, device: str = "cpu", **overrid
     Raises:
         ValueError: On an unknown task or override key, naming the valid choices.
     """
-    from envs.jvrc_env import JvrcStepEnv
+    from envs.batched.step_env import StepEnv
 
-    return JvrcStepEnv(make_config(task, **overrides), num_envs=num_envs, seed=seed, device=device)
+    return StepEnv(make_config(task, **overrides), num_envs=num_envs, seed=seed, device=device)
+
+
+def reward_table(cfg: EnvConfig | None = None) -> str:
+    """The README's reward table (``envs.mdp.rewards.markdown_table``) with the parameters of ``cfg`` (default
+    ``EnvConfig()``), its robot's defaults and the mass of its compiled model."""
+    from envs.config import with_robot_defaults
+    from envs.mdp import rewards
+    from envs.robot.model import load_model, robot_mass, robot_of
+
+    cfg = cfg or EnvConfig()
+    robot = robot_of(cfg.sim)
+    return rewards.markdown_table(with_robot_defaults(cfg, robot), robot_mass(load_model(cfg.sim), robot))

@@ -11,8 +11,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from envs import rewards
 from envs.choices import check_choice
+from envs.mdp import rewards
 
 WALKING_MODES = ("forward", "backward", "lateral", "standing", "curved")
 
@@ -33,9 +33,9 @@ class SimConfig:
         solver_iterations: Newton iteration cap (Newton converges in ~1.2 iterations here, see docs).
         ls_iterations: Line-search iteration cap.
         robot: The robot: a name under ``resources/robots``, a robot folder or its ``robot.yaml``
-            (``envs.robot_spec``).
+            (``envs.robot.spec``).
         model_file: Another MJCF of the robot to simulate instead of its own ("": its own), adapted by
-            ``envs.model_adapter``; its own solver settings are kept (the two caps above apply to ours only).
+            ``envs.robot.adapter``; its own solver settings are kept (the two caps above apply to ours only).
         keep_actuators: With ``model_file``, keep its own leg servos instead of the policy's PD gains.
         action_latency: Physics steps (ms at 1 kHz) from an observation to its action reaching the servos; the
             previous target holds until then. 0: at once. ``domain_rand.action_latency`` draws it per episode.
@@ -106,15 +106,15 @@ RewardWeights = dataclasses.make_dataclass(
     "RewardWeights",
     [(term.name, float, field(default=term.weight)) for term in rewards.REGISTRY],
 )
-RewardWeights.__doc__ = "Weight of each term of ``envs.rewards.REGISTRY``, one field per term name."
+RewardWeights.__doc__ = "Weight of each term of ``envs.mdp.rewards.REGISTRY``, one field per term name."
 
 
 @dataclass
 class RewardConfig(RewardWeights):
-    """Reward weights (one field per registered term, see ``envs.rewards.REGISTRY``) and the terms' parameters.
+    """Reward weights (one field per registered term, see ``envs.mdp.rewards.REGISTRY``) and the terms' parameters.
 
     Each term is in [0, 1] before weighting; the default weights of the six HuMam terms sum to
-    ``envs.rewards.MAX_STEP_REWARD``.
+    ``envs.mdp.rewards.MAX_STEP_REWARD``.
 
     Attributes:
         target_height: Pelvis height above the lowest foot contact that the ``height`` term asks for (m); None:
@@ -164,7 +164,7 @@ class DomainRandConfig:
     kp_scale: tuple[float, float] = (0.9, 1.1)
     kd_scale: tuple[float, float] = (0.9, 1.1)
     joint_damping: tuple[float, float] = (0.1, 1.0)  # N·m·s/rad
-    obs_noise_scale: float = 1.0  # multiplies the per-block noise std of ``envs.observations.NOISE_STD``
+    obs_noise_scale: float = 1.0  # multiplies the per-block noise std of the observation layout's ``noise_std``
     init_joint_noise: float = 0.05  # rad: the half-width of a uniform draw, or the std of a Gaussian one
     init_joint_noise_dist: str = "uniform"  # "uniform" | "gaussian" (the HuMam paper's words)
     push_force: float = 40.0  # N, max horizontal force on the pelvis
@@ -232,7 +232,7 @@ def latency_steps(latency_ms: float, physics_dt: float) -> int:
 
 @dataclass
 class EnvConfig:
-    """Full configuration of a JVRC-1 stepping environment.
+    """Full configuration of a footstep environment (of the robot ``sim.robot``, JVRC-1 by default).
 
     Attributes:
         task: Registered task name.
@@ -268,7 +268,7 @@ class EnvConfig:
 
 def with_robot_defaults(cfg: Any, robot: Any) -> Any:
     """A copy of config ``cfg`` (an ``EnvConfig`` or one of its sections) with every robot-default field left at
-    None set to the value of ``robot`` (an ``envs.robot_spec.RobotSpec``) that it stands for."""
+    None set to the value of ``robot`` (an ``envs.robot.spec.RobotSpec``) that it stands for."""
     changes = {}
     for f in dataclasses.fields(cfg):
         value = getattr(cfg, f.name)

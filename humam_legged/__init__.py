@@ -1,3 +1,4 @@
-"""humam-legged: an rsl-rl extension for HuMam-style humanoid locomotion on JVRC-1."""
+"""humam-legged: an rsl-rl extension for HuMam-style humanoid footstep locomotion (JVRC-1, Unitree H1, any biped
+with a spec)."""
 
 __version__ = "0.1.0"

@@ -44,7 +44,7 @@ def env_digest(task: str, steps: int) -> str:
 
 def policy_digest(path: Path) -> str:
     session = ort.InferenceSession(str(path))
-    obs = (0.5 * np.random.default_rng(0).standard_normal((8, envs.NUM_OBS))).astype(np.float32)
+    obs = (0.5 * np.random.default_rng(0).standard_normal((8, envs.observation_layout().num_obs))).astype(np.float32)
     return digest(session.run(None, {session.get_inputs()[0].name: obs}))
 
 

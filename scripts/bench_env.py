@@ -27,12 +27,12 @@ import torch
 from mujoco import batch as mj_batch
 
 import envs
-from envs.task import sensor_slices
+from envs.task.state import sensor_slices
 
 ACTION_STD = 0.1  # rad, random actions for both loops
 
 
-def time_env(env: envs.JvrcStepEnv, steps: int, rng: np.random.Generator) -> float:
+def time_env(env: envs.StepEnv, steps: int, rng: np.random.Generator) -> float:
     shape = (steps, env.num_envs, env.num_actions)
     actions = torch.from_numpy(rng.normal(0.0, ACTION_STD, size=shape).astype(np.float32))
     start = time.perf_counter()
@@ -41,7 +41,7 @@ def time_env(env: envs.JvrcStepEnv, steps: int, rng: np.random.Generator) -> flo
     return steps * env.num_envs / (time.perf_counter() - start)
 
 
-def time_physics(env: envs.JvrcStepEnv, batch: mj_batch.Batch, steps: int, rng: np.random.Generator) -> float:
+def time_physics(env: envs.StepEnv, batch: mj_batch.Batch, steps: int, rng: np.random.Generator) -> float:
     ctrl, qpos, sensordata = batch.bind("ctrl"), batch.bind("qpos"), batch.bind("sensordata")
     sensors = sensor_slices(env.model)  # addresses in this batch's sensordata, the same model as the env's
     robot = env.robot

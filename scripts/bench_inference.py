@@ -17,6 +17,7 @@ import time
 import numpy as np
 import torch
 
+from envs.mdp.observations import observation_layout
 from humam_legged.policy.export import export_policy_onnx, onnx_module
 from humam_legged.rl.config import POLICIES, resolve
 from humam_legged.rl.training import make_runner
@@ -39,7 +40,7 @@ def measure(policy: str, repeats: int) -> list[dict]:
     cfg = resolve("jvrc_forward", policy, "fast", {"runner.num_envs": 1, "runner.torch_compile_mode": "none"})
     actor = make_runner(cfg, None, quiet=True).get_inference_policy()
     module = onnx_module(actor).eval()
-    obs = torch.from_numpy(np.random.default_rng(0).normal(size=(1, 39)).astype(np.float32))
+    obs = torch.from_numpy(np.random.default_rng(0).normal(size=(1, observation_layout().num_obs)).astype(np.float32))
     rows = []
     jit = torch.jit.script(actor.as_jit().eval())
     with torch.no_grad():

@@ -13,14 +13,15 @@ import time
 
 import numpy as np
 
-from envs.plan_generation import make_grid, sample_problem
-from envs.planner import FOOT_LENGTH, FOOT_WIDTH, PlannerConfig, plan
-from envs.plans import DEFAULT_PLANS, load_plan_set
+from envs.robot.spec import DEFAULT_ROBOT, RobotSpec, RobotSpecError, load_robot
+from envs.task.plan_generation import make_grid, sample_problem
+from envs.task.planner import PlannerConfig, plan
+from envs.task.plans import load_plan_set
 
 
-def bench(problems: int, seed: int) -> dict:
+def bench(problems: int, seed: int, robot: RobotSpec) -> dict:
     rng = np.random.default_rng(seed)
-    cfg = PlannerConfig()
+    cfg = PlannerConfig.for_robot(robot)
     times, expansions, found = [], [], 0
     for _ in range(problems):
         goal, boxes = sample_problem(rng)
@@ -40,14 +41,15 @@ def bench(problems: int, seed: int) -> dict:
     }
 
 
-def figure(path: str, count: int = 20) -> None:
+def figure(path: str, robot: RobotSpec, count: int = 20) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.patches import Rectangle
 
-    plan_set = load_plan_set(DEFAULT_PLANS)
+    plan_set = load_plan_set(robot.plan_file("curved"))
+    foot_length, foot_width = robot.foot_size
     cols = 5
     fig, axes = plt.subplots(count // cols, cols, figsize=(3.2 * cols, 3.2 * count // cols))
     for i, ax in enumerate(axes.ravel()):
@@ -56,7 +58,7 @@ def figure(path: str, count: int = 20) -> None:
         steps = plan_set.plan(i)
         for k, (x, y, _, yaw) in enumerate(steps):
             right = (np.sign(steps[0, 1]) < 0) == (k % 2 == 0)
-            ax.add_patch(_rect(x, y, FOOT_LENGTH, FOOT_WIDTH, yaw, Rectangle, fill=False,
+            ax.add_patch(_rect(x, y, foot_length, foot_width, yaw, Rectangle, fill=False,
                                color="tab:red" if right else "tab:blue", lw=1))  # fmt: skip
         gx, gy, gyaw = plan_set.goals[i]
         ax.arrow(gx, gy, 0.25 * np.cos(gyaw), 0.25 * np.sin(gyaw), width=0.01, color="k")
@@ -82,10 +84,15 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--figure", default="docs/figures/plans.png")
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--robot", default=DEFAULT_ROBOT, help="a robot name, folder or robot.yaml")
     args = parser.parse_args()
-    row = bench(args.problems, args.seed)
+    try:
+        robot = load_robot(args.robot)
+    except RobotSpecError as err:
+        parser.exit(2, f"{parser.prog}: error: {err}\n")
+    row = bench(args.problems, args.seed, robot)
     if args.figure:
-        figure(args.figure)
+        figure(args.figure, robot)
     if args.json:
         print(json.dumps([row]))
         return

@@ -106,7 +106,7 @@ def main() -> None:
         x = [v * scale for v in data[key]]
         axes[0].plot(x, data["mean_return"], label=run.name)
         axes[1].plot(x, data["mean_episode_length"], label=run.name)
-        # one Reward/<term> column per registered term (envs.rewards.TERMS): a colour per term, a line style per run
+        # one Reward/<term> column per registered term (envs.mdp.rewards.TERMS): a colour per term, a line style per run
         for t, term in enumerate(k.removeprefix("Reward/") for k in data if k.startswith("Reward/")):
             axes[2].plot(
                 x,

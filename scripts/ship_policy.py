@@ -17,11 +17,11 @@ import sys
 from pathlib import Path
 
 from humam_legged.evaluation.evaluate import EVAL_TASKS, evaluate_policy
+from humam_legged.evaluation.report import policy_summary
 from humam_legged.policy.metadata import export_run, load_run
 from humam_legged.rl.checkpoints import CHECKPOINT_KEYS, add_trust_argument, read_checkpoint
 from humam_legged.rl.errors import TrainingError
 from humam_legged.rl.training import find_checkpoint
-from humam_legged.study.report import policy_summary
 
 ROOT = Path(__file__).resolve().parent.parent
 

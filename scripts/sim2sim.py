@@ -1,7 +1,7 @@
 """Sim-to-sim report: exported policies on variants of the robot description, each adapted as a user's MJCF is.
 
 Every model (our own, each variant of ``humam_legged.evaluation.sim2sim.VARIANTS``, and any ``--extra-model`` file) goes
-through ``envs.model_adapter`` and is evaluated deterministically, randomization off, on every task: targets
+through ``envs.robot.adapter`` and is evaluated deterministically, randomization off, on every task: targets
 reached against what the gait clock allows, falls, walking speed and pelvis pitch. Writes ``report.md`` and
 ``sim2sim.csv`` into ``--output`` (the variant files go into ``<output>/models/``).
 
@@ -16,7 +16,7 @@ import argparse
 import sys
 
 import envs
-from envs.model_adapter import ModelFileError
+from envs.robot.adapter import ModelFileError
 from humam_legged.evaluation.evaluate import EVAL_TASKS
 from humam_legged.evaluation.sim2sim import VARIANTS
 from humam_legged.evaluation.sim2sim_report import SHIPPED, Sim2SimSettings, sim2sim

@@ -1,7 +1,8 @@
-"""Train a HuMam (Mamba) or MLP policy on a JVRC-1 stepping task with rsl-rl's PPO.
+"""Train a HuMam (Mamba) or MLP policy on a footstep task with rsl-rl's PPO (JVRC-1, or ``--robot h1``).
 
 Examples:
     python scripts/train.py --task jvrc_forward
+    python scripts/train.py --task jvrc_mixed --robot h1               # Unitree H1 (or a folder, or its robot.yaml)
     python scripts/train.py --task jvrc_mixed --policy mlp --preset paper --seed 1
     python scripts/train.py --task jvrc_forward --set algorithm.learning_rate=3e-4 --set env.domain_rand.enabled=false
     python scripts/train.py --task jvrc_forward --resume                # newest run of the task, newest checkpoint
@@ -15,6 +16,7 @@ import argparse
 import sys
 
 import envs
+from envs.robot.spec import load_robot
 from humam_legged.rl.checkpoints import add_trust_argument
 from humam_legged.rl.config import POLICIES, presets
 from humam_legged.rl.errors import TrainingError
@@ -26,6 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--task", default="jvrc_forward", help=f"one of: {', '.join(envs.TASKS)}")
     p.add_argument("--policy", default="mamba", help=f"one of: {', '.join(POLICIES)}")
+    p.add_argument("--robot", help="robot name, folder or robot.yaml (default jvrc1; same as --set env.sim.robot=)")
     p.add_argument("--preset", default="fast", help=f"one of: {', '.join(presets())}")
     p.add_argument("--num-envs", type=int, help="envs per process (overrides the preset)")
     p.add_argument("--max-iterations", type=int, help="total PPO iterations of the run; a resumed run continues to it")
@@ -53,7 +56,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    robot = vars(args).pop("robot")
     try:
+        if robot is not None:
+            load_robot(robot)  # a bad name fails here, in one line
+            args.set.append(f"env.sim.robot={robot}")
         return run_training(TrainSettings(**vars(args)), __file__, sys.argv[1:] if argv is None else argv)
     except (TrainingError, ValueError, FileNotFoundError) as err:
         parser.exit(2, f"{parser.prog}: error: {err}\n")

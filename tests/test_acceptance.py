@@ -31,7 +31,7 @@ def test_checks_follow_the_measured_results_and_their_bounds():
 
 def test_the_shipped_policy_stands_at_the_end_of_a_20_step_plan():
     import envs
-    from envs.episodes import EpisodeSampler
+    from envs.task.episodes import EpisodeSampler
     from humam_legged.policy.deploy import OnnxPolicy, rollout
 
     policy = OnnxPolicy(str(ROOT / "resources" / "policies" / "mamba" / "policy.onnx"))

@@ -12,7 +12,7 @@ import torch
 from in_process import refusal
 from tiny import TINY
 
-from envs.jvrc_env import JvrcStepEnv
+from envs.batched.step_env import StepEnv
 from humam_legged.models.normalization import RunningNormalization
 from humam_legged.policy.metadata import export_run, load_run
 from humam_legged.rl.config import from_yaml, presets, resolve, save_yaml
@@ -141,7 +141,7 @@ def test_running_normalization_clips_at_ten_learns_in_training_only_and_freezes_
     assert isinstance(normalizer, RunningNormalization) and int(normalizer.count) == 2 * 64
     report = export_run(tmp_path, tmp_path / "policy.onnx")
     assert max(report["max_abs_err_batch1"], report["max_abs_err_batch1024"]) <= 1e-5
-    obs = JvrcStepEnv(from_yaml(tmp_path / "config.yaml").env, 32, seed=5).get_observations()
+    obs = StepEnv(from_yaml(tmp_path / "config.yaml").env, 32, seed=5).get_observations()
     with torch.inference_mode():
         expected = runner.get_inference_policy()(obs).numpy()
     session = ort.InferenceSession(str(tmp_path / "policy.onnx"), providers=["CPUExecutionProvider"])

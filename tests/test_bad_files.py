@@ -219,7 +219,7 @@ ONNX_FILES = {
         lambda p: p.write_bytes((MLP / "policy.onnx").read_bytes()[:2048]),
         "is damaged or not an ONNX model",
     ),
-    "wrong_shape": (lambda p: tiny_onnx(p, obs_dim=48), "not a JVRC-1 policy"),
+    "wrong_shape": (lambda p: tiny_onnx(p, obs_dim=48), "not a jvrc1 policy"),
     "bad_metadata": (
         lambda p: tiny_onnx(p, metadata={"task": "jvrc_forward", "env_config": "{not json"}),
         "policy metadata this version cannot read",

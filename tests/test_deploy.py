@@ -14,8 +14,8 @@ import pytest
 import torch
 from in_process import refusal
 
-from envs.jvrc_env import JvrcStepEnv
-from envs.observations import OBS_NAMES
+from envs.batched.step_env import StepEnv
+from envs.mdp.observations import observation_layout
 from humam_legged.policy.deploy import OnnxPolicy, rollout
 from humam_legged.policy.metadata import export_run, load_run
 from humam_legged.rl.config import from_yaml
@@ -45,9 +45,9 @@ def test_export_passes_its_check_and_carries_metadata(trained):
     assert not list(run_dir.glob("*.onnx.data"))  # one self-contained file
     meta = {p.key: p.value for p in onnx.load(str(onnx_path)).metadata_props}
     assert meta["policy"] == policy and meta["task"] == "jvrc_forward"
-    assert json.loads(meta["observation_layout"]) == list(OBS_NAMES)
+    assert json.loads(meta["observation_layout"]) == list(observation_layout().obs_names) and meta["robot"] == "jvrc1"
     assert json.loads(meta["rates"]) == {"control_dt": 0.025, "physics_dt": 0.001}
-    assert len(json.loads(meta["pd_gains"])["kp"]) == 12 and "half-sitting" in meta["action"]
+    assert len(json.loads(meta["pd_gains"])["kp"]) == 12 and "nominal pose" in meta["action"]
 
 
 def test_export_check_scales_with_the_actions(trained, tmp_path):
@@ -65,7 +65,7 @@ def test_export_check_scales_with_the_actions(trained, tmp_path):
     assert max(report["max_abs_err_batch1"], report["max_abs_err_batch1024"]) > 1e-5  # absolute 1e-5 would refuse
     assert report["max_scaled_err"] <= 1e-5
     _, runner, _ = load_run(copy)  # an independent check on other observations, per observation's scale
-    obs = JvrcStepEnv(from_yaml(copy / "config.yaml").env, 64, seed=3).get_observations()
+    obs = StepEnv(from_yaml(copy / "config.yaml").env, 64, seed=3).get_observations()
     with torch.inference_mode():
         expected = runner.get_inference_policy()(obs).numpy()
     session = ort.InferenceSession(str(copy / "policy.onnx"), providers=["CPUExecutionProvider"])
@@ -80,7 +80,7 @@ def test_onnx_matches_torch_independently_with_a_dynamic_batch(trained):
     actor = runner.get_inference_policy()
     session = ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
     assert session.get_inputs()[0].name == "obs" and session.get_outputs()[0].name == "actions"
-    obs = JvrcStepEnv(from_yaml(run_dir / "config.yaml").env, 64, seed=11).get_observations()
+    obs = StepEnv(from_yaml(run_dir / "config.yaml").env, 64, seed=11).get_observations()
     for batch in (1, 7, 64):
         x = obs["policy"][:batch]
         with torch.inference_mode():
@@ -138,7 +138,7 @@ def test_deploy_loop_reproduces_the_torch_rollout(trained, latency):
     env_cfg.domain_rand.enabled = False
     env_cfg.sim.nthread = 1
     env_cfg.sim.action_latency = latency  # physics steps (ms): the same latency in both loops
-    env = JvrcStepEnv(env_cfg, 1, seed=4)
+    env = StepEnv(env_cfg, 1, seed=4)
     plan, phase = env.plans[0].copy(), int(env.phase[0])
     obs, qpos = env.get_observations(), []
     with torch.inference_mode():

@@ -16,17 +16,21 @@ from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
 import envs
-from envs import rewards
+from envs.batched.control import latency_split, push_target, smooth_action
+from envs.batched.step_env import StepEnv
 from envs.config import EnvConfig, apply_overrides
-from envs.control import latency_split, push_target, smooth_action
-from envs.curriculum import PushCurriculum
-from envs.footsteps import MODE_IDS, scored_spots, update_window
-from envs.gait import force_clocks
-from envs.jvrc_env import JvrcStepEnv
-from envs.observations import OBS_NAMES, PRIVILEGED_NAMES
-from envs.robot import HALF_SITTING, NUM_JOINTS, QPOS_JOINTS
-from envs.task import read_state, sensor_slices
+from envs.mdp import rewards
+from envs.mdp.observations import observation_layout
+from envs.robot.spec import load_robot
+from envs.task.curriculum import PushCurriculum
+from envs.task.footsteps import MODE_IDS, scored_spots, update_window
+from envs.task.gait import force_clocks
+from envs.task.state import read_state, sensor_slices
 from humam_legged.rl.config import from_yaml, presets, resolve
+
+JVRC = load_robot("jvrc1")
+HALF_SITTING, NUM_JOINTS, QPOS_JOINTS = JVRC.nominal_pose, JVRC.num_joints, JVRC.qpos_joints
+OBS_NAMES, PRIVILEGED_NAMES = observation_layout(JVRC).obs_names, observation_layout(JVRC).privileged_names
 
 ROOT = Path(__file__).resolve().parent.parent
 CLEAN = {"domain_rand": {"enabled": False}}
@@ -302,7 +306,7 @@ def test_every_walking_target_needs_a_real_step():
 
 
 def _frozen_terms(st, t1, t2, distance, hit, force_clock, mass, cfg):
-    """The six terms as ``envs.task.reward_terms`` computed them before the registry (frozen copy, commit 5cf10dc)."""
+    """The six terms as the task module's ``reward_terms`` computed them before the registry (frozen copy, 5cf10dc)."""
     pelvis_xy = st["pelvis_pos"][:, :2]
     z_contact = np.where(st["contact"], st["sole"][:, :, 2], np.inf).min(axis=1)
     z_contact = np.where(np.isfinite(z_contact), z_contact, 0.0)
@@ -336,7 +340,7 @@ def test_registry_rewards_match_the_frozen_formula_bit_for_bit(weights):
         _, reward, done, _ = env.step(0.3 * torch.randn(8, 12, generator=gen))
         # an env that did not reset still holds the state its reward was computed from
         sensordata = np.concatenate([env.sensor(model.sensor(i).name) for i in range(model.nsensor)], axis=1)
-        st = read_state(env.qpos, sensordata, sensor_slices(model))
+        st = read_state(env.qpos, sensordata, sensor_slices(model), JVRC)
         radius, hold_steps = env.cfg.footsteps.target_radius, env.cfg.footsteps.hold_steps
         spots = scored_spots(t1, stance, standing)
         dist, on_target, _, advance = update_window(st["sole"], spots, hold, radius, hold_steps)
@@ -395,7 +399,7 @@ def test_a_latency_switches_the_servo_targets_at_its_physics_step():
         by_hand.batch.step(None, nstep=env.substeps - latency, stage=vel)
         assert np.array_equal(env.qpos, by_hand.qpos)
     config = envs.make_config("jvrc_forward", **CLEAN, sim={"action_latency": latency})
-    recorded = JvrcStepEnv(config, num_envs=1, seed=0, record_substeps=True)
+    recorded = StepEnv(config, num_envs=1, seed=0, record_substeps=True)
     for action in (first, second):  # stepped one substep at a time, the same trajectory
         recorded.step(torch.as_tensor(action, dtype=torch.float32))
     assert np.array_equal(recorded.qpos, env.qpos)
@@ -451,14 +455,14 @@ def test_presets_and_set_overrides_reach_the_reward_weights(preset):
         resolve("jvrc_forward", "mlp", preset, {"env.rewards.stepp": 0.3})
 
 
-def test_readme_reward_table_is_the_rendered_one():
-    """If this fails, paste ``python -c 'from envs.rewards import markdown_table; print(markdown_table())'`` between
-    the README's reward-table markers."""
-    text = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
+def test_the_documented_reward_table_is_the_rendered_one():
+    """If this fails, paste ``python scripts/readme_tables.py --table rewards`` between the reward-table markers of
+    docs/observations_and_rewards.md."""
+    text = (Path(__file__).resolve().parents[1] / "docs" / "observations_and_rewards.md").read_text(encoding="utf-8")
     table = re.search(r"<!-- reward-table:start -->\n(.*?)<!-- reward-table:end -->", text, flags=re.S)
-    assert table is not None and table.group(1) == rewards.markdown_table()
-    narrow = rewards.markdown_table(envs.make_config("jvrc_forward", footsteps={"target_radius": 0.15}))
-    assert "within 0.15 m of target 1" in narrow and "within 0.2 m of target 1" in rewards.markdown_table()
+    assert table is not None and table.group(1) == envs.reward_table()
+    narrow = envs.reward_table(envs.make_config("jvrc_forward", footsteps={"target_radius": 0.15}))
+    assert "within 0.15 m of target 1" in narrow and "within 0.2 m of target 1" in envs.reward_table()
     assert "| `height` | 0.05 |" in narrow and "0.80 m\\| outside a 0.01 m dead zone" in narrow
 
 
@@ -486,17 +490,17 @@ def test_a_new_reward_term_is_one_registry_entry(tmp_path):
     root = Path(__file__).resolve().parent.parent
     shutil.copytree(root / "envs", tmp_path / "envs", ignore=shutil.ignore_patterns("__pycache__"))
     (tmp_path / "resources").symlink_to(root / "resources")
-    source = (tmp_path / "envs" / "rewards.py").read_text()
+    source = (tmp_path / "envs" / "mdp" / "rewards.py").read_text()
     end = source.index("\n)\n", source.index("REGISTRY: tuple"))  # the closing parenthesis of REGISTRY
     entry = '\n    RewardTerm("alive", lambda s, cfg: np.ones(len(s.distance)), 0.1, "1 while alive"),'
-    (tmp_path / "envs" / "rewards.py").write_text(source[:end] + entry + source[end:])
+    (tmp_path / "envs" / "mdp" / "rewards.py").write_text(source[:end] + entry + source[end:])
     code = """
 import numpy as np
 import torch
 import envs
-from envs import rewards
+from envs.mdp import rewards
 assert rewards.TERMS[-1] == "alive" and rewards.MAX_STEP_REWARD == 1.0
-assert rewards.markdown_table().endswith("| `alive` | 0.1 | 1 while alive |\\n")
+assert envs.reward_table().endswith("| `alive` | 0.1 | 1 while alive |\\n")
 assert envs.make_config("jvrc_forward").rewards.alive == 0.1
 env = envs.make("jvrc_forward", 2, episode_length=3, domain_rand={"enabled": False}, rewards={"alive": 0.2})
 for _ in range(3):
@@ -514,7 +518,8 @@ def test_a_torque_term_reads_the_torques_the_servos_apply(monkeypatch):
     import dataclasses
 
     from envs.config import RewardConfig
-    from envs.robot import KD, KP, QVEL_JOINTS
+
+    KP, KD, QVEL_JOINTS = JVRC.kp, JVRC.kd, JVRC.qvel_joints
 
     scale, weight, seen = 50.0, 0.05, []
 
@@ -529,7 +534,7 @@ def test_a_torque_term_reads_the_torques_the_servos_apply(monkeypatch):
         "WithTorque", [("low_torque", float, dataclasses.field(default=weight))], bases=(RewardConfig,)
     )
     cfg = envs.make_config("jvrc_forward", **CLEAN, sim={"control_dt": 0.001}, action_smoothing=False)
-    env = JvrcStepEnv(dataclasses.replace(cfg, rewards=with_torque()), num_envs=3, seed=0)
+    env = StepEnv(dataclasses.replace(cfg, rewards=with_torque()), num_envs=3, seed=0)
     rng = np.random.default_rng(1)
     for _ in range(3):
         action = rng.uniform(-0.2, 0.2, size=(3, NUM_JOINTS))
@@ -558,10 +563,10 @@ def standing_under_pushes(top: float, **rule):
         actor.env_config("jvrc_standing"),
         {"domain_rand": {"enabled": True, **pushes, "push_curriculum": {"enabled": True, "pushes": 8, **rule}}},
     )
-    return JvrcStepEnv(cfg, 8, seed=0), actor
+    return StepEnv(cfg, 8, seed=0), actor
 
 
-def step_policy(env: JvrcStepEnv, actor) -> tuple[torch.Tensor, dict]:
+def step_policy(env: StepEnv, actor) -> tuple[torch.Tensor, dict]:
     action = actor(env.get_observations()["policy"].numpy())
     _, _, done, extras = env.step(torch.from_numpy(action))
     return done & ~extras["time_outs"], extras

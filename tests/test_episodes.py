@@ -11,20 +11,22 @@ import torch
 from tiny import TINY
 
 import envs
-from envs.episodes import EpisodeSampler
-from envs.footsteps import MODE_IDS, to_world
-from envs.plans import arc_plans, load_plans, save_text_plans
+from envs.robot.spec import RobotSpecError, load_robot
+from envs.task.episodes import EpisodeSampler
+from envs.task.footsteps import MODE_IDS, to_world
+from envs.task.plans import arc_plans, load_plans, save_text_plans
 from humam_legged.rl.progress import PROGRESS_FIELDS
 from humam_legged.rl.training import train
 
 ROOT = Path(__file__).resolve().parent.parent
+JVRC = load_robot("jvrc1")
 CLEAN = {"domain_rand": {"enabled": False}}
 
 
 def test_a_curved_episode_walks_a_plan_of_the_plan_set():
     cfg = envs.make_config("jvrc_curved")
     drawn = EpisodeSampler(cfg).draw(np.random.default_rng(3), 16)
-    plans = load_plans()
+    plans = load_plans(JVRC.plan_file("curved"))
     assert np.all(drawn.mode == MODE_IDS["curved"])
     for row in range(16):
         plan = drawn.plans[row, : drawn.lengths[row]]
@@ -62,7 +64,7 @@ def test_play_replays_the_episode_the_sampler_draws_on_curved(tmp_path):
 
 
 def test_text_plans_round_trip_and_arcs_turn_as_asked(tmp_path):
-    plans = arc_plans([(0.5, 0.5), (-0.5, 0.5)], num_steps=10)
+    plans = arc_plans([(0.5, 0.5), (-0.5, 0.5)], JVRC, num_steps=10)
     path = tmp_path / "arcs.txt"
     save_text_plans(plans, path, header="two plans")
     loaded = load_plans(path)
@@ -110,12 +112,15 @@ def test_training_on_the_mixture_logs_every_mode_in_progress_csv(tmp_path):
 
 
 def test_held_out_plans_are_not_training_plans_and_bad_plan_files_name_themselves(tmp_path):
-    from humam_legged.evaluation.acceptance import ARC_PLANS, HELDOUT_PLANS
-
-    training = load_plans()
-    for path in (HELDOUT_PLANS, ARC_PLANS):
+    training = load_plans(JVRC.plan_file("curved"))
+    for path in (JVRC.plan_file("heldout"), JVRC.plan_file("arcs")):
         for plan in load_plans(path):
             assert not any(len(p) == len(plan) and np.allclose(p, plan, atol=1e-3) for p in training), path
+    bare = tmp_path / "robot.yaml"  # a robot whose spec names no plans: the curved task says how to make them
+    text = (ROOT / "resources" / "robots" / "jvrc1" / "robot.yaml").read_text()
+    bare.write_text(text[: text.index("plans:")].replace("mjcf: jvrc1.xml", f"mjcf: {JVRC.mjcf}"))
+    with pytest.raises(RobotSpecError, match=r"no curved footstep plans .*make_plans.py --robot jvrc1 --role curved"):
+        envs.make("jvrc_curved", 1, sim={"robot": str(bare)})
     junk = tmp_path / "junk.npz"
     junk.write_bytes(np.random.default_rng(0).bytes(2000))
     try:

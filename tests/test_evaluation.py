@@ -10,11 +10,11 @@ import torch
 from in_process import refusal
 
 import envs
+from envs.batched.step_env import StepEnv
 from envs.config import EVAL_TASKS
-from envs.jvrc_env import JvrcStepEnv
 from humam_legged.evaluation.acceptance import PLAN_END_TASKS, WALKING_TASKS
 from humam_legged.evaluation.evaluate import evaluate_policy, resolve_policy
-from humam_legged.study.report import EvaluationResults, task_label, write_report
+from humam_legged.evaluation.report import EvaluationResults, task_label, write_report
 
 ROOT = Path(__file__).resolve().parent.parent
 TASKS = ("jvrc_forward", "jvrc_standing")
@@ -33,7 +33,7 @@ def test_recording_substeps_keeps_the_trajectory_and_records_the_physics():
     cfg = envs.make_config("jvrc_forward")
     finals = []
     for record in (False, True):
-        env = JvrcStepEnv(cfg, num_envs=4, seed=1, record_substeps=record)
+        env = StepEnv(cfg, num_envs=4, seed=1, record_substeps=record)
         g = torch.Generator().manual_seed(0)
         for _ in range(20):
             _, _, done, _ = env.step(0.2 * torch.randn(4, 12, generator=g))

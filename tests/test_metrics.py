@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from envs.robot.spec import load_robot
 from humam_legged.evaluation import metrics
 from humam_legged.evaluation.metrics import percent_change
 
@@ -42,7 +43,8 @@ def test_torque_statistics_per_joint_and_total():
     t = np.zeros((4, 12))
     t[:, 0] = [10.0, -10.0, 10.0, -10.0]  # |τ| constant 10
     t[:, 3] = [0.0, 0.0, 40.0, -40.0]  # |τ| 0, 0, 40, 40: mean 20, std 20, peak 40
-    stats = metrics.torque_statistics(t)
+    joints = load_robot("jvrc1").leg_joints
+    stats = metrics.torque_statistics(t, joints)
     assert stats["R_HIP_P"] == {"mean": 10.0, "std": 0.0, "peak": 10.0}
     assert stats["R_KNEE"] == pytest.approx({"mean": 20.0, "std": 20.0, "peak": 40.0})
     assert stats["total"] == pytest.approx({"mean": 30.0 / 12, "std": 20.0 / 12, "peak": 40.0})

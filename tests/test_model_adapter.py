@@ -12,12 +12,15 @@ import numpy as np
 import pytest
 
 from envs.config import SimConfig
-from envs.episodes import EpisodeSampler
-from envs.model_adapter import ModelFileError, adapt_spec
-from envs.robot import KD, KP, LEG_JOINTS, MJCF_PATH, load_model
-from envs.robot_spec import load_robot
+from envs.robot.adapter import ModelFileError, adapt_spec
+from envs.robot.model import load_model
+from envs.robot.spec import load_robot
+from envs.task.episodes import EpisodeSampler
 from humam_legged.evaluation.sim2sim import VARIANTS, variant_spec, write_variant
 from humam_legged.policy.deploy import OnnxPolicy, rollout
+
+JVRC = load_robot("jvrc1")
+KP, KD, LEG_JOINTS, MJCF_PATH = JVRC.kp, JVRC.kd, JVRC.leg_joints, JVRC.mjcf
 
 ROOT = Path(__file__).resolve().parent.parent
 MAMBA = ROOT / "resources" / "policies" / "mamba" / "policy.onnx"

@@ -15,9 +15,8 @@ from rsl_rl.env import VecEnv
 from rsl_rl.runners import OnPolicyRunner
 from tensordict import TensorDict
 
+from envs.mdp.observations import observation_layout
 from humam_legged.models import (
-    HALF_SITTING_POSE,
-    OBS_DIM,
     MambaActor,
     MambaCritic,
     MambaMixer,
@@ -25,11 +24,24 @@ from humam_legged.models import (
     PaperGateMixer,
     TokenMambaEncoder,
     model_cfgs,
-    obs_mean,
-    obs_std,
     selective_scan_reference,
 )
+from humam_legged.models import obs_mean as layout_mean
+from humam_legged.models import obs_std as layout_std
 from humam_legged.policy.export import export_policy_onnx, strip_source_traces
+
+LAYOUT = observation_layout("jvrc1")
+OBS_DIM = LAYOUT.num_obs
+HALF_SITTING_POSE = tuple(LAYOUT.robot.nominal_pose.tolist())
+
+
+def obs_mean(privileged: bool = False) -> torch.Tensor:
+    return layout_mean(LAYOUT, privileged)
+
+
+def obs_std(privileged: bool = False) -> torch.Tensor:
+    return layout_std(LAYOUT, privileged)
+
 
 NUM_ENVS = 8
 NUM_ACTIONS = 12
@@ -228,18 +240,20 @@ def test_fixed_normalization_constants_and_modes() -> None:
 
 
 def test_fixed_normalization_covers_the_privileged_critic_inputs() -> None:
-    from envs.observations import PRIVILEGED_NAMES
-    from humam_legged.models.normalization import PRIVILEGED_MEAN, PRIVILEGED_OBS_DIM, make_obs_normalizer
+    from humam_legged.models.normalization import make_obs_normalizer
 
-    assert len(PRIVILEGED_NAMES) == PRIVILEGED_OBS_DIM
-    norm = make_obs_normalizer("fixed", OBS_DIM + PRIVILEGED_OBS_DIM)
+    privileged_dim = LAYOUT.num_privileged
+    assert privileged_dim == 9
+    norm = make_obs_normalizer("fixed", OBS_DIM + privileged_dim)
     assert torch.equal(norm.mean[:OBS_DIM], obs_mean()) and torch.equal(norm.std[:OBS_DIM], obs_std())
-    assert torch.equal(norm.mean[OBS_DIM:], torch.tensor(PRIVILEGED_MEAN))
+    assert torch.equal(norm.mean[OBS_DIM:], torch.tensor(LAYOUT.normalization_mean[OBS_DIM:], dtype=torch.float32))
     # a standing robot (pelvis 0.80 m above the soles, half its weight on each foot, nominal friction) maps to 0
     standing = torch.cat([obs_mean(), torch.tensor([0.0, 0.0, 0.0, 0.8, 0.5, 0.5, 0.9, 0.0, 0.0])])
     assert norm(standing).abs().max() < 1e-6
-    with pytest.raises(ValueError, match="39-dim.*48-dim.*got 40"):
+    with pytest.raises(ValueError, match="jvrc1's 39-dim.*48-dim.*got 40"):
         make_obs_normalizer("fixed", OBS_DIM + 1)
+    h1 = make_obs_normalizer("fixed", 35, "h1")  # a robot of 10 leg joints: its own constants
+    assert torch.equal(h1.mean[5:15], torch.tensor(observation_layout("h1").robot.nominal_pose, dtype=torch.float32))
 
 
 def test_empirical_normalization_shared_encoder_updates_once() -> None:

@@ -1,4 +1,4 @@
-"""The observation table: everything derived from it equals the hand-written layout it replaced, and the README."""
+"""The observation table: everything derived from it equals the hand-written layout it replaced, and the docs."""
 
 from __future__ import annotations
 
@@ -9,12 +9,15 @@ import numpy as np
 import pytest
 import torch
 
-from envs import observations as obs
-from envs.robot import HALF_SITTING, LEG_JOINTS, NUM_JOINTS
+from envs.mdp import observations as obs
+from envs.robot.spec import load_robot
 from humam_legged.models import normalization
 from humam_legged.rl import symmetry
 
-README = Path(__file__).resolve().parent.parent / "README.md"
+TABLES_DOC = Path(__file__).resolve().parent.parent / "docs" / "observations_and_rewards.md"
+JVRC = load_robot("jvrc1")
+LAYOUT = obs.observation_layout(JVRC)
+HALF_SITTING, LEG_JOINTS, NUM_JOINTS = JVRC.nominal_pose, JVRC.leg_joints, JVRC.num_joints
 
 # The hand-written constants the table replaced, kept once here as the reference.
 OLD_HALF_SITTING_LEG = (-0.5236, 0.0, 0.0, 0.8727, 0.0, -0.4189)
@@ -52,46 +55,66 @@ def test_names_dims_and_token_split():
     privileged = (
         "lin_vel_x", "lin_vel_y", "lin_vel_z", "pelvis_height", "grf_right", "grf_left", "friction", "push_x", "push_y",
     )  # fmt: skip
-    assert names == obs.OBS_NAMES and privileged == obs.PRIVILEGED_NAMES and names == normalization.OBS_NAMES
-    dims = (obs.NUM_OBS, obs.ROBOT_STATE_DIM, obs.EXTERNAL_STATE_DIM, obs.NUM_PRIVILEGED, NUM_JOINTS)
+    assert names == LAYOUT.obs_names and privileged == LAYOUT.privileged_names
+    dims = (LAYOUT.num_obs, LAYOUT.robot_state_dim, LAYOUT.external_state_dim, LAYOUT.num_privileged, NUM_JOINTS)
     assert dims == (39, 29, 10, 9, 12)
     tokens = {"robot": slice(0, 29), "external": slice(29, 39), "privileged": slice(39, 48)}
-    assert tokens == obs.TOKEN_SLICES
-    assert obs.OBS_SLICES["joint_pos"] == slice(5, 17) and obs.OBS_SLICES["clock"] == slice(37, 39)
-    m = normalization  # its vectors have the length of the blocks they normalize
-    assert (len(m.OBS_MEAN), len(m.OBS_STD), len(m.PRIVILEGED_MEAN), len(m.PRIVILEGED_STD)) == (39, 39, 9, 9)
-    assert (m.ROBOT_OBS_DIM, m.EXTERNAL_OBS_DIM, m.OBS_DIM, m.PRIVILEGED_OBS_DIM) == (29, 10, 39, 9)
+    assert tokens == LAYOUT.token_slices
+    assert LAYOUT.block_slices["joint_pos"] == slice(5, 17) and LAYOUT.block_slices["clock"] == slice(37, 39)
+    # its vectors have the length of the blocks they normalize
+    assert (len(normalization.obs_mean(LAYOUT)), len(normalization.obs_mean(LAYOUT, privileged=True))) == (39, 48)
+
+
+def test_a_robot_with_ten_leg_joints_gets_its_own_layout():
+    h1 = load_robot("h1")
+    layout = obs.observation_layout(h1)
+    assert obs.observation_layout("h1") is layout and obs.observation_layout() is LAYOUT  # built once per spec
+    assert (layout.num_obs, layout.robot_state_dim, layout.external_state_dim, layout.num_privileged) == (35, 25, 10, 9)
+    assert layout.obs_names[5:10] == tuple(f"q_{j}" for j in h1.legs[0])
+    np.testing.assert_array_equal(layout.normalization_mean[layout.block_slices["joint_pos"]], h1.nominal_pose)
+    assert layout.normalization_mean[layout.block_slices["pelvis_height"]][0] == h1.standing_height
+    # its mirror swaps the legs and flips hip yaw and roll (H1 has no ankle roll)
+    q = layout.block_slices["joint_pos"]
+    assert layout.mirror_index[q].tolist() == [10, 11, 12, 13, 14, 5, 6, 7, 8, 9]
+    assert layout.mirror_sign[q].tolist() == [-1.0, -1.0, 1.0, 1.0, 1.0] * 2
+    x = torch.randn(4, layout.num_obs + layout.num_privileged)
+    assert torch.equal(symmetry.mirror_observations(symmetry.mirror_observations(x, layout), layout), x)
+    assert torch.equal(symmetry.mirror_actions(torch.tensor(h1.nominal_pose), layout), torch.tensor(h1.nominal_pose))
 
 
 def test_noise_and_normalization_equal_the_old_constants():
-    np.testing.assert_array_equal(obs.NOISE_STD, OLD_NOISE_STD)
-    assert normalization.OBS_STD == OLD_OBS_STD and normalization.PRIVILEGED_STD == OLD_PRIVILEGED_STD
-    assert normalization.PRIVILEGED_MEAN == OLD_PRIVILEGED_MEAN
+    np.testing.assert_array_equal(LAYOUT.noise_std, OLD_NOISE_STD)
+    std, mean = LAYOUT.normalization_std, LAYOUT.normalization_mean
+    assert tuple(std[:39]) == OLD_OBS_STD and tuple(std[39:]) == OLD_PRIVILEGED_STD
+    assert tuple(mean[39:]) == OLD_PRIVILEGED_MEAN
     # the joint-position mean is now the exact half-sitting pose instead of a 4-decimal copy: hip pitch -30 deg,
     # knee +50 deg, ankle pitch -24 deg (the README's pose)
     pose = np.radians([-30.0, 0.0, 0.0, 50.0, 0.0, -24.0] * 2)
-    np.testing.assert_allclose(normalization.HALF_SITTING_POSE, pose, rtol=0, atol=1e-15)
-    np.testing.assert_allclose(np.array(normalization.OBS_MEAN)[obs.OBS_SLICES["joint_pos"]], pose, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(HALF_SITTING, pose, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(mean[LAYOUT.block_slices["joint_pos"]], pose, rtol=0, atol=1e-15)
     np.testing.assert_array_equal(LEG_JOINTS, legs_in_order())
-    diff = np.abs(np.array(normalization.OBS_MEAN) - np.array(OLD_OBS_MEAN))
+    diff = np.abs(mean[:39] - np.array(OLD_OBS_MEAN))
     assert diff.max() < 5e-5 and diff[5:17].argmax() == 3  # the knee: 0.8727 for 50 deg = 0.872665 rad
     torch.testing.assert_close(
-        normalization.obs_mean(True), torch.tensor(OLD_OBS_MEAN + OLD_PRIVILEGED_MEAN), atol=5e-5, rtol=0
+        normalization.obs_mean(LAYOUT, True), torch.tensor(OLD_OBS_MEAN + OLD_PRIVILEGED_MEAN), atol=5e-5, rtol=0
     )
-    assert torch.equal(normalization.obs_std(True), torch.tensor(OLD_OBS_STD + OLD_PRIVILEGED_STD))
+    assert torch.equal(normalization.obs_std(LAYOUT, True), torch.tensor(OLD_OBS_STD + OLD_PRIVILEGED_STD))
 
 
 def test_mirror_equals_the_old_hand_written_permutation_and_is_an_involution():
-    assert symmetry.ACTION_INDEX == OLD_ACTION_INDEX and symmetry.ACTION_SIGN == OLD_ACTION_SIGN
-    assert symmetry.OBS_INDEX == OLD_OBS_INDEX and symmetry.OBS_SIGN == OLD_OBS_SIGN
-    assert symmetry.PRIVILEGED_INDEX == OLD_PRIVILEGED_INDEX and symmetry.PRIVILEGED_SIGN == OLD_PRIVILEGED_SIGN
-    x = torch.randn(16, obs.NUM_OBS + obs.NUM_PRIVILEGED)
-    for width in (obs.NUM_OBS, obs.NUM_OBS + obs.NUM_PRIVILEGED):
+    assert JVRC.mirror_index.tolist() == OLD_ACTION_INDEX and JVRC.mirror_sign.tolist() == OLD_ACTION_SIGN
+    assert LAYOUT.mirror_index[:39].tolist() == OLD_OBS_INDEX and LAYOUT.mirror_sign[:39].tolist() == OLD_OBS_SIGN
+    assert LAYOUT.mirror_index.tolist() == OLD_PRIVILEGED_INDEX
+    assert LAYOUT.mirror_sign.tolist() == OLD_PRIVILEGED_SIGN
+    x = torch.randn(16, LAYOUT.num_obs + LAYOUT.num_privileged)
+    actions = torch.randn(16, NUM_JOINTS)
+    assert torch.equal(symmetry.mirror_actions(actions), actions[:, OLD_ACTION_INDEX] * torch.tensor(OLD_ACTION_SIGN))
+    for width in (LAYOUT.num_obs, LAYOUT.num_obs + LAYOUT.num_privileged):
         assert torch.equal(symmetry.mirror_observations(symmetry.mirror_observations(x[:, :width])), x[:, :width])
     # actions are offsets from the half-sitting pose, so that pose must be its own mirror
     pose = torch.tensor(HALF_SITTING)
     assert torch.equal(symmetry.mirror_actions(pose), pose)
-    with pytest.raises(ValueError, match="width 40; expected 39 or 48"):
+    with pytest.raises(ValueError, match="width 40; jvrc1's are 39 or 48"):
         symmetry.mirror_observations(x[:, :40])
 
 
@@ -102,7 +125,7 @@ def test_policy_observation_order_equals_the_old_concatenation():
     qpos[:, 3:7] /= np.linalg.norm(qpos[:, 3:7], axis=1, keepdims=True)
     targets, phase = rng.normal(size=(n, 2, 4)), rng.integers(0, cycle, size=n)
     standing = np.array([False, True, False, False, True])
-    got = obs.policy_observation(qpos, qvel, targets, phase, cycle, standing)
+    got = LAYOUT.policy_observation(qpos, qvel, targets, phase, cycle, standing)
     rel = obs.targets_in_frame(qpos[:, :3], obs.quat_to_mat(qpos[:, 3:7]), targets).reshape(n, 8)
     rel[standing] = 0.0
     angle = 2.0 * np.pi * phase / cycle
@@ -117,7 +140,7 @@ def test_the_env_fills_the_privileged_values_where_the_table_puts_them():
     env = envs.make("jvrc_forward", 2, seed=0, domain_rand={"enabled": False}, critic_privileged=True)
     for _ in range(3):  # contact forces exist after the first physics steps
         critic = env.step(torch.zeros(2, NUM_JOINTS))[0]["critic"].numpy()
-    at = {name: critic[:, i] for i, name in enumerate(obs.ALL_NAMES)}
+    at = {name: critic[:, i] for i, name in enumerate(LAYOUT.all_names)}
     np.testing.assert_allclose(at["pelvis_height"], 0.8, atol=0.03)  # near the half-sitting keyframe
     np.testing.assert_allclose(at["friction"], 1.0)  # nominal without randomization
     np.testing.assert_allclose(np.stack([at["push_x"], at["push_y"]]), 0.0)
@@ -126,14 +149,14 @@ def test_the_env_fills_the_privileged_values_where_the_table_puts_them():
 
 def test_constants_are_read_only_and_blocks_are_checked():
     with pytest.raises(ValueError, match="read-only"):
-        obs.NOISE_STD[0] = 1.0
+        LAYOUT.noise_std[0] = 1.0
     with pytest.raises(ValueError, match="mirror_of need 2"):
         obs.ObsBlock("bad", ("a", "b"), "robot", "", "", (0.0, 0.0), 1.0, 0.0, (1.0, 1.0), ("a",))
 
 
-def test_readme_tables_are_the_rendered_ones():
-    """If this fails, paste ``python -c 'from envs.observations import markdown_table as t; print(t())'``
-    (and ``t(("privileged",))`` for the critic extras) into README.md."""
-    text = README.read_text(encoding="utf-8")
+def test_the_documented_tables_are_the_rendered_ones():
+    """If this fails, paste ``python scripts/readme_tables.py --table observations --table privileged`` into
+    docs/observations_and_rewards.md."""
+    text = TABLES_DOC.read_text(encoding="utf-8")
     tables = re.findall(r"^\| index \| name \|.*?\n(?:\|.*\n)+", text, flags=re.M)
-    assert tables == [obs.markdown_table(), obs.markdown_table(("privileged",))]
+    assert tables == [LAYOUT.markdown_table(), LAYOUT.markdown_table(("privileged",))]

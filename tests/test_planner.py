@@ -1,5 +1,6 @@
 """Footstep planner, plan sets (ours and the text format), and curved walking in the env."""
 
+import dataclasses
 import hashlib
 
 import numpy as np
@@ -7,11 +8,13 @@ import pytest
 import torch
 
 import envs
-from envs.planner import Grid, PlannerConfig, goal_feet, plan, step_is_feasible
-from envs.plans import DEFAULT_PLANS, load_plan_set, load_plans, load_text_plans, save_plan_set
+from envs.robot.spec import load_robot
+from envs.task.planner import Grid, Lattice, PlannerConfig, goal_feet, plan, step_is_feasible
+from envs.task.plans import load_plan_set, load_plans, load_text_plans, save_plan_set
 
-LATTICE = PlannerConfig().lattice
-MARGIN = PlannerConfig().margin
+JVRC = load_robot("jvrc1")
+CONFIG = PlannerConfig.for_robot(JVRC)
+DEFAULT_PLANS = JVRC.plan_file("curved")
 
 
 def grid_of(boxes):
@@ -29,8 +32,8 @@ def check_plan(steps, goal, grid):
     assert sides[1] == np.sign(steps[1, 1])  # the two standing feet come first
     for i in range(2, len(steps)):
         prev, cur = steps[i - 1][[0, 1, 3]], steps[i][[0, 1, 3]]
-        assert step_is_feasible(prev, cur, sides[i - 1], LATTICE, grid, MARGIN), i
-    feet = goal_feet(goal)
+        assert step_is_feasible(prev, cur, sides[i - 1], CONFIG, grid), i
+    feet = goal_feet(goal, JVRC.stance_half_width)
     np.testing.assert_allclose(steps[-1][[0, 1, 3]], feet[sides[-1]], atol=1e-9)
     np.testing.assert_allclose(steps[-2][[0, 1, 3]], feet[sides[-2]], atol=1e-9)
 
@@ -58,10 +61,28 @@ def test_plan_reaches_goals_around_an_obstacle():
     grid = Grid.empty()
     grid.add_box((1.0, 0.0), (0.4, 0.8))
     goal = np.array([2.0, 0.0, 0.0])
-    result = plan(np.zeros(3), goal, grid)
+    result = plan(np.zeros(3), goal, grid, CONFIG)
     assert result.found and result.expansions > 0
     check_plan(result.steps, goal, grid)
     assert np.abs(result.steps[:, 1]).max() > 0.3  # it went around the box
+
+
+def test_the_lattice_is_sized_from_the_spec():
+    """JVRC-1's lattice is the hand-written one its shipped plans were made with; H1's is centred on its spread."""
+    jvrc = Lattice.for_robot(JVRC)
+    assert (jvrc.forward, jvrc.separation) == ((-0.10, 0.05, 0.15, 0.25), (0.16, 0.22, 0.28))
+    assert (jvrc.forward_range, jvrc.separation_range) == ((-0.10, 0.30), (0.12, 0.30))
+    h1 = load_robot("h1")
+    lattice = Lattice.for_robot(h1)
+    assert lattice.separation == (0.336, 0.384, 0.432) and lattice.separation_range == (0.304, 0.448)
+    goal = np.array([1.5, 0.4, 0.5])
+    grid = Grid.empty()
+    result = plan(np.zeros(3), goal, grid, PlannerConfig.for_robot(h1))
+    assert result.found
+    feet = goal_feet(goal, h1.stance_half_width)
+    np.testing.assert_allclose(np.linalg.norm(feet[1.0][:2] - feet[-1.0][:2]), 2 * h1.stance_half_width)
+    with pytest.raises(ValueError, match="outside the planner's separation range"):
+        Lattice.for_robot(dataclasses.replace(h1, stance_half_width=0.1))
 
 
 def test_unreachable_goals_return_no_plan():
@@ -69,23 +90,23 @@ def test_unreachable_goals_return_no_plan():
     walls = ((2.0, 0.6, 1.4, 0.2), (2.0, -0.6, 1.4, 0.2), (1.4, 0.0, 0.2, 1.4), (2.6, 0, 0.2, 1.4))
     for cx, cy, length, width in walls:
         grid.add_box((cx, cy), (length, width))  # a closed wall around the goal
-    result = plan(np.zeros(3), np.array([2.0, 0.0, 0.0]), grid, PlannerConfig(max_expansions=800))
+    result = plan(np.zeros(3), np.array([2.0, 0.0, 0.0]), grid, PlannerConfig.for_robot(JVRC, max_expansions=800))
     assert not result.found and result.steps is None and result.expansions > 0
     inside = Grid.empty()
     inside.add_box((2.0, 0.0), (0.8, 0.8))  # the goal footprints are inside an obstacle
-    assert not plan(np.zeros(3), np.array([2.0, 0.0, 0.0]), inside).found
+    assert not plan(np.zeros(3), np.array([2.0, 0.0, 0.0]), inside, CONFIG).found
 
 
 def test_generator_is_deterministic(tmp_path):
-    from envs import plan_generation as make_plans
+    from envs.task import plan_generation as make_plans
 
     digests = []
     for name in ("a.npz", "b.npz"):
-        plan_set, _ = make_plans.generate(3, seed=5, cfg=PlannerConfig())
+        plan_set, _ = make_plans.generate(3, seed=5, cfg=CONFIG)
         save_plan_set(plan_set, tmp_path / name)
         digests.append(hashlib.sha256((tmp_path / name).read_bytes()).hexdigest())
     assert digests[0] == digests[1]
-    other, _ = make_plans.generate(3, seed=6, cfg=PlannerConfig())
+    other, _ = make_plans.generate(3, seed=6, cfg=CONFIG)
     assert not np.array_equal(other.steps[: len(plan_set.steps)], plan_set.steps[: len(other.steps)])
 
 

@@ -5,8 +5,11 @@ import numpy as np
 import pytest
 
 from envs.config import SimConfig
-from envs.robot import HALF_SITTING, KD, KP, LEG_JOINTS, load_model, robot_mass
-from envs.robot_spec import load_robot
+from envs.robot.model import load_model, robot_mass
+from envs.robot.spec import load_robot
+
+JVRC = load_robot("jvrc1")
+HALF_SITTING, KP, KD, LEG_JOINTS = JVRC.nominal_pose, JVRC.kp, JVRC.kd, JVRC.leg_joints
 
 
 @pytest.fixture(scope="module")
@@ -16,7 +19,7 @@ def model():
 
 def test_mass_is_62_4_kg(model):
     assert mujoco.mj_getTotalmass(model) == pytest.approx(62.4, abs=1e-6)
-    assert robot_mass(model) == pytest.approx(62.4, abs=1e-6)
+    assert robot_mass(model, JVRC) == pytest.approx(62.4, abs=1e-6)
 
 
 def test_joint_and_actuator_order(model):

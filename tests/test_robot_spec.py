@@ -15,9 +15,9 @@ import yaml
 
 import envs
 from envs.config import SimConfig
-from envs.episodes import EpisodeSampler
-from envs.robot import load_model
-from envs.robot_spec import RobotSpecError, load_robot, spec_path
+from envs.robot.model import load_model
+from envs.robot.spec import RobotSpecError, load_robot, spec_path
+from envs.task.episodes import EpisodeSampler
 from humam_legged.policy.deploy import OnnxPolicy, rollout
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -69,6 +69,7 @@ def _renamed_spec(data: dict) -> dict:
     out["sensors"] = {role: x(name) for role, name in data["sensors"].items()}
     out["locked_joints"] = {x(name): {**j, "body": x(j["body"])} for name, j in data["locked_joints"].items()}
     out["mjcf"] = "renamed.xml"
+    out["plans"] = {role: str(path) for role, path in load_robot("jvrc1").plans.items()}  # the same files
     return out
 
 
@@ -137,7 +138,7 @@ def test_a_jvrc1_name_left_in_code_would_break_the_renamed_robot():
     jvrc_names = {n for n in names if any(c.isupper() for c in n)}  # its own naming: PELVIS_S, R_SOLE, L_sole_pos
     assert {"PELVIS_S", "R_HIP_P", "R_SOLE", "R_FOOT", "R_sole_pos"} <= jvrc_names
     found = []
-    for path in [*(ROOT / "envs").glob("*.py"), *(ROOT / "humam_legged").rglob("*.py")]:
+    for path in [*(ROOT / "envs").rglob("*.py"), *(ROOT / "humam_legged").rglob("*.py")]:
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.Constant) and isinstance(node.value, str) and node.value in jvrc_names:
                 found.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.value}")
@@ -145,7 +146,7 @@ def test_a_jvrc1_name_left_in_code_would_break_the_renamed_robot():
 
 
 def test_bad_specs_fail_in_one_line(tmp_path):
-    with pytest.raises(RobotSpecError, match="robot spec not found: .*known robots: jvrc1"):
+    with pytest.raises(RobotSpecError, match="robot spec not found: .*known robots: h1, jvrc1"):
         load_robot("no_such_robot")
     data = yaml.safe_load(spec_path("jvrc1").read_text())
     cases = {
@@ -175,3 +176,56 @@ def test_heights_and_step_sizes_default_to_the_robots_and_a_config_value_wins(tm
     assert np.array_equal(np.abs(drawn.plans[:, 0, 1]), np.full(4, 0.096))  # the stance foot
     env = envs.make("jvrc_forward", num_envs=1, **{"sim.robot": str(tmp_path), "rewards.target_height": "0.7"})
     assert env.cfg.rewards.target_height == 0.7 and envs.make_config("jvrc_forward").rewards.target_height is None
+
+
+def test_jvrc1_and_h1_envs_step_side_by_side_in_one_process():
+    """Two robots of 12 and 10 leg joints: each env is sized from its own spec, and neither changes the other."""
+    from humam_legged.rl.symmetry import mirror_augmentation
+
+    before = envs.make("jvrc_forward", 3, seed=4, domain_rand={"enabled": False})
+    made = {robot: envs.make("jvrc_mixed", 3, seed=4, sim={"robot": robot}) for robot in ("jvrc1", "h1")}
+    widths = {robot: (env.get_observations()["policy"].shape[1], env.num_actions) for robot, env in made.items()}
+    assert widths == {"jvrc1": (39, 12), "h1": (35, 10)}
+    assert (made["jvrc1"].mass, made["h1"].mass) == (62.4, 51.437)
+    assert made["h1"].layout.robot.name == "h1" and made["jvrc1"].layout.robot.name == "jvrc1"
+    for _ in range(20):  # interleaved
+        for env in made.values():
+            obs, reward, _, _ = env.step(0.05 * torch.randn(3, env.num_actions))
+            assert torch.isfinite(reward).all() and obs["policy"].shape[1] == widths[env.layout.robot.name][0]
+    h1 = made["h1"]
+    obs_aug, act_aug = mirror_augmentation(h1, h1.get_observations(), torch.zeros(3, 10))
+    assert obs_aug["policy"].shape == (6, 35) and act_aug.shape == (6, 10)
+    # JVRC-1's env after an H1 env was built steps as one built before it
+    after = envs.make("jvrc_forward", 3, seed=4, domain_rand={"enabled": False})
+    for _ in range(5):
+        a, b = before.step(torch.zeros(3, 12))[0]["policy"], after.step(torch.zeros(3, 12))[0]["policy"]
+        assert torch.equal(a, b)
+
+
+def test_a_third_biped_is_a_folder_and_no_code(tmp_path):
+    """A spec in a temporary folder (H1's figures under another name, plans and all) trains, exports and deploys:
+    nothing in the code knows it."""
+    from tiny import train_tiny
+
+    from humam_legged.policy.metadata import export_run
+
+    h1 = load_robot("h1")
+    folder = tmp_path / "biped3"
+    folder.mkdir()
+    data = yaml.safe_load(spec_path("h1").read_text())
+    data.update(name="biped3", mjcf=str(h1.mjcf), plans={role: str(path) for role, path in h1.plans.items()})
+    (folder / "robot.yaml").write_text(yaml.safe_dump(data, sort_keys=False))
+    robot = load_robot(folder)
+    assert robot.name == "biped3" and robot.num_joints == 10
+    run = tmp_path / "run"
+    train_tiny(run, "mamba", overrides={"env.sim.robot": str(folder)})
+    onnx_path = run / "policy.onnx"
+    report = export_run(run, onnx_path)
+    assert report["max_abs_err_batch1"] <= 1e-5
+    policy = OnnxPolicy(str(onnx_path))
+    assert policy.robot.name == "biped3" and policy.metadata["robot"] == "biped3"
+    assert policy.session.get_inputs()[0].shape[-1] == 35
+    trace = rollout(policy, np.array([[0.0, -0.203, 0.0, 0.0], [0.25, 0.2, 0.0, 0.0]]), steps=10)
+    assert trace.action.shape == (len(trace.action), 10)
+    with pytest.raises(ValueError, match="is a biped3 policy; it cannot run jvrc1"):
+        rollout(policy, np.zeros((2, 4)), env=envs.make_config("jvrc_forward"), steps=1)

@@ -12,7 +12,8 @@ import pytest
 from in_process import refusal
 
 from envs.config import SimConfig
-from envs.robot import KP, load_model
+from envs.robot.model import load_model
+from envs.robot.spec import load_robot
 from humam_legged.evaluation import deployment
 from humam_legged.evaluation.deployment import points_to
 from humam_legged.evaluation.evaluate import OnnxActor
@@ -28,12 +29,15 @@ from humam_legged.evaluation.robustness import (
 )
 from humam_legged.evaluation.sim2sim import scale_link_masses
 
+JVRC = load_robot("jvrc1")
+KP = JVRC.kp
+
 ROOT = Path(__file__).resolve().parent.parent
 MAMBA = ROOT / "resources" / "policies" / "mamba" / "policy.onnx"
 
 
 def compiled(name: str, value: float, tmp_path: Path) -> mujoco.MjModel:
-    path, keep = model_file(name, value, tmp_path)
+    path, keep = model_file(name, value, tmp_path, JVRC)
     return load_model(SimConfig(model_file=path, keep_actuators=keep))
 
 

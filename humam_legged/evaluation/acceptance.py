@@ -21,11 +21,9 @@ from pathlib import Path
 import numpy as np
 
 from envs.config import EVAL_TASKS
+from envs.robot.model import robot_of
 from humam_legged.evaluation.evaluate import evaluate_policy
 
-RESOURCES = Path(__file__).resolve().parents[2] / "resources" / "plans"
-HELDOUT_PLANS = RESOURCES / "curved_heldout_seed1.npz"  # scripts/make_plans.py --num 100 --seed 1
-ARC_PLANS = RESOURCES / "arcs_v1.txt"  # scripts/make_plans.py --arcs
 WALKING_TASKS = tuple(t for t in EVAL_TASKS if t != "jvrc_standing")
 PLAN_END_TASKS = tuple(t for t in WALKING_TASKS if t != "jvrc_curved")  # the 20-step built-in plans
 
@@ -65,7 +63,8 @@ def run_checks(
     """
     from humam_legged.policy.deploy import OnnxPolicy
 
-    episode_length = OnnxPolicy(str(onnx_path)).env().env.episode_length
+    env_cfg = OnnxPolicy(str(onnx_path)).env().env
+    episode_length, robot = env_cfg.episode_length, robot_of(env_cfg.sim)
     if steps < num_envs * episode_length:
         raise ValueError(
             f"the acceptance checks need whole episodes: --steps {steps} over {num_envs} envs is less than one "
@@ -75,7 +74,8 @@ def run_checks(
     nominal, _ = evaluate_policy(onnx_path, EVAL_TASKS, steps, num_envs, seed)
     randomized, _ = evaluate_policy(onnx_path, EVAL_TASKS, steps, num_envs, seed, domain_rand=True)
     unseen = {"training plans": nominal["jvrc_curved"]}
-    for name, path in (("planner, seed 1", HELDOUT_PLANS), ("analytic arcs, text", ARC_PLANS)):
+    for name, role in (("planner, seed 1", "heldout"), ("analytic arcs, text", "arcs")):
+        path = robot.plan_file(role)
         curved, _ = evaluate_policy(onnx_path, ("jvrc_curved",), steps, num_envs, seed, plans_file=str(path))
         unseen[f"{name} ({path.name})"] = curved["jvrc_curved"]
     plan_end, _ = evaluate_policy(

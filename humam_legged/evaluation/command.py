@@ -148,8 +148,8 @@ def evaluate(s: EvaluateSettings, command: str) -> Path:
         TrainingError: A run directory without a usable checkpoint.
         ValueError, FileNotFoundError: Bad settings or files (one line naming them).
     """
+    from humam_legged.evaluation.report import EvaluationResults, write_report
     from humam_legged.rl.training import parse_set
-    from humam_legged.study.report import EvaluationResults, write_report
 
     if s.latency_ms and (s.sweep is not None or s.acceptance or s.deployment):
         raise ValueError(

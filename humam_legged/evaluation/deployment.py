@@ -1,4 +1,4 @@
-"""Deployment checks: what a policy must survive before it goes on a real JVRC-1 (issue #29's goals).
+"""Deployment checks: what a policy must survive before it goes on a real robot (issue #29's goals).
 
 Two conditions, each measured on the exported ONNX policy, deterministic, with fixed seeds:
 

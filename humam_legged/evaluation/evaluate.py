@@ -2,7 +2,7 @@
 
 A policy is an ONNX file (``scripts/export_onnx.py``) or a training run, which is exported and verified
 first, so every number comes from the artifact that would be deployed. Rollouts use the training env
-(``JvrcStepEnv``) with physics recorded at every substep; domain randomization is off unless asked for.
+(``StepEnv``) with physics recorded at every substep; domain randomization is off unless asked for.
 """
 
 from __future__ import annotations
@@ -15,10 +15,9 @@ import numpy as np
 import envs
 from envs.choices import check_choice
 from envs.config import EVAL_TASKS, EnvConfig, apply_overrides, latency_steps
-from envs.gait import swing_steps
-from envs.observations import roll_pitch
-from envs.rewards import TERMS
-from envs.robot import NUM_JOINTS
+from envs.mdp.observations import roll_pitch
+from envs.mdp.rewards import TERMS
+from envs.task.gait import swing_steps
 from humam_legged.evaluation import metrics
 
 
@@ -28,14 +27,15 @@ class EvalTrace:
 
     Attributes:
         terms: (T, N, len(TERMS)) weighted reward terms. done / terminated / reached: (T, N) an episode ended, ended
-        by a fall (or self-collision, NaN), a target was reached. torque, joint_vel: (T·S, N, 12) N·m and
-        rad/s per physics step. start_xy, end_xy: (T, N, 2) pelvis before and after each control step
-        (m, world). sole: (T, N, 2, 3) right/left sole centres after each step. target: (T, N, 4) target 1
-        (x, y, z, yaw) seen at each step. plan_len: (T, N) targets in the plan of the episode running at each
-        step. pelvis_pitch: (T, N) rad after each step (positive: leaning forward). pace: the footstep pace of
-        the gait clock (``metrics.StepPace``). physics_dt: s. mass: kg.
+        by a fall (or self-collision, NaN), a target was reached. torque, joint_vel: (T·S, N, J) N·m and rad/s per
+        physics step, in the order of ``joints`` (the robot's leg joints). start_xy, end_xy: (T, N, 2) pelvis
+        before and after each control step (m, world). sole: (T, N, 2, 3) right/left sole centres after each
+        step. target: (T, N, 4) target 1 (x, y, z, yaw) seen at each step. plan_len: (T, N) targets in the plan of
+        the episode running at each step. pelvis_pitch: (T, N) rad after each step (positive: leaning forward).
+        pace: the footstep pace of the gait clock (``metrics.StepPace``). physics_dt: s. mass: kg.
     """
 
+    joints: tuple[str, ...]
     task: str
     terms: np.ndarray
     done: np.ndarray
@@ -119,7 +119,7 @@ def task_config(
 ) -> EnvConfig:
     """The evaluation env of ``task`` for ``actor``: its rates, randomization on or off, optional plans and
     episode length (e.g. 1,200 steps, past the end of a 20-step plan, to see the robot stand at its end), a fixed
-    action latency (ms, whole physics steps), and optionally another MJCF of the robot (``envs.model_adapter``)
+    action latency (ms, whole physics steps), and optionally another MJCF of the robot (``envs.robot.adapter``)
     and env-config ``overrides`` (e.g. ``{"domain_rand.push_force": 0}``), applied last."""
     cfg = actor.env_config(task)
     changes: dict = {"domain_rand.enabled": domain_rand}
@@ -150,17 +150,17 @@ def rollout_batch(actor, cfg: EnvConfig, num_envs: int, steps: int, seed: int = 
     """
     import torch
 
-    from envs.jvrc_env import JvrcStepEnv
+    from envs.batched.step_env import StepEnv
 
-    env = JvrcStepEnv(cfg, num_envs=num_envs, seed=seed, record_substeps=True)
+    env = StepEnv(cfg, num_envs=num_envs, seed=seed, record_substeps=True)
     s, n = env.substeps, num_envs
     out = {
         "terms": np.zeros((steps, n, len(TERMS))),
         "done": np.zeros((steps, n), dtype=bool),
         "terminated": np.zeros((steps, n), dtype=bool),
         "reached": np.zeros((steps, n), dtype=bool),
-        "torque": np.zeros((steps * s, n, NUM_JOINTS)),
-        "joint_vel": np.zeros((steps * s, n, NUM_JOINTS)),
+        "torque": np.zeros((steps * s, n, env.num_actions)),
+        "joint_vel": np.zeros((steps * s, n, env.num_actions)),
         "start_xy": np.zeros((steps, n, 2)),
         "end_xy": np.zeros((steps, n, 2)),
         "sole": np.zeros((steps, n, 2, 3)),
@@ -185,7 +185,14 @@ def rollout_batch(actor, cfg: EnvConfig, num_envs: int, steps: int, seed: int = 
         out["sole"][t] = env.last_sole
         out["pelvis_pitch"][t] = roll_pitch(env.pelvis_quat)[:, 1]  # after a reset: the new episode's start
         obs = observations["policy"].numpy()
-    return EvalTrace(task=cfg.task, pace=step_pace(cfg, env.cycle), physics_dt=cfg.sim.physics_dt, mass=env.mass, **out)
+    return EvalTrace(
+        joints=env.robot.leg_joints,
+        task=cfg.task,
+        pace=step_pace(cfg, env.cycle),
+        physics_dt=cfg.sim.physics_dt,
+        mass=env.mass,
+        **out,
+    )
 
 
 def trace_metrics(trace: EvalTrace) -> dict[str, dict]:
@@ -194,7 +201,7 @@ def trace_metrics(trace: EvalTrace) -> dict[str, dict]:
     distance = None if standing else metrics.pelvis_distance(trace.start_xy, trace.end_xy)
     return {
         "reward": metrics.reward_decomposition(trace.terms),
-        "torque": metrics.torque_statistics(trace.torque),
+        "torque": metrics.torque_statistics(trace.torque, trace.joints),
         "energy": metrics.energy_statistics(trace.torque, trace.joint_vel, trace.physics_dt, trace.mass, distance),
         "success": metrics.episode_statistics(trace.done, trace.terminated, trace.reached, trace.plan_len, trace.pace),
         "posture": {

@@ -1,6 +1,6 @@
 """Where a policy falls on curved walking: each episode's footstep plan beside its outcome.
 
-The footstep planner turns a foot at most ``Lattice.max_turn`` (0.4 rad) a step. ``max_turn_runs`` counts, per
+The footstep planner turns a foot at most ``MAX_TURN`` (0.4 rad) a step. ``max_turn_runs`` counts, per
 plan, the longest run of consecutive steps that turn that much; ``falls_by_plan`` runs a policy once per plan of
 one sweep point (``robustness.run_episodes``: deterministic, randomization off but for the friction) and splits
 its falls by that count, with a one-sided Fisher exact test of "plans with back-to-back maximal turns make it
@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from envs.planner import Lattice
+from envs.task.planner import MAX_TURN
 from humam_legged.evaluation.robustness import (
     SLIDE_DISTANCE,
     STANCE_LOAD,
@@ -31,7 +31,7 @@ TIGHT = 2  # a plan with a run of at least this many maximal turns is a tight-tu
 BEFORE_FALL = 80  # control steps (2 s at 40 Hz) before a fall whose touchdowns are counted apart
 
 
-def max_turn_runs(plans: np.ndarray, plan_len: np.ndarray, max_turn: float = Lattice().max_turn) -> np.ndarray:
+def max_turn_runs(plans: np.ndarray, plan_len: np.ndarray, max_turn: float = MAX_TURN) -> np.ndarray:
     """(n,) the longest run of consecutive steps of each plan that turn by ``max_turn`` (rad) or more.
 
     Args:
@@ -121,7 +121,7 @@ def falls_report(rows: list[dict], command: str) -> str:
         "",
         f"One episode per plan, deterministic policy, randomization off but for the friction of the floor and feet "
         f"(`humam_legged/evaluation/falls.py`). Plans binned by their longest run of consecutive steps turning "
-        f"{Lattice().max_turn:g} rad, the planner's maximum per step; slid: touchdowns whose sole travels more "
+        f"{MAX_TURN:g} rad, the planner's maximum per step; slid: touchdowns whose sole travels more "
         f"than {SLIDE_DISTANCE * 100:g} cm in the 75 ms after landing: of all touchdowns, of those in the "
         f"{BEFORE_FALL} control steps before a fall, of those in the episodes without a fall; stance slips: the "
         f"control steps of a foot bearing more than {STANCE_LOAD:.0%} of the weight before and after them in "

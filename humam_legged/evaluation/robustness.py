@@ -15,13 +15,13 @@ Disturbances (``SWEEPS``):
 * ``gain_scale``: the PD gains (kp and kd) the servos really have, against those the policy was trained with;
 * ``latency_ms``: ms (whole 1 ms physics steps) between an observation and its action reaching the servos, the
   previous target holding until then (``SimConfig.action_latency``; 25 ms is one control step);
-* ``noise_scale``: observation noise, in multiples of the training noise (``envs.observations.NOISE_STD``).
+* ``noise_scale``: observation noise, in multiples of the training noise (the layout's ``noise_std``).
 
 Every point also counts foot slides (``touchdown_slides``): how far each sole travels in the ``SLIDE_WINDOW``
 control steps after it lands, and the share of landings that slide more than ``SLIDE_DISTANCE`` (it rises as
 the friction falls).
 
-The model-side disturbances are edits of our MJCF with ``MjSpec``, run through ``envs.model_adapter`` (so the
+The model-side disturbances are edits of our MJCF with ``MjSpec``, run through ``envs.robot.adapter`` (so the
 nominal point of every sweep is the same adapted model).
 """
 
@@ -37,9 +37,9 @@ import mujoco
 import numpy as np
 
 from envs.config import EnvConfig, apply_overrides, latency_steps
-from envs.observations import NOISE_STD, quat_to_mat
-from envs.robot import robot_of
-from envs.robot_spec import DEFAULT_ROBOT, RobotSpec, load_robot
+from envs.mdp.observations import quat_to_mat
+from envs.robot.model import robot_of
+from envs.robot.spec import RobotSpec
 from humam_legged.evaluation.sim2sim import scale_link_masses
 
 PUSH_WINDOW = (80, 280)  # control steps: 2–7 s into the 10 s episode
@@ -109,10 +109,9 @@ MODEL_EDITS: dict[str, Callable[[mujoco.MjSpec, RobotSpec, float], None]] = {
 }
 
 
-def model_file(name: str, value: float, out_dir: Path, robot: RobotSpec | None = None) -> tuple[str, bool]:
-    """The robot's own model (default the default robot's) with disturbance ``name`` at ``value`` written to
+def model_file(name: str, value: float, out_dir: Path, robot: RobotSpec) -> tuple[str, bool]:
+    """The robot's own model with disturbance ``name`` at ``value`` written to
     ``out_dir``: (path, keep its actuators)."""
-    robot = robot or load_robot(DEFAULT_ROBOT)
     spec = mujoco.MjSpec.from_file(str(robot.mjcf))
     if name in MODEL_EDITS:
         MODEL_EDITS[name](spec, robot, value)
@@ -225,14 +224,14 @@ def run_episodes(actor, cfg: EnvConfig, name: str, value: float, episodes: int, 
     randomization off, seeded by ``seed``); the model edit is written to ``model_dir``."""
     import torch
 
-    from envs.jvrc_env import JvrcStepEnv
+    from envs.batched.step_env import StepEnv
     from humam_legged.evaluation.evaluate import step_pace
 
     path, keep = model_file(name, value, model_dir, robot_of(cfg.sim))
     latency = latency_steps(value, cfg.sim.physics_dt) if name == "latency_ms" else cfg.sim.action_latency
     changes = {"domain_rand.enabled": False, "sim.model_file": path, "sim.keep_actuators": keep}
     cfg = apply_overrides(cfg, {**changes, "sim.action_latency": latency})
-    env = JvrcStepEnv(cfg, num_envs=episodes, seed=seed)
+    env = StepEnv(cfg, num_envs=episodes, seed=seed)
     rng = np.random.default_rng(seed + 7919)
     n, steps = episodes, cfg.episode_length
     push_at = rng.integers(*PUSH_WINDOW, size=n)
@@ -247,7 +246,7 @@ def run_episodes(actor, cfg: EnvConfig, name: str, value: float, episodes: int, 
     obs = env.get_observations()["policy"].numpy()
     for t in range(steps):
         if name == "noise_scale" and value > 0:
-            obs = obs + rng.normal(size=obs.shape) * NOISE_STD * value
+            obs = obs + rng.normal(size=obs.shape) * env.layout.noise_std * value
         action = np.asarray(actor(obs.astype(np.float32)), dtype=np.float32)
         if name in ("push_side", "push_front"):
             pushing = active & (t >= push_at) & (t < push_at + PUSH_DURATION)
@@ -352,7 +351,7 @@ def write_report(
 ) -> Path:
     """``robustness.md``, ``robustness.csv`` and one ``robustness_<disturbance>.png`` per disturbance; the
     policies in ``baseline`` (an earlier sweep's, ``read_rows``) are drawn dashed."""
-    from humam_legged.study.report import pyplot
+    from humam_legged.evaluation.report import pyplot
 
     out_dir.mkdir(parents=True, exist_ok=True)
     keys = ["policy", "task", "disturbance", "value", "episodes", "success_rate", "fall_rate", "targets_per_episode",

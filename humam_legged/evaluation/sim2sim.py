@@ -3,7 +3,7 @@ policies on.
 
 Each variant is what a user's own MJCF of the robot might differ in: the solver, the foot geometry, the link
 masses, joints that our model welds. ``write_variant`` writes one as an MJCF file, which then goes through the
-same adapter (``envs.model_adapter``) as any user-supplied file (``--model PATH.xml``).
+same adapter (``envs.robot.adapter``) as any user-supplied file (``--model PATH.xml``).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from envs.robot_spec import DEFAULT_ROBOT, RobotSpec, load_robot
+from envs.robot.spec import DEFAULT_ROBOT, RobotSpec, load_robot
 
 SOLE_NARROWING = 0.84  # the mesh soles are 16 % narrower than our box feet
 MASS_CHANGE = 0.10  # ± 10 % on every link

@@ -1,5 +1,5 @@
 """The sim-to-sim report (``scripts/sim2sim.py``): exported policies on our model, its variants
-(``evaluation.sim2sim.VARIANTS``) and user files, each adapted by ``envs.model_adapter``, evaluated on every task;
+(``evaluation.sim2sim.VARIANTS``) and user files, each adapted by ``envs.robot.adapter``, evaluated on every task;
 ``sim2sim.csv`` and ``report.md`` (a summary per model, then one row per model, policy and task).
 """
 
@@ -49,10 +49,16 @@ def sim2sim(args: Sim2SimSettings, command: str) -> Path:
             raise FileNotFoundError(f"file not found: {path}")
     if args.steps < 1 or args.num_envs < 1:
         raise ValueError(f"--steps and --num-envs must be >= 1, got {args.steps} and {args.num_envs}")
+    from humam_legged.policy.deploy import OnnxPolicy
+
+    robots = {OnnxPolicy(path).robot.name: OnnxPolicy(path).robot for path in args.policies}
+    if len(robots) != 1:
+        raise ValueError(f"sim2sim compares policies of one robot (the variants are its model), got {sorted(robots)}")
+    robot = next(iter(robots.values()))
     out = Path(args.output)
     models: dict[str, tuple[str, str]] = {"ours": ("", "our model, not adapted (the reference)")}
     for name in args.variants:
-        models[name] = (str(write_variant(name, out / "models")), VARIANTS[name][0])
+        models[name] = (str(write_variant(name, out / "models", robot)), VARIANTS[name][0])
     for path in args.extra_model:
         models[Path(path).stem] = (path, f"user file `{path}`")
     rows = []
@@ -91,7 +97,7 @@ def sim2sim(args: Sim2SimSettings, command: str) -> Path:
         writer.writeheader()
         for row in rows:
             writer.writerow({k: f"{v:.6g}" if isinstance(v, float) else v for k, v in row.items()})
-    (out / "report.md").write_text(report(rows, models, args, command))
+    (out / "report.md").write_text(report(rows, models, args, command, robot.name))
     print(f"report: {out / 'report.md'}")
     return out / "report.md"
 
@@ -114,14 +120,16 @@ def summary(rows: list[dict]) -> list[str]:
     return lines
 
 
-def report(rows: list[dict], models: dict[str, tuple[str, str]], args: Sim2SimSettings, command: str) -> str:
+def report(
+    rows: list[dict], models: dict[str, tuple[str, str]], args: Sim2SimSettings, command: str, robot_name: str
+) -> str:
     per_env = -(-args.steps // args.num_envs)
     lines = [
-        "# Sim-to-sim: the shipped policies on other descriptions of JVRC-1",
+        f"# Sim-to-sim: the policies on other descriptions of {robot_name}",
         "",
         f"Command: `{command}`",
         "",
-        f"Each model is adapted by `envs.model_adapter` (the leg joints matched by name, every other joint locked, "
+        f"Each model is adapted by `envs.robot.adapter` (the leg joints matched by name, every other joint locked, "
         f"the policy's PD servos at 1 kHz, sole sites, sensors and a floor added where missing) and evaluated "
         f"deterministically with randomization off: {per_env * args.num_envs} control steps per task "
         f"({per_env} in each of {args.num_envs} envs), seed 0. *Reached* is targets reached over what the gait "

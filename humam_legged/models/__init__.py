@@ -3,7 +3,7 @@
 Modules: ``options`` (typed options, defaults and choices), ``configs`` (rsl-rl actor/critic cfgs), ``heads``
 (action noise, head init, actor/critic roles), ``sharing`` (the critic's use of the actor's encoder),
 ``encoder``/``mamba`` (the token encoder), ``token_models`` (``MambaActor``/``MambaCritic``), ``mlp_models``
-(the baseline), ``normalization`` (observation constants). Export lives in ``humam_legged.policy.export``.
+(the baseline), ``normalization`` (observation normalizers). Export lives in ``humam_legged.policy.export``.
 
 Use in a runner cfg::
 
@@ -17,14 +17,7 @@ from .heads import gaussian_distribution_cfg
 from .mamba import MambaMixer, PaperGateMixer, mamba_reference_forward, selective_scan_reference
 from .mlp_models import MLPActor, MLPCritic
 from .normalization import (
-    EXTERNAL_OBS_DIM,
-    HALF_SITTING_POSE,
-    OBS_DIM,
-    OBS_MEAN,
-    OBS_NAMES,
     OBS_NORMALIZATION_CHOICES,
-    OBS_STD,
-    ROBOT_OBS_DIM,
     FixedNormalization,
     make_obs_normalizer,
     obs_mean,
@@ -49,19 +42,12 @@ from .token_models import MambaActor, MambaCritic
 __all__ = [
     "CRITIC_MODEL_CHOICES",
     "DEFAULT_INIT_STD",
-    "EXTERNAL_OBS_DIM",
     "EncoderConfig",
-    "HALF_SITTING_POSE",
     "HEAD_INIT_CHOICES",
     "MIXER_CHOICES",
     "NORM_CHOICES",
-    "OBS_DIM",
-    "OBS_MEAN",
-    "OBS_NAMES",
     "OBS_NORMALIZATION_CHOICES",
-    "OBS_STD",
     "POLICY_CHOICES",
-    "ROBOT_OBS_DIM",
     "TOKEN_ORDER_CHOICES",
     "FixedNormalization",
     "MLPActor",

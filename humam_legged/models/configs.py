@@ -8,7 +8,9 @@ from .heads import gaussian_distribution_cfg
 from .options import MambaPolicyOptions, MLPPolicyOptions, model_options
 
 
-def model_cfgs(policy: str, options: MLPPolicyOptions | None = None, **overrides: Any) -> tuple[dict, dict]:
+def model_cfgs(
+    policy: str, options: MLPPolicyOptions | None = None, robot: str = "", **overrides: Any
+) -> tuple[dict, dict]:
     """Return ``(actor_cfg, critic_cfg)`` for ``train_cfg["actor"]`` / ``train_cfg["critic"]`` of rsl-rl.
 
     Args:
@@ -16,6 +18,8 @@ def model_cfgs(policy: str, options: MLPPolicyOptions | None = None, **overrides
             2 x 256 ReLU actor and critic). Both use the same obs normalization and action noise.
         options: The policy's typed options (default ``model_options(policy)``); see ``MLPPolicyOptions`` and
             ``MambaPolicyOptions`` for every option, its default and its choices.
+        robot: The robot (``env.sim.robot``) whose observation layout sizes the models ("": the default robot);
+            written into both cfgs when given.
         **overrides: Options to change (on top of ``options``), by name.
 
     Raises:
@@ -26,6 +30,8 @@ def model_cfgs(policy: str, options: MLPPolicyOptions | None = None, **overrides
     o = model_options(policy, **{**base, **overrides})
     dist = gaussian_distribution_cfg(o.init_std, o.learn_std, tuple(o.std_range))
     common = dict(activation=o.activation, obs_normalization=o.obs_normalization, head_init=o.head_init)
+    if robot:
+        common["robot"] = robot
     mlp_critic = dict(class_name="humam_legged.models:MLPCritic", hidden_dims=list(o.critic_hidden_dims), **common)
     if not isinstance(o, MambaPolicyOptions):
         actor = dict(class_name="humam_legged.models:MLPActor", hidden_dims=list(o.actor_hidden_dims))

@@ -7,8 +7,10 @@ from typing import Any
 import torch
 import torch.nn as nn
 
+from envs.mdp.observations import observation_layout
+
 from .mamba import MambaMixer, PaperGateMixer
-from .normalization import OBS_DIM, make_obs_normalizer
+from .normalization import make_obs_normalizer
 from .options import MIXER_CHOICES, NORM_CHOICES, TOKEN_ORDER_CHOICES, EncoderConfig
 
 __all__ = ["MIXER_CHOICES", "NORM_CHOICES", "TOKEN_ORDER_CHOICES", "RMSNorm", "TokenMambaEncoder"]
@@ -41,22 +43,31 @@ class TokenMambaEncoder(nn.Module):
     causal mixer layer, and the output tokens are returned concatenated in sequence order: (B, 2 * d_model).
 
     Args:
-        obs_dim: Observation width (39).
+        obs_dim: Observation width (None: the robot's policy observation, JVRC-1 39).
         config: The encoder's options (``EncoderConfig``: robot_obs_dim, d_model, d_state, d_conv, expand, mixer,
             norm, token_order, obs_normalization, projection), or
-        **options: the same options by name (the rest default); not both.
+        robot: The robot whose observation layout sizes the robot token and the fixed normalization (a name,
+            folder or spec file; "": the default robot).
+        **options: the encoder options by name (the rest default); not both.
     """
 
-    def __init__(self, obs_dim: int = OBS_DIM, config: EncoderConfig | None = None, **options: Any) -> None:
+    def __init__(
+        self, obs_dim: int | None = None, config: EncoderConfig | None = None, robot: str = "", **options: Any
+    ) -> None:
         super().__init__()
         if config is not None and options:
             raise TypeError("pass the encoder options as config or by name, not both")
         cfg = config if config is not None else EncoderConfig.from_options(options)
+        layout = observation_layout(robot or None)
+        obs_dim = layout.num_obs if obs_dim is None else obs_dim
+        if cfg.robot_obs_dim is None:
+            cfg = EncoderConfig(**{**cfg.to_dict(), "robot_obs_dim": layout.robot_state_dim})
         if not 0 < cfg.robot_obs_dim < obs_dim:
             raise ValueError(f"robot_obs_dim must be in (0, obs_dim={obs_dim}), got {cfg.robot_obs_dim}")
         robot_obs_dim, d_model, mixer = cfg.robot_obs_dim, cfg.d_model, cfg.mixer
         # Everything needed to rebuild an identical encoder (also used to check a shared critic's options).
         self.config: dict = dict(obs_dim=obs_dim, **cfg.to_dict())
+        self.robot = robot
         self.obs_dim = obs_dim
         self.robot_obs_dim = robot_obs_dim
         self.d_model = d_model
@@ -64,7 +75,7 @@ class TokenMambaEncoder(nn.Module):
         self.robot_first = cfg.token_order == "robot_first"
         self.obs_normalization = cfg.obs_normalization
 
-        self.obs_normalizer = make_obs_normalizer(cfg.obs_normalization, obs_dim)
+        self.obs_normalizer = make_obs_normalizer(cfg.obs_normalization, obs_dim, robot)
         # "split" reads obs[:robot_obs_dim] and obs[robot_obs_dim:]; "concat" reads obs[0:] twice
         self.concat = cfg.projection == "concat"
         self.robot_end = obs_dim if self.concat else robot_obs_dim

@@ -14,7 +14,8 @@ class NormalizedMLPModel(HeadModel):
 
     Args (cfg keys): ``hidden_dims`` (default: the role's, (256, 256)), ``activation`` "relu",
     ``obs_normalization`` "fixed" | "empirical" | "running" | "none", ``distribution_cfg`` (actor only; None ->
-    Gaussian, std 0.223, fixed), ``head_init`` "lhw" | "torch", ``output_init_scale`` (default: 0.01 actor, 1.0 critic).
+    Gaussian, std 0.223, fixed), ``head_init`` "lhw" | "torch", ``output_init_scale`` (default: 0.01 actor, 1.0 critic),
+    ``robot`` (whose layout the fixed normalization takes; "": the default robot).
     """
 
     def __init__(
@@ -29,6 +30,7 @@ class NormalizedMLPModel(HeadModel):
         distribution_cfg: dict | None = None,
         head_init: str = "lhw",
         output_init_scale: float | None = None,
+        robot: str = "",
     ) -> None:
         mode = resolve_obs_normalization(obs_normalization)
         self._build_head(
@@ -46,7 +48,7 @@ class NormalizedMLPModel(HeadModel):
         # MLPModel's flag means "has running statistics"; its JIT/ONNX wrappers deep-copy obs_normalizer, so
         # the fixed constants are baked into exports.
         self.obs_normalization = mode in ("empirical", "running")
-        self.obs_normalizer = make_obs_normalizer(mode, self.obs_dim)
+        self.obs_normalizer = make_obs_normalizer(mode, self.obs_dim, robot)
 
     def update_normalization(self, obs: TensorDict) -> None:
         """Update empirical statistics (no-op for "fixed"/"none")."""

@@ -1,12 +1,11 @@
 """The fixed observation normalization of the reference (LearningHumanoidWalking) and the other normalizers.
 
-The layout and its constants live in one table, ``envs.observations.OBS_TABLE`` (also rendered in the README):
-the 39-dim policy observation (``TensorDict`` group ``"policy"``, same for ``"critic"``) is the robot token
-(indices 0:29: roll, pitch, angular velocity, 12 joint positions, 12 joint velocities) then the external token
-(29:39: two footstep targets and the gait clock); the privileged critic adds 9 values (39:48). The fixed
-normalization is ``(obs - mean) / std``; the joint-position mean is the default robot's nominal pose (JVRC-1's
-half-sitting pose, ``RobotSpec.nominal_pose``). The clock is ``(sin, cos)`` of the gait phase, already in
-[-1, 1], so mean 0 / std 1 is the natural choice.
+The layout and its constants live in one table per robot, ``envs.mdp.observations.observation_layout(robot)``
+(also rendered in the README): the policy observation (``TensorDict`` group ``"policy"``, same for ``"critic"``)
+is the robot token (JVRC-1: indices 0:29: roll, pitch, angular velocity, 12 joint positions, 12 joint velocities)
+then the external token (29:39: two footstep targets and the gait clock); the privileged critic adds 9 values.
+The fixed normalization is ``(obs - mean) / std``; the joint-position mean is the robot's nominal pose. The
+clock is ``(sin, cos)`` of the gait phase, already in [-1, 1], so mean 0 / std 1 is the natural choice.
 """
 
 from __future__ import annotations
@@ -16,46 +15,22 @@ import torch.nn as nn
 from rsl_rl.modules import EmpiricalNormalization
 
 from envs.choices import check_choice
-from envs.observations import (
-    EXTERNAL_STATE_DIM,
-    NORMALIZATION_MEAN,
-    NORMALIZATION_STD,
-    NUM_OBS,
-    NUM_PRIVILEGED,
-    ROBOT_STATE_DIM,
-)
-from envs.observations import OBS_NAMES as OBS_NAMES  # re-exported for ``humam_legged.models``
-from envs.robot_spec import DEFAULT_ROBOT, load_robot
-
-ROBOT_OBS_DIM = ROBOT_STATE_DIM
-"""Robot-state part of the observation (roll, pitch, angular velocity, q, qd): 29."""
-EXTERNAL_OBS_DIM = EXTERNAL_STATE_DIM
-"""External part of the observation (two footsteps + clock): 10."""
-OBS_DIM = NUM_OBS
-"""The policy observation: 39."""
-PRIVILEGED_OBS_DIM = NUM_PRIVILEGED
-"""Extra critic inputs with ``env.critic_privileged`` (``envs.observations.PRIVILEGED_NAMES``): 9."""
-
-HALF_SITTING_POSE: tuple[float, ...] = tuple(load_robot(DEFAULT_ROBOT).nominal_pose.tolist())
-"""The default robot's nominal (half-sitting) pose of both legs (right then left, its ``leg_joints`` order), rad."""
-
-# Immutable tuples so no caller can modify the constants in place; use obs_mean()/obs_std() for tensors.
-OBS_MEAN: tuple[float, ...] = tuple(NORMALIZATION_MEAN[:OBS_DIM].tolist())
-OBS_STD: tuple[float, ...] = tuple(NORMALIZATION_STD[:OBS_DIM].tolist())
-PRIVILEGED_MEAN: tuple[float, ...] = tuple(NORMALIZATION_MEAN[OBS_DIM:].tolist())
-PRIVILEGED_STD: tuple[float, ...] = tuple(NORMALIZATION_STD[OBS_DIM:].tolist())
+from envs.mdp.observations import ObservationLayout, observation_layout
 
 OBS_NORMALIZATION_CHOICES = ("fixed", "empirical", "running", "none")
 
 
-def obs_mean(privileged: bool = False) -> torch.Tensor:
-    """Fixed observation mean, shape (39,) or, with the privileged critic extras, (48,); float32."""
-    return torch.tensor(OBS_MEAN + (PRIVILEGED_MEAN if privileged else ()), dtype=torch.float32)
+def obs_mean(layout: ObservationLayout, privileged: bool = False) -> torch.Tensor:
+    """Fixed observation mean of ``layout``, shape (num_obs,) or, with the privileged critic extras,
+    (num_obs + num_privileged,) (JVRC-1: 39 or 48); float32."""
+    width = layout.num_obs + (layout.num_privileged if privileged else 0)
+    return torch.tensor(layout.normalization_mean[:width], dtype=torch.float32)
 
 
-def obs_std(privileged: bool = False) -> torch.Tensor:
-    """Fixed observation std, shape (39,) or, with the privileged critic extras, (48,); float32."""
-    return torch.tensor(OBS_STD + (PRIVILEGED_STD if privileged else ()), dtype=torch.float32)
+def obs_std(layout: ObservationLayout, privileged: bool = False) -> torch.Tensor:
+    """Fixed observation std of ``layout``, shaped as ``obs_mean``; float32."""
+    width = layout.num_obs + (layout.num_privileged if privileged else 0)
+    return torch.tensor(layout.normalization_std[:width], dtype=torch.float32)
 
 
 class FixedNormalization(nn.Module):
@@ -123,24 +98,26 @@ def resolve_obs_normalization(mode: str | bool) -> str:
     return mode
 
 
-def make_obs_normalizer(mode: str | bool, obs_dim: int) -> nn.Module:
+def make_obs_normalizer(mode: str | bool, obs_dim: int, robot: str = "") -> nn.Module:
     """Build the observation normalizer for ``mode`` ("fixed" | "empirical" | "running" | "none") over ``obs_dim``
-    inputs.
+    inputs of ``robot`` (a name, folder or spec file; "": the default robot).
 
-    "fixed" needs the 39-dim HuMam layout or the 48-dim privileged critic layout; "empirical" is rsl-rl's
+    "fixed" needs the robot's policy observation or its privileged critic one; "empirical" is rsl-rl's
     running mean/std (updated by ``update``, in train mode only); "running" is the paper author's (the same
     statistics, clipped at 10 std); "none" is the identity. Every returned module
     has ``forward`` and ``update(x)``.
     """
     mode = resolve_obs_normalization(mode)
     if mode == "fixed":
-        if obs_dim not in (OBS_DIM, OBS_DIM + PRIVILEGED_OBS_DIM):
+        layout = observation_layout(robot or None)
+        policy, critic = layout.num_obs, layout.num_obs + layout.num_privileged
+        if obs_dim not in (policy, critic):
             raise ValueError(
-                f"obs_normalization='fixed' needs the {OBS_DIM}-dim HuMam observation or the "
-                f"{OBS_DIM + PRIVILEGED_OBS_DIM}-dim privileged critic one, got {obs_dim}"
+                f"obs_normalization='fixed' needs {layout.robot.name}'s {policy}-dim HuMam observation or its "
+                f"{critic}-dim privileged critic one, got {obs_dim}"
             )
-        privileged = obs_dim != OBS_DIM
-        return FixedNormalization(obs_mean(privileged), obs_std(privileged))
+        privileged = obs_dim != policy
+        return FixedNormalization(obs_mean(layout, privileged), obs_std(layout, privileged))
     if mode == "empirical":
         return EmpiricalNormalization(obs_dim)
     if mode == "running":

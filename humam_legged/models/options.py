@@ -15,7 +15,7 @@ from typing import Any, ClassVar
 
 from envs.choices import check_choice
 
-from .normalization import OBS_NORMALIZATION_CHOICES, ROBOT_OBS_DIM, resolve_obs_normalization
+from .normalization import OBS_NORMALIZATION_CHOICES, resolve_obs_normalization
 
 POLICY_CHOICES = ("mamba", "mlp")
 MIXER_CHOICES = ("mamba", "paper_gate")
@@ -39,7 +39,8 @@ class EncoderConfig:
     """Options of the HuMam token encoder (``TokenMambaEncoder``); the observation width is the model's.
 
     Attributes:
-        robot_obs_dim: Width of the robot token's input (29); the rest of the obs forms the external token.
+        robot_obs_dim: Width of the robot token's input (None: the robot's, JVRC-1 29); the rest of the obs forms
+            the external token.
         d_model: Token width (128).
         d_state, d_conv, expand: Mamba-1 sizes (16, 4, 2); ignored by ``mixer="paper_gate"``.
         mixer: "mamba" (Mamba-1, what the authors' code uses) or "paper_gate" (paper Eq. 15).
@@ -50,7 +51,7 @@ class EncoderConfig:
             are accepted and stored as "empirical" / "none".
     """
 
-    robot_obs_dim: int = ROBOT_OBS_DIM
+    robot_obs_dim: int | None = None
     d_model: int = 128
     d_state: int = 16
     d_conv: int = 4

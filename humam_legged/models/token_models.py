@@ -94,6 +94,7 @@ class TokenEncoderModel(HeadModel):
         head_init: str = "lhw",
         output_init_scale: float | None = None,
         trains_encoder: bool = True,
+        robot: str = "",
         **encoder_options: Any,
     ) -> None:
         given = {k: v for k, v in encoder_options.items() if v is not None}
@@ -145,7 +146,7 @@ class TokenEncoderModel(HeadModel):
             object.__setattr__(self, "encoder", borrowed)
             self.owns_encoder = False
         else:
-            self.encoder = TokenMambaEncoder(obs_dim=self.obs_dim, config=config)
+            self.encoder = TokenMambaEncoder(obs_dim=self.obs_dim, config=config, robot=robot)
             self.owns_encoder = True
             if shared_encoder:
                 offer_encoder(obs, self.encoder)

@@ -1,22 +1,22 @@
-"""Torch-free deployment loop: an exported ONNX policy in closed loop on the robot's MuJoCo model (JVRC-1).
+"""Torch-free deployment loop: an exported ONNX policy in closed loop on its robot's MuJoCo model.
 
 Only numpy, mujoco and onnxruntime are imported (the ``envs`` helpers used here are numpy/mujoco modules).
-The whole robot interface is in this file:
+The whole robot interface is in this file (J leg joints: JVRC-1 12, H1 10; the robot is the ONNX file's):
 
-* observation (39): roll, pitch, pelvis angular velocity (pelvis frame), 12 joint positions, 12 joint
+* observation (15 + 2 J): roll, pitch, pelvis angular velocity (pelvis frame), J joint positions, J joint
   velocities, targets 1 and 2 (x, y, z, yaw) in the pelvis frame, sin/cos of the 88-step gait clock
-  (``envs.observations.policy_observation``);
-* action (12): joint offsets (rad) from the half-sitting pose, smoothed 0.5 a_t + 0.5 a_{t-1}, sent as
+  (``envs.mdp.observations.ObservationLayout.policy_observation``);
+* action (J): joint offsets (rad) from the nominal pose, smoothed 0.5 a_t + 0.5 a_{t-1}, sent as
   position targets to PD servos (kp, kd in the ONNX metadata) for 25 physics steps of 1 ms;
 * footsteps: targets in the world frame; target 1 advances after 30 consecutive control steps with a sole
-  within 0.2 m of it (``envs.footsteps.update_window``).
+  within 0.2 m of it (``envs.task.footsteps.update_window``).
 
-Usage (episodes drawn as the training env draws them, ``envs.episodes.EpisodeSampler``):
+Usage (episodes drawn as the training env draws them, ``envs.task.episodes.EpisodeSampler``):
     policy = OnnxPolicy("policy.onnx")
     episode = EpisodeSampler(cfg).draw(np.random.default_rng(0), 1)
     trace = rollout(policy, episode.plans[0, : episode.lengths[0]], phase=int(episode.phase[0]), steps=400)
 
-On another MJCF of the robot, adapted by ``envs.model_adapter``:
+On another MJCF of the robot, adapted by ``envs.robot.adapter``:
     env = policy.env().env
     env.sim.model_file = "other_jvrc1.xml"
     trace = rollout(policy, plan, env=env, steps=400)
@@ -30,14 +30,14 @@ import mujoco
 import numpy as np
 import onnxruntime as ort
 
-from envs import rewards
+from envs.batched.control import latency_split, push_target, smooth_action
 from envs.config import EnvConfig, with_robot_defaults
-from envs.control import latency_split, push_target, smooth_action
-from envs.footsteps import scored_spots, to_world, update_window
-from envs.gait import cycle_length, force_clocks
-from envs.observations import NUM_OBS, policy_observation
-from envs.robot import NUM_JOINTS, load_model, robot_mass, robot_of
-from envs.task import fallen, read_state, reward_state, sensor_slices
+from envs.mdp import rewards
+from envs.mdp.observations import observation_layout
+from envs.robot.model import load_model, robot_mass, robot_of
+from envs.task.footsteps import scored_spots, to_world, update_window
+from envs.task.gait import cycle_length, force_clocks
+from envs.task.state import fallen, read_state, reward_state, sensor_slices
 from humam_legged.policy.metadata import POLICY_ENV_FIELDS, PolicyEnv, policy_env
 from humam_legged.rl.checkpoints import first_line
 
@@ -45,7 +45,8 @@ __all__ = ["POLICY_ENV_FIELDS", "OnnxPolicy", "Trace", "rollout"]
 
 
 class OnnxPolicy:
-    """An exported actor: ``obs`` (B, 39) float32 -> ``actions`` (B, 12), deterministic mean.
+    """An exported actor: ``obs`` (B, num_obs) float32 -> ``actions`` (B, num_joints), deterministic mean, of the
+    robot its metadata names (JVRC-1: 39 -> 12).
 
     Args:
         path: The ``.onnx`` file written by ``scripts/export_onnx.py``.
@@ -61,14 +62,17 @@ class OnnxPolicy:
             self.session = ort.InferenceSession(self.path, options, providers=["CPUExecutionProvider"])
         except Exception as err:  # onnxruntime raises its own error types (Fail, InvalidProtobuf, ...) for bad files
             raise ValueError(f"ONNX file {self.path} is damaged or not an ONNX model ({first_line(err)})") from None
+        self.metadata = dict(self.session.get_modelmeta().custom_metadata_map)
+        self.robot = robot_of(self.env().env.sim)
+        self.layout = observation_layout(self.robot)
         inputs, outputs = self.session.get_inputs(), self.session.get_outputs()
         shapes = [tuple(a.shape) for a in (*inputs, *outputs)]
-        if len(inputs) != 1 or len(outputs) != 1 or [s[-1] if s else None for s in shapes] != [NUM_OBS, NUM_JOINTS]:
+        widths = [self.layout.num_obs, self.robot.num_joints]
+        if len(inputs) != 1 or len(outputs) != 1 or [s[-1] if s else None for s in shapes] != widths:
             raise ValueError(
-                f"ONNX file {self.path} maps {' '.join(map(str, shapes))}: not a JVRC-1 policy "
-                f"(one input (batch, {NUM_OBS}) -> one output (batch, {NUM_JOINTS}))"
+                f"ONNX file {self.path} maps {' '.join(map(str, shapes))}: not a {self.robot.name} policy "
+                f"(one input (batch, {widths[0]}) -> one output (batch, {widths[1]}))"
             )
-        self.metadata = dict(self.session.get_modelmeta().custom_metadata_map)
         self.input_name = inputs[0].name
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
@@ -119,7 +123,7 @@ def rollout(
     """Run ``policy`` from the robot's keyframe (``sim.robot``) until ``steps`` control steps or a fall.
 
     Args:
-        policy: Any callable (1, 39) -> (1, 12), e.g. ``OnnxPolicy``.
+        policy: Any callable (1, num_obs) -> (1, num_joints), e.g. ``OnnxPolicy`` (JVRC-1: 39 -> 12).
         plan: (K, 4) footstep targets (x, y, z, yaw), in the start frame (origin at the midpoint of the soles)
             unless ``plan_in_world``.
         env: The env to run it in: its ``sim``, ``gait``, ``footsteps``, ``rewards`` and ``action_smoothing`` are
@@ -133,6 +137,9 @@ def rollout(
         env = policy.env().env if isinstance(policy, OnnxPolicy) else EnvConfig()
     sim, gait = env.sim, env.gait
     robot = robot_of(sim)
+    if isinstance(policy, OnnxPolicy) and robot.name != policy.robot.name:
+        raise ValueError(f"ONNX file {policy.path} is a {policy.robot.name} policy; it cannot run {robot.name}")
+    layout = observation_layout(robot)
     footsteps = with_robot_defaults(env.footsteps, robot)
     reward_cfg = with_robot_defaults(env.rewards, robot)
     if model is None:
@@ -161,7 +168,7 @@ def rollout(
     for _ in range(steps):
         t1, t2 = plan[index], plan[min(index + 1, len(plan) - 1)]
         targets = np.stack([t1, t2])[None]
-        obs = policy_observation(
+        obs = layout.policy_observation(
             data.qpos[None], data.qvel[None], targets, np.array([phase]), cycle, np.array([standing])
         )
         action = np.asarray(policy(obs.astype(np.float32)), dtype=np.float64)[0]

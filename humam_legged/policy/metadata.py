@@ -19,9 +19,9 @@ import numpy as np
 import envs
 from envs.choices import check_choice
 from envs.config import EnvConfig, to_plain
-from envs.episodes import sampled_modes
-from envs.observations import OBS_NAMES
-from envs.robot import HALF_SITTING, KD, KP, LEG_JOINTS
+from envs.mdp.observations import observation_layout
+from envs.robot.model import robot_of
+from envs.task.episodes import sampled_modes
 
 if TYPE_CHECKING:
     import torch
@@ -118,9 +118,9 @@ def rollout_observations(cfg: TrainConfig, actor: torch.nn.Module, count: int, s
     """(>= count, 39) observations from deterministic rollouts of ``actor`` in the run's task (randomization on)."""
     import torch
 
-    from envs.jvrc_env import JvrcStepEnv
+    from envs.batched.step_env import StepEnv
 
-    env = JvrcStepEnv(cfg.env, num_envs=64, seed=seed)
+    env = StepEnv(cfg.env, num_envs=64, seed=seed)
     obs, rows = env.get_observations(), []
     with torch.inference_mode():
         while sum(len(r) for r in rows) < count:
@@ -160,14 +160,17 @@ def checkpoint_digest(path: str | Path) -> str:
 def onnx_metadata(cfg: TrainConfig, run_dir: Path, iteration: int, checkpoint: Path | None = None) -> dict[str, str]:
     """The metadata a run's ONNX file carries: its interface, the env it was trained in, and its origin
     (``checkpoint``, the file the weights were loaded from, adds its ``checkpoint_sha256``)."""
+    robot = robot_of(cfg.env.sim)
+    joints = robot.leg_joints
     metadata = {
-        "observation_layout": json.dumps(list(OBS_NAMES)),
-        "action": "12 joint-position offsets (rad) from the half-sitting pose, joints " + ", ".join(LEG_JOINTS),
+        "robot": robot.name,
+        "observation_layout": json.dumps(list(observation_layout(robot).obs_names)),
+        "action": f"{len(joints)} joint-position offsets (rad) from the nominal pose, joints " + ", ".join(joints),
         "action_smoothing": json.dumps(cfg.env.action_smoothing),
-        "nominal_pose": json.dumps(dict(zip(LEG_JOINTS, HALF_SITTING.round(6).tolist(), strict=True))),
+        "nominal_pose": json.dumps(dict(zip(joints, robot.nominal_pose.round(6).tolist(), strict=True))),
         "rates": json.dumps({"control_dt": cfg.env.sim.control_dt, "physics_dt": cfg.env.sim.physics_dt}),
         "env_config": json.dumps(trained_env(cfg)),
-        "pd_gains": json.dumps({"kp": KP.tolist(), "kd": KD.tolist()}),
+        "pd_gains": json.dumps({"kp": robot.kp.tolist(), "kd": robot.kd.tolist()}),
         "task": cfg.task,
         "policy": cfg.policy,
         "training_run": str(run_dir.resolve().name),

@@ -21,7 +21,8 @@ import numpy as np
 
 import envs
 from envs.choices import check_choice
-from envs.episodes import EpisodeSampler
+from envs.robot.model import robot_of
+from envs.task.episodes import EpisodeSampler
 from humam_legged.policy.deploy import OnnxPolicy, rollout
 from humam_legged.policy.metadata import policy_env
 from humam_legged.policy.replay import (
@@ -214,7 +215,7 @@ def play(settings: PlaySettings) -> Path:
         model = randomized_model(env_cfg, s.seed + episode) if s.domain_rand else None
         recorder = sheet = None
         if (s.video or s.contact_sheet) and episode == 0:
-            from envs.robot import load_model, robot_of
+            from envs.robot.model import load_model
 
             model = model if model is not None else load_model(env_cfg.sim)
             camera = camera_for(mode, model, robot_of(env_cfg.sim).pelvis)
@@ -237,7 +238,7 @@ def play(settings: PlaySettings) -> Path:
             print(f"contact sheet: {save_contact_sheet(sheet.frames, sheet.times, s.contact_sheet, title)}{only}")
         save_trace(trace, out_dir / f"trace_{episode}.npz")
         if episode == 0:
-            pngs = plot_trace(trace, out_dir, title=f"({mode}, episode {episode})")
+            pngs = plot_trace(trace, out_dir, robot_of(env_cfg.sim).leg_joints, title=f"({mode}, episode {episode})")
         print(
             f"episode {episode} [{mode}]: return {trace.reward.sum():.1f} over {len(trace.reward)} steps "
             f"({trace.reward.mean() if len(trace.reward) else 0:.3f}/step), targets reached {trace.targets_reached}, "
@@ -256,7 +257,7 @@ def replay_env(env_cfg, s: PlaySettings):
     if s.keep_actuators and not s.model:
         raise ValueError("--keep-actuators applies to --model")
     if s.model:
-        from envs.robot import load_model
+        from envs.robot.model import load_model
 
         env_cfg = apply_overrides(env_cfg, {"sim.model_file": s.model, "sim.keep_actuators": s.keep_actuators})
         load_model(env_cfg.sim)  # a file it cannot adapt fails here, before any output
@@ -295,11 +296,11 @@ def step_hooks(hooks: list[Callable]) -> Callable | None:
 
 def randomized_model(env_cfg, seed: int):
     """A model with one draw of the env's domain randomization (friction, masses, gains, damping)."""
+    from envs.batched.step_env import StepEnv
     from envs.config import apply_overrides
-    from envs.jvrc_env import JvrcStepEnv
 
     cfg = apply_overrides(env_cfg, {"domain_rand.enabled": True})
-    env = JvrcStepEnv(cfg, num_envs=1, seed=seed)
+    env = StepEnv(cfg, num_envs=1, seed=seed)
     return env.batch.get_model(0)
 
 

@@ -163,21 +163,20 @@ def save_contact_sheet(frames: list[np.ndarray], times: list[float], path: str |
 
 def save_trace(trace, path: str | Path) -> None:
     """Write a ``deploy.Trace`` as ``.npz`` (one array per field)."""
-    from envs.rewards import TERMS
+    from envs.mdp.rewards import TERMS
 
     data = {k: np.asarray(v) for k, v in asdict(trace).items()}
     data["term_names"] = np.array(TERMS)
     np.savez_compressed(path, **data)
 
 
-def plot_trace(trace, out_dir: str | Path, title: str = "") -> list[Path]:
-    """PNGs of a trace: top view of the soles against the targets, and joint torques over time."""
+def plot_trace(trace, out_dir: str | Path, joints: tuple[str, ...], title: str = "") -> list[Path]:
+    """PNGs of a trace: top view of the soles against the targets, and joint torques over time (``joints``: the
+    robot's leg joints, the order of ``trace.torque``)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from envs.robot import LEG_JOINTS
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -198,9 +197,10 @@ def plot_trace(trace, out_dir: str | Path, title: str = "") -> list[Path]:
     plt.close(fig)
 
     fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    per_leg = len(joints) // 2
     for leg, ax in enumerate(axes):
-        for j in range(6):
-            ax.plot(trace.time, trace.torque[:, 6 * leg + j], lw=1, label=LEG_JOINTS[6 * leg + j])
+        for j in range(per_leg):
+            ax.plot(trace.time, trace.torque[:, per_leg * leg + j], lw=1, label=joints[per_leg * leg + j])
         ax.set_ylabel("torque (N·m)")
         ax.legend(loc="upper right", fontsize=7, ncol=3)
     axes[-1].set_xlabel("time (s)")

@@ -111,7 +111,7 @@ class TrainConfig:
         """The rsl-rl ``train_cfg`` dict for ``OnPolicyRunner``."""
         from humam_legged.rl.symmetry import mirror_augmentation
 
-        actor, critic = model_cfgs(self.policy, self.model)
+        actor, critic = model_cfgs(self.policy, self.model, robot=self.env.sim.robot)
         alg = dataclasses.asdict(self.algorithm)
         symmetry, coeff = alg.pop("symmetry"), alg.pop("mirror_loss_coeff")
         alg["class_name"] = "humam_legged.rl.ppo:HumamPPO"

@@ -18,12 +18,12 @@ from pathlib import Path
 
 from rsl_rl.utils.log_writer import LogWriter
 
+from envs.batched.episode_stats import mode_keys
 from envs.choices import check_choice
 from envs.config import WALKING_MODES
-from envs.episode_stats import mode_keys
-from envs.rewards import TERMS
-from humam_legged.evaluation.metrics.learning import read_progress_rows
+from envs.mdp.rewards import TERMS
 from humam_legged.rl.config import LOG_BACKENDS
+from humam_legged.rl.progress_csv import read_progress_rows
 
 MODE_KEYS = mode_keys(WALKING_MODES)
 # progress.csv columns in order, each with the scalar tag (rsl-rl's or the env's) it is read from; None: the

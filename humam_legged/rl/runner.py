@@ -5,13 +5,13 @@
   iteration, so none is left waiting in a collective. torchrun kills its ranks 30 s after forwarding the signal
   (``--shutdown_timeout``), ample for our presets.
 - Multi-process training on CPU (gloo) as well as GPU (NCCL); rsl-rl's own set-up is NCCL on CUDA only.
-- Checkpoints written whole and then renamed into place, carrying the envs' state (``JvrcStepEnv.state``),
+- Checkpoints written whole and then renamed into place, carrying the envs' state (``StepEnv.state``),
   torch's generators (of every rank, gathered on rank 0, in a multi-process run), the episode windows and the push
   curriculum's level, so that a resumed run goes on bit for bit as if it had not stopped (``progress.csv`` and
   the weights; rsl-rl's own tensorboard reward and episode-length curves start their buffers again). A checkpoint
   without the envs' state (an older one, or one of another number of ranks) restarts every env instead: the
   curve then continues from the windows, held for the first ``held_iterations`` after the restart (see
-  ``envs.episode_stats``), and the pushes stay as hard; read once with torch's safe loader
+  ``envs.batched.episode_stats``), and the pushes stay as hard; read once with torch's safe loader
   (``read_checkpoint``), never by rsl-rl's own ``load``, which would run whatever code a crafted file names.
 
 Iteration numbering across resumes, the learning loop and the averaging of what the env reports are rsl-rl's;
@@ -33,7 +33,7 @@ from rsl_rl.runners import OnPolicyRunner
 from rsl_rl.runners import on_policy_runner as rsl_rl_runner_module
 from rsl_rl.utils.logger import Logger
 
-from envs.episode_stats import EpisodeWindows
+from envs.batched.episode_stats import EpisodeWindows
 from humam_legged.rl.checkpoints import checkpoint_iteration, first_line, read_checkpoint, state_dict_mismatch
 from humam_legged.rl.progress import ProgressWriter
 

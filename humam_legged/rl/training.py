@@ -16,8 +16,8 @@ import numpy as np
 import torch
 import yaml
 
+from envs.batched.step_env import StepEnv
 from envs.config import apply_overrides
-from envs.jvrc_env import JvrcStepEnv
 from humam_legged.rl.checkpoints import checkpoint_iteration
 from humam_legged.rl.config import TrainConfig, from_yaml, resolve, save_yaml, validate
 from humam_legged.rl.errors import TrainingError
@@ -103,7 +103,7 @@ def make_runner(cfg: TrainConfig, log_dir: str | Path | None, rank: int = 0, qui
     torch.set_num_threads(cfg.runner.torch_threads or cores)
     env_cfg = copy.deepcopy(cfg.env)
     env_cfg.sim.nthread = env_cfg.sim.nthread or cores
-    env = JvrcStepEnv(env_cfg, num_envs=cfg.runner.num_envs, seed=cfg.seed + 1000 * rank, device="cpu")
+    env = StepEnv(env_cfg, num_envs=cfg.runner.num_envs, seed=cfg.seed + 1000 * rank, device="cpu")
     with contextlib.redirect_stdout(io.StringIO()) if quiet else contextlib.nullcontext():
         return HumamRunner(env, cfg.rsl_rl_cfg(), log_dir=str(log_dir) if log_dir else None, device=cfg.device)
 

@@ -34,12 +34,11 @@ import numpy as np
 import yaml
 
 import envs
-from humam_legged.evaluation import metrics
+from humam_legged.evaluation import metrics, paper
 from humam_legged.policy.metadata import checkpoint_digest, exported_checkpoint
 from humam_legged.rl.checkpoints import checkpoint_iteration
 from humam_legged.rl.config import POLICIES, check_choice, presets, resolve
 from humam_legged.rl.errors import TrainingError
-from humam_legged.study import paper
 
 RUN_SETTINGS: dict[str, Any] = {"runner.keep_checkpoints": 1, "runner.save_every_minutes": 5.0, "runner.logger": "csv"}
 """Set by the study for every run: the newest checkpoint only and no event files, so ``<out>`` can be committed, and
@@ -310,7 +309,7 @@ def report_study(
     randomization off.
     """
     from humam_legged.evaluation.evaluate import evaluate_policy, resolve_policy
-    from humam_legged.study.report import EvaluationResults, LearningResults, write_report
+    from humam_legged.evaluation.report import EvaluationResults, LearningResults, write_report
 
     iterations = spec.iterations()
     curves: dict[str, list[dict[str, np.ndarray]]] = {}

@@ -12,21 +12,13 @@ deviations (``ddof=1``); the late-training variance over iterations uses ``ddof=
 
 from __future__ import annotations
 
-import csv
 import itertools
 import math
 from pathlib import Path
 
 import numpy as np
 
-
-def read_progress_rows(path: str | Path) -> list[dict[str, str]]:
-    """The rows of a ``progress.csv`` as written, column -> text (empty when there is no file)."""
-    path = Path(path)
-    if not path.exists():
-        return []
-    with path.open(newline="") as f:
-        return list(csv.DictReader(f))
+from humam_legged.rl.progress_csv import read_progress_rows
 
 
 def read_progress(path: str | Path) -> dict[str, np.ndarray]:

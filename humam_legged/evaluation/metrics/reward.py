@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from envs.rewards import TERMS
+from envs.mdp.rewards import TERMS
 
 
 def reward_decomposition(weighted_terms: np.ndarray) -> dict[str, float]:
@@ -12,10 +12,10 @@ def reward_decomposition(weighted_terms: np.ndarray) -> dict[str, float]:
 
     Args:
         weighted_terms: (..., 6) weighted terms (weight × term value in [0, 1]) of every evaluated control
-            step, in the order of ``envs.rewards.TERMS``; any leading shape, e.g. (T, N).
+            step, in the order of ``envs.mdp.rewards.TERMS``; any leading shape, e.g. (T, N).
 
     Returns:
-        ``{term: mean}`` for the six terms plus ``"total"`` (their sum, in [0, ``envs.rewards.MAX_STEP_REWARD``]
+        ``{term: mean}`` for the six terms plus ``"total"`` (their sum, in [0, ``envs.mdp.rewards.MAX_STEP_REWARD``]
         with the default weights).
     """
     weighted_terms = np.asarray(weighted_terms, dtype=np.float64)

@@ -1,5 +1,5 @@
 # JVRC-1 (AIST's virtual humanoid, the HuMam paper's robot): every fact of it that the code uses, by name.
-# The schema is envs.robot_spec.RobotSpec; docs/adding_a_robot.md says what each entry is for.
+# The schema is envs.robot.spec.RobotSpec; docs/adding_a_robot.md says what each entry is for.
 name: jvrc1
 mjcf: jvrc1.xml
 keyframe: half_sitting  # the reset pose: nominal_pose on the legs, soles on the ground
@@ -55,3 +55,7 @@ steps:  # the built-in footstep plans (envs.config.FootstepConfig takes these un
   backward_step_length: 0.15  # each foot then moves 0.3, more than the target radius
   lateral_step: 0.25  # sideways move of each foot per lateral step
 foot_size: [0.20, 0.10]  # sole length and width, for the footstep planner
+plans:  # footstep plan sets made for these feet (scripts/make_plans.py --robot jvrc1 --role ROLE)
+  curved: ../../plans/curved_v1.npz  # the curved task's 1,000 planned paths (--num 1000 --seed 0)
+  heldout: ../../plans/curved_heldout_seed1.npz  # unseen planned paths of the acceptance checks (--num 100 --seed 1)
+  arcs: ../../plans/arcs_v1.txt  # analytic arcs and S-curves in the text format (--arcs)

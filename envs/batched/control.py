@@ -1,4 +1,4 @@
-"""The action path of one control step, shared by the batched env (``envs.jvrc_env``) and the torch-free
+"""The action path of one control step, shared by the batched env (``envs.batched.step_env``) and the torch-free
 deployment loop (``humam_legged.policy.deploy``), so that both hand the servos the same targets at the same
 substeps: the reference's two-tap smoothing, the history of issued targets, and where a latency switches them.
 Numpy only."""

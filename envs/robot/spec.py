@@ -15,9 +15,17 @@ from typing import Any
 import numpy as np
 import yaml
 
-ROBOTS_DIR = Path(__file__).resolve().parent.parent / "resources" / "robots"
+ROBOTS_DIR = Path(__file__).resolve().parents[2] / "resources" / "robots"
 SPEC_FILE = "robot.yaml"
 DEFAULT_ROBOT = "jvrc1"
+
+# Layout of qpos and qvel, the same for every robot: the pelvis free joint (position and (w, x, y, z) quaternion;
+# linear then angular velocity), then the leg joints in ``leg_joints`` order (``RobotSpec.qpos_joints`` /
+# ``qvel_joints``).
+QPOS_PELVIS_POS = slice(0, 3)
+QPOS_PELVIS_QUAT = slice(3, 7)
+QVEL_PELVIS_LIN = slice(0, 3)
+QVEL_PELVIS_ANG = slice(3, 6)  # in the pelvis frame (MuJoCo free joint)
 
 
 @dataclass(frozen=True)
@@ -46,7 +54,7 @@ class SensorNames:
 
 @dataclass(frozen=True)
 class StepGeometry:
-    """Footstep sizes (m) of the built-in plans (``envs.footsteps.build_plans``); see ``FootstepConfig``."""
+    """Footstep sizes (m) of the built-in plans (``envs.task.footsteps.build_plans``); see ``FootstepConfig``."""
 
     step_length: float
     spread: float
@@ -81,6 +89,9 @@ class RobotSpec:
         stance_half_width: |y| of each sole centre when standing.
         steps: Footstep sizes of the built-in plans (the defaults of ``FootstepConfig``).
         foot_size: (length, width) of a sole, for the footstep planner.
+        plans: The robot's footstep plan sets by role, each made for its feet by ``scripts/make_plans.py
+            --robot NAME``: ``curved`` (the curved task's training set), ``heldout`` and ``arcs`` (the
+            acceptance checks' unseen plans); a role without a file is missing from the dict.
     """
 
     name: str
@@ -106,6 +117,7 @@ class RobotSpec:
     stance_half_width: float
     steps: StepGeometry
     foot_size: tuple[float, float]
+    plans: dict[str, Path]
 
     @property
     def num_joints(self) -> int:
@@ -127,6 +139,21 @@ class RobotSpec:
     def qvel_joints(self) -> slice:
         """The leg joints in ``qvel``: after the free joint's 6 values."""
         return slice(6, 6 + self.num_joints)
+
+    def plan_file(self, role: str) -> Path:
+        """The plan set of ``role`` (``PLAN_ROLES``).
+
+        Raises:
+            RobotSpecError: The spec names no such file, or the file is missing; the message says how to make it.
+        """
+        path = self.plans.get(role)
+        if path is None or not path.is_file():
+            where = f"its file {path} is missing" if path else f"its robot.yaml names no plans.{role}"
+            raise RobotSpecError(
+                f"robot {self.name} has no {role} footstep plans ({where}); make them with "
+                f"scripts/make_plans.py --robot {self.name} --role {role}"
+            )
+        return path
 
     @property
     def locked_pose(self) -> dict[str, float]:
@@ -169,6 +196,16 @@ def _mirror(joints: tuple[str, ...], mirror_of: list[str], signs: list[float], p
     return index, sign
 
 
+PLAN_ROLES = ("curved", "heldout", "arcs")
+
+
+def _plans(entries: dict[str, str], path: Path) -> dict[str, Path]:
+    unknown = sorted(set(entries) - set(PLAN_ROLES))
+    if unknown:
+        raise RobotSpecError(f"robot spec {path}: unknown plan roles {unknown}; valid: {', '.join(PLAN_ROLES)}")
+    return {role: (path.parent / entries[role]).resolve() for role in PLAN_ROLES if role in entries}
+
+
 def _from_dict(data: dict[str, Any], path: Path) -> RobotSpec:
     joints = tuple(data["leg_joints"])
     if len(joints) % 2 or len(set(joints)) != len(joints):
@@ -208,13 +245,14 @@ def _from_dict(data: dict[str, Any], path: Path) -> RobotSpec:
         stance_half_width=float(data["stance_half_width"]),
         steps=StepGeometry(**{k: float(v) for k, v in data["steps"].items()}),
         foot_size=tuple(float(v) for v in data["foot_size"]),
+        plans=_plans(data.get("plans") or {}, path),
     )
 
 
 _KEYS = {f.name for f in fields(RobotSpec)} - {"mirror_index", "mirror_sign", "nominal_pose"} | {
     "mirror_joints", "mirror_signs", "nominal_pose_deg"
 }  # fmt: skip
-_OPTIONAL = {"locked_joints"}
+_OPTIONAL = {"locked_joints", "plans"}
 
 
 @functools.cache

@@ -110,11 +110,11 @@ class RewardState:
         hit: (n,) a sole is on target 1 this step (and the window does not advance on it).
         force_clock: (n, 2) force clocks in [-1, 1]; the velocity clocks are their negatives.
         mass: Robot mass (kg).
-        torque: (n, 12) actuator torque of each leg joint (N·m) in the step's last physics step, ``LEG_JOINTS``
-            order.
-        joint_vel: (n, 12) leg joint velocities (rad/s) at the end of the step.
-        action: (n, 12) the policy's action of this step (rad, offsets from half-sitting, before smoothing).
-        previous_action: (n, 12) its action of the step before (zeros at an episode's first step).
+        torque: (n, J) actuator torque of each leg joint (N·m) in the step's last physics step, in the robot
+            spec's ``leg_joints`` order.
+        joint_vel: (n, J) leg joint velocities (rad/s) at the end of the step.
+        action: (n, J) the policy's action of this step (rad, offsets from the nominal pose, before smoothing).
+        previous_action: (n, J) its action of the step before (zeros at an episode's first step).
 
     The last four are filled by the env and by the deploy loop; a ``RewardState`` built by hand may leave them
     None. Arrays may be views of the simulation's buffers, valid while the step's terms are computed.
@@ -221,16 +221,10 @@ def weights(cfg: RewardConfig) -> np.ndarray:
     return np.array([getattr(cfg, name) for name in TERMS], dtype=np.float64)
 
 
-def markdown_table(cfg: EnvConfig | None = None) -> str:
+def markdown_table(cfg: EnvConfig, mass: float) -> str:
     """The README's reward table: one row per registered term, its default weight and its definition with the
-    parameters of ``cfg`` (default: ``EnvConfig()``), its robot's defaults and the mass of its compiled model."""
-    from envs.config import EnvConfig, with_robot_defaults
-    from envs.robot import load_model, robot_mass, robot_of
-
-    cfg = cfg or EnvConfig()
-    robot = robot_of(cfg.sim)
-    cfg = with_robot_defaults(cfg, robot)
-    mass = robot_mass(load_model(cfg.sim), robot)
+    parameters of ``cfg`` (its robot defaults filled in, ``envs.config.with_robot_defaults``) and the robot's
+    ``mass`` (kg, ``envs.robot.model.robot_mass`` of its compiled model); ``scripts/readme_tables.py`` prints it."""
     values = {**dataclasses.asdict(cfg.footsteps), **dataclasses.asdict(cfg.rewards), "mass": mass}
     lines = ["| term | weight | definition |", "|---|---|---|"]
     lines += [f"| `{t.name}` | {t.weight:g} | {t.definition.format(**values)} |" for t in REGISTRY]

@@ -16,19 +16,20 @@ from mujoco import batch as mj_batch
 from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
-from envs import rewards
+from envs.batched.control import latency_split, push_target, smooth_action
+from envs.batched.episode_stats import EpisodeWindows, window_keys
 from envs.choices import check_choice
 from envs.config import INIT_NOISE_DISTRIBUTIONS, EnvConfig, check_latency, with_robot_defaults
-from envs.control import latency_split, push_target, smooth_action
-from envs.curriculum import PushCurriculum
-from envs.episode_stats import EpisodeWindows, window_keys
-from envs.episodes import EpisodeSampler
-from envs.footsteps import MODE_IDS, scored_spots, to_world, update_window
-from envs.gait import force_clocks
-from envs.observations import NOISE_STD, NUM_OBS, in_table_order, policy_observation, quat_to_mat
-from envs.randomization import ModelRandomizer, update_pushes
-from envs.robot import QPOS_PELVIS_POS, QPOS_PELVIS_QUAT, QVEL_PELVIS_LIN, load_model, robot_mass, robot_of
-from envs.task import fallen, read_state, reward_state, sensor_slices
+from envs.mdp import rewards
+from envs.mdp.observations import observation_layout, quat_to_mat
+from envs.robot.model import load_model, robot_mass, robot_of
+from envs.robot.randomization import ModelRandomizer, update_pushes
+from envs.robot.spec import QPOS_PELVIS_POS, QPOS_PELVIS_QUAT, QVEL_PELVIS_LIN
+from envs.task.curriculum import PushCurriculum
+from envs.task.episodes import EpisodeSampler
+from envs.task.footsteps import MODE_IDS, scored_spots, to_world, update_window
+from envs.task.gait import force_clocks
+from envs.task.state import fallen, read_state, reward_state, sensor_slices
 
 _BAD_STATE_WARNINGS = [
     mujoco.mjtWarning.mjWARN_BADQPOS.value,
@@ -45,12 +46,13 @@ STATE_ARRAYS = (
 )  # fmt: skip
 
 
-class JvrcStepEnv(VecEnv):
+class StepEnv(VecEnv):
     """Stepping task of the robot ``cfg.sim.robot`` (``robot``, its ``RobotSpec``) over ``num_envs`` simulations.
 
-    Observation groups: ``policy`` (num_envs, 39) and ``critic`` (num_envs, 39, or 48 with
-    ``critic_privileged``). Actions: (num_envs, robot.num_joints = 12) joint-position offsets (rad) from the
-    robot's nominal (half-sitting) pose, in ``robot.leg_joints`` order.
+    Observation groups (``layout``, the robot's ``ObservationLayout``): ``policy`` (num_envs, layout.num_obs;
+    JVRC-1 39, H1 35) and ``critic`` (the same, or 9 more with ``critic_privileged``). Actions: (num_envs,
+    robot.num_joints; JVRC-1 12, H1 10) joint-position offsets (rad) from the robot's nominal pose, in
+    ``robot.leg_joints`` order. Shapes below are JVRC-1's.
 
     With ``record_substeps`` the physics is stepped one substep at a time (same trajectory, slower) and every
     ``step()`` leaves ``substep_torque`` and ``substep_joint_vel`` (substeps, num_envs, 12): the actuator torque
@@ -74,7 +76,7 @@ class JvrcStepEnv(VecEnv):
     - ``reward_weights`` (num_terms,) and ``term_sums`` (n, num_terms): the weights and the weighted per-term
       sums of the current episodes, in ``rewards.TERMS`` order.
 
-    ``push_curriculum``: the ``envs.curriculum.PushCurriculum`` that sets the push ceiling, or None (no curriculum,
+    ``push_curriculum``: the ``envs.task.curriculum.PushCurriculum`` that sets the push ceiling, or None (no curriculum,
     pushes up to ``domain_rand.push_force``).
 
     ``set_state(ids, qpos=..., qvel=..., plans=...)`` puts envs in a given state (for tests and probes) and
@@ -96,6 +98,7 @@ class JvrcStepEnv(VecEnv):
             "domain_rand.init_joint_noise_dist", cfg.domain_rand.init_joint_noise_dist, INIT_NOISE_DISTRIBUTIONS
         )
         self.robot = robot_of(cfg.sim)
+        self.layout = observation_layout(self.robot)  # the observation table of this robot
         cfg = with_robot_defaults(cfg, self.robot)
         self.episodes = EpisodeSampler(cfg)
         cfg = replace(cfg, modes=self.episodes.modes)
@@ -162,7 +165,7 @@ class JvrcStepEnv(VecEnv):
         self._arange = np.arange(n)
         # per-env physics parameters, drawn at every reset (None: randomization off)
         self._randomizer = ModelRandomizer(self.model, self.batch, self.robot) if cfg.domain_rand.enabled else None
-        self._obs = np.zeros((n, NUM_OBS))
+        self._obs = np.zeros((n, self.layout.num_obs))
         self._critic_obs = self._obs
         self.reset_ids(self._arange)
         self._compute_observations()
@@ -180,7 +183,7 @@ class JvrcStepEnv(VecEnv):
         self._staggered |= self._ep_len != self._steps
 
     @property
-    def unwrapped(self) -> JvrcStepEnv:
+    def unwrapped(self) -> StepEnv:
         return self
 
     def get_observations(self) -> TensorDict:
@@ -501,7 +504,7 @@ class JvrcStepEnv(VecEnv):
         log["Termination/time_out"] = time_out[ids].astype(np.float64)
         out = {k: torch.from_numpy(v).float().mean() for k, v in log.items()}
         out["Episode/nan_resets"] = torch.tensor(float(self.nan_resets))  # running total of this env
-        # Complete episodes feed the rolling windows, whose means go out at every step (see envs.episode_stats).
+        # Complete episodes feed the rolling windows, whose means go out at every step (see envs.batched.episode_stats).
         complete = ~self._staggered[ids]
         episode_return = self._term_sums[ids].sum(axis=1)
         windows = self.episode_windows
@@ -518,10 +521,12 @@ class JvrcStepEnv(VecEnv):
     def _compute_observations(self) -> None:
         t1, t2 = self._current_targets()
         standing = self.mode == MODE_IDS["standing"]
-        clean = policy_observation(self._qpos, self._qvel, np.stack([t1, t2], axis=1), self.phase, self.cycle, standing)
+        clean = self.layout.policy_observation(
+            self._qpos, self._qvel, np.stack([t1, t2], axis=1), self.phase, self.cycle, standing
+        )
         dr = self.cfg.domain_rand
         if dr.enabled and dr.obs_noise_scale > 0:
-            self._obs = clean + self.rng.normal(size=clean.shape) * (NOISE_STD * dr.obs_noise_scale)
+            self._obs = clean + self.rng.normal(size=clean.shape) * (self.layout.noise_std * dr.obs_noise_scale)
         else:
             self._obs = clean
         if self.cfg.critic_privileged:
@@ -537,7 +542,7 @@ class JvrcStepEnv(VecEnv):
                 "friction": friction,
                 "push": self._push_force / 100.0,
             }
-            self._critic_obs = np.concatenate([clean, in_table_order(extra, ("privileged",))], axis=1)
+            self._critic_obs = np.concatenate([clean, self.layout.in_table_order(extra, ("privileged",))], axis=1)
         else:
             self._critic_obs = clean
 

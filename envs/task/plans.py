@@ -21,10 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from envs.robot_spec import DEFAULT_ROBOT, load_robot
+from envs.robot.spec import RobotSpec
 
 PLAN_SET_VERSION = 1
-DEFAULT_PLANS = Path(__file__).resolve().parent.parent / "resources" / "plans" / "curved_v1.npz"
 
 
 @dataclass
@@ -127,27 +126,22 @@ def save_text_plans(plans: list[np.ndarray], path: str | Path, header: str = "")
     Path(path).write_text("\n".join(lines) + "\n")
 
 
-def arc_plans(
-    curvatures: list[tuple[float, float]],
-    num_steps: int = 12,
-    step_length: float = 0.25,
-    spread: float = 0.12,
-    stance_half_width: float = load_robot(DEFAULT_ROBOT).stance_half_width,
-) -> list[np.ndarray]:
+def arc_plans(curvatures: list[tuple[float, float]], robot: RobotSpec, num_steps: int = 12) -> list[np.ndarray]:
     """Footsteps along constant-curvature arcs, built analytically (no planner): a plan source of another kind.
 
     Args:
         curvatures: per plan, (curvature of the first half, of the second half) in 1/m (positive turns left);
             equal values give an arc, opposite signs an S-curve.
+        robot: Its ``steps.step_length`` is the arc length between consecutive footsteps along the walking line,
+            ``steps.spread`` each footstep's lateral offset from it, ``stance_half_width`` the stance foot's |y|
+            at the start (m).
         num_steps: entries per plan, the stance foot included.
-        step_length: arc length between consecutive footsteps along the walking line (m).
-        spread: lateral offset of each footstep from the walking line (m).
-        stance_half_width: |y| of the stance foot at the start (m).
 
     Returns:
         (num_steps, 4) plans (x, y, 0, yaw) in the start frame, entry 0 the right stance foot for even plans and
         the left one for odd plans.
     """
+    step_length, spread, stance_half_width = robot.steps.step_length, robot.steps.spread, robot.stance_half_width
     plans = []
     for index, (first, second) in enumerate(curvatures):
         stance_side = -1.0 if index % 2 == 0 else 1.0
@@ -169,9 +163,10 @@ def arc_plans(
     return plans
 
 
-def load_plans(path: str | Path | None = None) -> list[np.ndarray]:
-    """Plans for the env (entry 0 = the stance foot) from our ``.npz`` or a text file (default: shipped set)."""
-    path = Path(path) if path else DEFAULT_PLANS
+def load_plans(path: str | Path) -> list[np.ndarray]:
+    """Plans for the env (entry 0 = the stance foot) from our ``.npz`` or a text file (e.g. a robot's
+    ``RobotSpec.plan_file("curved")``)."""
+    path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"plan file not found: {path}")
     if path.suffix == ".npz":

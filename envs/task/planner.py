@@ -1,10 +1,10 @@
-"""A search-based footstep planner for the default robot (JVRC-1) on a 2-D occupancy grid (numpy only).
+"""A search-based footstep planner for a robot's feet on a 2-D occupancy grid (numpy only).
 
 State: the stance foot (side, x, y, yaw). Action: where the swing foot lands, relative to the stance foot, from
-a fixed lattice of feasible JVRC-1 steps (``Lattice``). Cost per step: 1 + ``turn_cost`` |dyaw| +
-``distance_cost`` |displacement|. Heuristic: the number of steps still needed by distance and by heading,
-each a lower bound since a step moves the stance foot at most ``Lattice.max_reach`` and turns it at most
-``Lattice.max_turn`` (admissible, scaled by the minimum step cost of 1).
+a fixed lattice of feasible steps sized from the robot's spec (``Lattice.for_robot``). Cost per step:
+1 + ``turn_cost`` |dyaw| + ``distance_cost`` |displacement|. Heuristic: the number of steps still needed by
+distance and by heading, each a lower bound since a step moves the stance foot at most ``Lattice.max_reach``
+and turns it at most ``Lattice.max_turn`` (admissible, scaled by the minimum step cost of 1).
 
 Heuristic distances are shortest 8-connected grid paths around the obstacles (a Dijkstra field from the goal,
 computed once per query and scaled by 1/1.09 to stay below the Euclidean length), so the search does not
@@ -15,7 +15,8 @@ expansion budget lasts, pruning by the best cost so far and keeping the cheapest
 in the spirit of ARA* (each pass restarts rather than reusing the previous pass's inconsistent states). The
 budget is counted in expansions, not seconds, so plans are reproducible bit for bit.
 
-Feet are 0.20 x 0.10 m rectangles; each placement, inflated by ``margin``, must not touch an occupied cell.
+Feet are the spec's ``foot_size`` rectangles (JVRC-1: 0.20 x 0.10 m); each placement, inflated by ``margin``,
+must not touch an occupied cell.
 The plan starts with the robot's two standing feet, and ends with both feet side by side at the goal pose.
 Sides: -1 right, +1 left. Frames: x forward, y left, yaw about z, metres and radians.
 """
@@ -25,28 +26,58 @@ from __future__ import annotations
 import functools
 import heapq
 import itertools
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from envs.robot_spec import DEFAULT_ROBOT, load_robot
+from envs.robot.spec import RobotSpec
 
-# The default robot's feet (m): sole length and width, and |y| of each sole centre when standing.
-FOOT_LENGTH, FOOT_WIDTH = load_robot(DEFAULT_ROBOT).foot_size
-STANCE_HALF_WIDTH = load_robot(DEFAULT_ROBOT).stance_half_width
+MAX_TURN = 0.40
+"""rad, the largest heading change of one step of a plan (every robot's lattice)."""
 
 
 @dataclass
 class Lattice:
-    """Swing-foot placements relative to the stance foot (its frame; lateral towards the swing foot's side)."""
+    """Swing-foot placements relative to the stance foot (its frame; lateral towards the swing foot's side), m
+    and rad. ``Lattice.for_robot`` sizes one from a spec."""
 
-    forward: tuple[float, ...] = (-0.10, 0.05, 0.15, 0.25)
-    separation: tuple[float, ...] = (0.16, 0.22, 0.28)
+    forward: tuple[float, ...]
+    separation: tuple[float, ...]
     turn: tuple[float, ...] = (-0.4, -0.2, 0.0, 0.2, 0.4)
     # continuous bounds that any step of a plan (including the final alignment steps) must respect
     forward_range: tuple[float, float] = (-0.10, 0.30)
     separation_range: tuple[float, float] = (0.12, 0.30)
-    max_turn: float = 0.40
+    max_turn: float = MAX_TURN
+
+    @classmethod
+    def for_robot(cls, robot: RobotSpec) -> Lattice:
+        """The lattice of ``robot``'s walking steps: forward moves in fractions of its step length (-0.4 to 1.2),
+        separations about twice its spread in fractions of its foot width (-1.2 to +0.6). JVRC-1 (step 0.25 m,
+        spread 0.12 m, feet 0.10 m wide): forward -0.10 to 0.30 m, separations 0.12 to 0.30 m.
+
+        Raises:
+            ValueError: The robot's standing feet lie outside the separation range (the plan's last alignment
+                steps could not reach them).
+        """
+        step, middle, width = robot.steps.step_length, 2 * robot.steps.spread, robot.foot_size[1]
+
+        def sized(base: float, factors: tuple[float, ...], unit: float) -> tuple[float, ...]:
+            return tuple(round(base + f * unit, 6) for f in factors)
+
+        lattice = cls(
+            forward=sized(0.0, (-0.4, 0.2, 0.6, 1.0), step),
+            separation=sized(middle, (-0.8, -0.2, 0.4), width),
+            forward_range=sized(0.0, (-0.4, 1.2), step),  # type: ignore[arg-type]
+            separation_range=sized(middle, (-1.2, 0.6), width),  # type: ignore[arg-type]
+        )
+        stance = 2 * robot.stance_half_width
+        if not lattice.separation_range[0] <= stance <= lattice.separation_range[1]:
+            raise ValueError(
+                f"robot {robot.name}: standing feet {stance:g} m apart lie outside the planner's separation range "
+                f"{lattice.separation_range} (2 x steps.spread -1.2 / +0.6 foot widths); bring spread nearer "
+                "stance_half_width"
+            )
+        return lattice
 
     @functools.cached_property
     def max_reach(self) -> float:
@@ -92,7 +123,17 @@ class Grid:
 
 @dataclass
 class PlannerConfig:
-    lattice: Lattice = field(default_factory=Lattice)
+    """The planner's settings; the robot's feet and lattice come from its spec (``PlannerConfig.for_robot``).
+
+    Attributes:
+        lattice: The swing-foot placements.
+        foot_size: (length, width) of a sole (m).
+        stance_half_width: |y| of each sole centre standing (m): the feet at the start and the goal.
+    """
+
+    lattice: Lattice
+    foot_size: tuple[float, float]
+    stance_half_width: float
     margin: float = 0.03  # m, clearance between a foot and an occupied cell
     turn_cost: float = 0.5
     distance_cost: float = 0.5
@@ -101,6 +142,14 @@ class PlannerConfig:
     refine_expansions: int = 150  # per refinement pass after the first solution
     goal_position_tolerance: float = 0.15  # m, stance foot near its goal foot before the final alignment
     goal_yaw_tolerance: float = 0.25  # rad
+
+    @classmethod
+    def for_robot(cls, robot: RobotSpec, **overrides: object) -> PlannerConfig:
+        """The settings for ``robot``'s feet and steps, with ``overrides`` of the other fields."""
+        sized = dict(
+            lattice=Lattice.for_robot(robot), foot_size=robot.foot_size, stance_half_width=robot.stance_half_width
+        )
+        return cls(**{**sized, **overrides})  # type: ignore[arg-type]
 
 
 @dataclass
@@ -116,18 +165,18 @@ class PlanResult:
         return self.steps is not None
 
 
-def _foot_points(x, y, yaw, margin: float) -> np.ndarray:
-    """(n, P, 2) sample points covering foot rectangles (inflated by margin) at poses of shape (n,)."""
-    hl, hw = FOOT_LENGTH / 2 + margin, FOOT_WIDTH / 2 + margin
+def _foot_points(x, y, yaw, margin: float, foot_size: tuple[float, float]) -> np.ndarray:
+    """(n, P, 2) sample points covering (length, width) foot rectangles (inflated by margin) at poses of shape (n,)."""
+    hl, hw = foot_size[0] / 2 + margin, foot_size[1] / 2 + margin
     u, v = np.meshgrid(np.linspace(-hl, hl, 7), np.linspace(-hw, hw, 4), indexing="ij")
     u, v = u.ravel(), v.ravel()
     c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
     return np.stack([x[:, None] + c * u - s * v, y[:, None] + s * u + c * v], axis=-1)
 
 
-def _overlap(a: np.ndarray, b: np.ndarray, margin: float) -> np.ndarray:
-    """Separating-axis test of foot rectangles at poses a, b of shape (n, 3) -> (n,) overlapping."""
-    half = np.array([FOOT_LENGTH / 2 + margin / 2, FOOT_WIDTH / 2 + margin / 2])
+def _overlap(a: np.ndarray, b: np.ndarray, margin: float, foot_size: tuple[float, float]) -> np.ndarray:
+    """Separating-axis test of (length, width) foot rectangles at poses a, b of shape (n, 3) -> (n,) overlapping."""
+    half = np.array([foot_size[0] / 2 + margin / 2, foot_size[1] / 2 + margin / 2])
     axes, corners = [], []
     for pose in (a, b):
         c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
@@ -151,29 +200,30 @@ def relative_step(stance: np.ndarray, swing: np.ndarray, stance_side: float) -> 
     return np.stack([c * dx + s * dy, -stance_side * (-s * dx + c * dy), turn], axis=-1)
 
 
-def step_is_feasible(stance, swing, stance_side: float, lattice: Lattice, grid: Grid, margin: float) -> bool:
+def step_is_feasible(stance, swing, stance_side: float, cfg: PlannerConfig, grid: Grid) -> bool:
     """A swing-foot placement within the lattice's continuous bounds, collision-free, not on the stance foot."""
+    lattice, margin = cfg.lattice, cfg.margin
     fwd, sep, turn = relative_step(np.asarray(stance), np.asarray(swing), stance_side)
     ok = lattice.forward_range[0] - 1e-9 <= fwd <= lattice.forward_range[1] + 1e-9
     ok &= lattice.separation_range[0] - 1e-9 <= sep <= lattice.separation_range[1] + 1e-9
     ok &= abs(turn) <= lattice.max_turn + 1e-9
     swing = np.asarray(swing, dtype=float)[None]
-    ok &= not grid.hits(_foot_points(swing[:, 0], swing[:, 1], swing[:, 2], margin)).any()
-    ok &= not _overlap(np.asarray(stance, dtype=float)[None], swing, 0.0)[0]
+    ok &= not grid.hits(_foot_points(swing[:, 0], swing[:, 1], swing[:, 2], margin, cfg.foot_size)).any()
+    ok &= not _overlap(np.asarray(stance, dtype=float)[None], swing, 0.0, cfg.foot_size)[0]
     return bool(ok)
 
 
-def goal_feet(goal: np.ndarray) -> dict[float, np.ndarray]:
-    """Side -> (x, y, yaw) of each foot standing at the goal pose (x, y, yaw)."""
+def goal_feet(goal: np.ndarray, stance_half_width: float) -> dict[float, np.ndarray]:
+    """Side -> (x, y, yaw) of each foot standing at the goal pose (x, y, yaw), ``stance_half_width`` (m) from it."""
     gx, gy, gyaw = goal
     c, s = np.cos(gyaw), np.sin(gyaw)
     return {
-        side: np.array([gx - s * side * STANCE_HALF_WIDTH, gy + c * side * STANCE_HALF_WIDTH, gyaw])
+        side: np.array([gx - s * side * stance_half_width, gy + c * side * stance_half_width, gyaw])
         for side in (-1.0, 1.0)
     }
 
 
-def plan(start: np.ndarray, goal: np.ndarray, grid: Grid, cfg: PlannerConfig | None = None) -> PlanResult:
+def plan(start: np.ndarray, goal: np.ndarray, grid: Grid, cfg: PlannerConfig) -> PlanResult:
     """Plan footsteps from the robot standing at ``start`` (x, y, yaw) to standing at ``goal``.
 
     Returns:
@@ -181,12 +231,11 @@ def plan(start: np.ndarray, goal: np.ndarray, grid: Grid, cfg: PlannerConfig | N
         planned steps, and the final pair side by side at the goal; ``steps`` is None if no plan exists within
         the budget (an unreachable goal is not an error).
     """
-    cfg = cfg or PlannerConfig()
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-    feet0, feet_goal = goal_feet(start), goal_feet(goal)
+    feet0, feet_goal = goal_feet(start, cfg.stance_half_width), goal_feet(goal, cfg.stance_half_width)
     for side in (-1.0, 1.0):
         for pose in (feet0[side], feet_goal[side]):
-            if grid.hits(_foot_points(pose[None, 0], pose[None, 1], pose[None, 2], cfg.margin)).any():
+            if grid.hits(_foot_points(pose[None, 0], pose[None, 1], pose[None, 2], cfg.margin, cfg.foot_size)).any():
                 return PlanResult(None, 0)
     actions = cfg.lattice.actions()
     fields = {"grid": grid, **{side: distance_field(grid, feet_goal[side][:2]) for side in (-1.0, 1.0)}}
@@ -277,8 +326,8 @@ def _weighted_astar(feet0, feet_goal, grid, cfg, actions, epsilon, budget, bound
             ],
             axis=1,
         )
-        free = ~grid.hits(_foot_points(new[:, 0], new[:, 1], new[:, 2], cfg.margin)).any(axis=1)
-        free &= ~_overlap(np.repeat(pose[None], len(new), 0), new, 0.0)
+        free = ~grid.hits(_foot_points(new[:, 0], new[:, 1], new[:, 2], cfg.margin, cfg.foot_size)).any(axis=1)
+        free &= ~_overlap(np.repeat(pose[None], len(new), 0), new, 0.0, cfg.foot_size)
         idx = np.flatnonzero(free)
         if not len(idx):
             continue
@@ -317,11 +366,11 @@ def _finish(pose, side, feet_goal, grid, cfg) -> list[np.ndarray] | None:
     if abs((own[2] - pose[2] + np.pi) % (2 * np.pi) - np.pi) > cfg.goal_yaw_tolerance:
         return None
     other = feet_goal[-side]
-    if not step_is_feasible(pose, other, side, cfg.lattice, grid, cfg.margin):
+    if not step_is_feasible(pose, other, side, cfg, grid):
         return None
     if np.allclose(pose, own, atol=1e-6):
         return [other]
-    if not step_is_feasible(other, own, -side, cfg.lattice, grid, cfg.margin):
+    if not step_is_feasible(other, own, -side, cfg, grid):
         return None
     return [other, own]
 

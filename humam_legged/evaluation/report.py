@@ -16,10 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from envs.rewards import MAX_STEP_REWARD, TERMS
-from envs.robot import LEG_JOINTS
+from envs.mdp.rewards import MAX_STEP_REWARD, TERMS
+from humam_legged.evaluation import paper
 from humam_legged.evaluation.metrics import percent_change
-from humam_legged.study import paper
 
 LEARNING_ROWS = (  # key, label, lower is better, scale, format
     ("samples_to_240", "Samples to reach 240 returns (M)", True, 1e-6, "{:.2f}"),
@@ -78,6 +77,12 @@ def reward_table(groups: dict[str, list[dict]], tasks: list[str]) -> str:
     return "\n".join(lines)
 
 
+def _joints(groups: dict[str, list[dict]], task: str) -> list[str]:
+    """The joints of the torque statistics of ``task`` (the robot's leg joints, in its order), then "total"."""
+    first = next(iter(groups.values()))[0][task]["torque"]
+    return [*(j for j in first if j != "total"), "total"]
+
+
 def torque_table(groups: dict[str, list[dict]], task: str) -> str:
     names = list(groups)
     compare = len(names) == 2
@@ -85,7 +90,7 @@ def torque_table(groups: dict[str, list[dict]], task: str) -> str:
     if compare:
         header += [f"change mean ({names[0]} vs {names[1]})", "change peak"]
     lines = ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
-    for joint in (*LEG_JOINTS, "total"):
+    for joint in _joints(groups, task):
         label = "Total (mean of joints, max peak)" if joint == "total" else joint
         means = {g: _member_values(groups[g], task, "torque", joint, "mean") for g in names}
         stds = {g: _member_values(groups[g], task, "torque", joint, "std") for g in names}
@@ -249,7 +254,7 @@ def write_csvs(out_dir: Path, groups: dict[str, list[dict]], labels: dict[str, l
         for g, members in groups.items():
             for label, m in zip(labels[g], members, strict=True):
                 for task in tasks:
-                    for joint in (*LEG_JOINTS, "total"):
+                    for joint in m[task]["torque"]:
                         s = m[task]["torque"][joint]
                         w.writerow([g, label, task, joint, f"{s['mean']:.6g}", f"{s['std']:.6g}", f"{s['peak']:.6g}"])
 
@@ -322,16 +327,18 @@ def plot_learning_curves(
 
 
 def plot_torque_profiles(path: Path, traces: dict[str, object], seconds: float = 2.0) -> Path:
-    """Torque of each of the 12 joints over the first ``seconds`` of env 0, one line per group."""
+    """Torque of each leg joint over the first ``seconds`` of env 0, one line per group (one column per leg)."""
     plt = pyplot()
-    fig, axes = plt.subplots(4, 3, figsize=(11, 9), sharex=True)
+    joints = next(iter(traces.values())).joints
+    rows = len(joints) // 2
+    fig, axes = plt.subplots(rows, 2, figsize=(8, 1.5 * rows + 1.5), sharex=True, squeeze=False)
     for g, trace in traces.items():
         count = min(len(trace.torque), int(round(seconds / trace.physics_dt)))
         time = np.arange(count) * trace.physics_dt
         for j, ax in enumerate(axes.T.reshape(-1)):
             ax.plot(time, trace.torque[:count, 0, j], lw=0.9, label=g)
     for j, ax in enumerate(axes.T.reshape(-1)):
-        ax.set_title(LEG_JOINTS[j], fontsize=9)
+        ax.set_title(joints[j], fontsize=9)
         ax.grid(alpha=0.3)
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
@@ -486,8 +493,8 @@ def _evaluation_parts(out_dir: Path, evaluation: EvaluationResults) -> list[str]
         parts += _section(
             "Beside the paper (Tables 4 and 6)",
             "Our deterministic evaluation next to the paper's published HuMam and MLP figures "
-            "(`humam_legged/study/paper.py`). The paper's reward has no energy term and it does not state its walking "
-            "speed; its m/s here is implied by its figures (W ÷ J/m). J/m = W / speed, so J/m differences are "
+            "(`humam_legged/evaluation/paper.py`). The paper's reward has no energy term and it does not state its "
+            "walking speed; its m/s here is implied by its figures (W ÷ J/m). J/m = W / speed, so J/m differences are "
             "as much about pace as about effort.",
             paper_table(groups, tasks),
         )

@@ -8,11 +8,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from envs import rewards
-from envs.robot import QPOS_PELVIS_POS, QPOS_PELVIS_QUAT
-from envs.robot_spec import DEFAULT_ROBOT, RobotSpec, load_robot
-
-FALL_HEIGHT = load_robot(DEFAULT_ROBOT).fall_height  # m, the default robot's (``RobotSpec.fall_height``)
+from envs.mdp import rewards
+from envs.robot.spec import QPOS_PELVIS_POS, QPOS_PELVIS_QUAT, RobotSpec
 
 
 def sensor_slices(model: mujoco.MjModel) -> dict[str, slice]:
@@ -24,18 +21,17 @@ def sensor_slices(model: mujoco.MjModel) -> dict[str, slice]:
 
 
 def read_state(
-    qpos: np.ndarray, sensordata: np.ndarray, s: dict[str, slice], robot: RobotSpec | None = None
+    qpos: np.ndarray, sensordata: np.ndarray, s: dict[str, slice], robot: RobotSpec
 ) -> dict[str, np.ndarray]:
     """Task-relevant quantities from (n, nq) qpos and (n, nsensordata) sensor readings.
 
     Args:
-        s: ``sensor_slices`` of the model; robot: its spec, whose ``sensors`` names what is read (default: the
-            default robot's).
+        s: ``sensor_slices`` of the model; robot: its spec, whose ``sensors`` names what is read.
 
     Returns arrays: pelvis_pos (n, 3), pelvis_quat (n, 4), sole (n, 2, 3) right/left sole centres, ankle_speed
     (n, 2) m/s, grf (n, 2) net ground-reaction force magnitude (N), contact (n, 2), head (n, 3), leg_leg (n,).
     """
-    names = (robot or load_robot(DEFAULT_ROBOT)).sensors
+    names = robot.sensors
     grf_r, grf_l = (sensordata[:, s[name]] for name in names.foot_grf)
     return {
         "pelvis_pos": qpos[:, QPOS_PELVIS_POS],
@@ -82,7 +78,6 @@ def reward_state(
     )  # fmt: skip
 
 
-def fallen(st: dict[str, np.ndarray], robot: RobotSpec | None = None) -> np.ndarray:
-    """(n,) pelvis less than the robot's ``fall_height`` above the lower sole (default: the default robot's)."""
-    height = FALL_HEIGHT if robot is None else robot.fall_height
-    return st["pelvis_pos"][:, 2] - st["sole"][:, :, 2].min(axis=1) < height
+def fallen(st: dict[str, np.ndarray], robot: RobotSpec) -> np.ndarray:
+    """(n,) pelvis less than the robot's ``fall_height`` above the lower sole."""
+    return st["pelvis_pos"][:, 2] - st["sole"][:, :, 2].min(axis=1) < robot.fall_height

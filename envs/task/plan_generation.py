@@ -12,8 +12,8 @@ import json
 
 import numpy as np
 
-from envs.planner import Grid, PlannerConfig, plan
-from envs.plans import PlanSet
+from envs.task.planner import Grid, PlannerConfig, plan
+from envs.task.plans import PlanSet
 
 ARC_CURVATURES = (0.3, -0.3, 0.6, -0.6, 0.9, -0.9)  # 1/m: turning radii of 3.3, 1.7 and 1.1 m, both ways
 
@@ -41,6 +41,14 @@ def make_grid(boxes: np.ndarray) -> Grid:
     return grid
 
 
+def planner_settings(cfg: PlannerConfig) -> dict:
+    """The search settings of ``cfg`` a plan set records: everything but the robot's foot size and stance."""
+    settings = dataclasses.asdict(cfg)
+    for key in ("foot_size", "stance_half_width"):
+        del settings[key]
+    return settings
+
+
 def generate(num: int, seed: int, cfg: PlannerConfig) -> tuple[PlanSet, dict]:
     """``num`` solved problems drawn with ``seed``, as a plan set, and the generation statistics."""
     rng = np.random.default_rng(seed)
@@ -58,7 +66,8 @@ def generate(num: int, seed: int, cfg: PlannerConfig) -> tuple[PlanSet, dict]:
     meta = {
         "seed": seed,
         "num": num,
-        "planner": json.loads(json.dumps(dataclasses.asdict(cfg))),
+        # the robot's feet are its folder's (the set lives there); the search settings are recorded
+        "planner": json.loads(json.dumps(planner_settings(cfg))),
         "goals": "distance U(1, 2.5) m, direction U(-1, 1) rad, heading clip(1.4 dir + U(-0.35, 0.35), +-pi/2)",
         "obstacles": "0-4 boxes, 0.15-0.5 m sides, near the straight line to the goal",
     }

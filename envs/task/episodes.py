@@ -12,10 +12,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from envs.config import WALKING_MODES, EnvConfig, with_robot_defaults
-from envs.footsteps import MODE_IDS, build_plans
-from envs.gait import cycle_length
-from envs.plans import load_plans
-from envs.robot_spec import load_robot
+from envs.robot.spec import load_robot
+from envs.task.footsteps import MODE_IDS, build_plans
+from envs.task.gait import cycle_length
+from envs.task.plans import load_plans
 
 
 @dataclass
@@ -23,7 +23,7 @@ class Episodes:
     """``n`` drawn episodes, in their start frames (origin at the midpoint of the standing soles).
 
     Attributes:
-        mode: (n,) mode ids (``envs.footsteps.MODE_IDS``).
+        mode: (n,) mode ids (``envs.task.footsteps.MODE_IDS``).
         phase: (n,) initial gait phase (0: the right foot swings first, half a cycle: the left).
         plans: (n, size, 4) targets (x, y, z, yaw); rows past a plan's end repeat its last target.
         lengths: (n,) valid targets per plan (1 for standing: T1 = T2 = 0).
@@ -56,7 +56,7 @@ def sampled_modes(cfg: EnvConfig) -> dict[str, float]:
 class EpisodeSampler:
     """Draws episodes of an env config: mode by its probabilities, a random starting foot, then the plan.
 
-    Walking modes other than ``curved`` get the built-in plans (``envs.footsteps.build_plans``); ``curved`` draws
+    Walking modes other than ``curved`` get the built-in plans (``envs.task.footsteps.build_plans``); ``curved`` draws
     a path from the plan set (``cfg.plans_file``, default the shipped set), whose first entry fixes the stance foot
     and so the starting phase.
     """
@@ -71,7 +71,9 @@ class EpisodeSampler:
         probs = np.array([self.modes[m] for m in self.mode_names])
         self.mode_ids = np.array([MODE_IDS[m] for m in self.mode_names])
         self.mode_probs = probs / probs.sum()
-        self.curved_plans: list[np.ndarray] = load_plans(cfg.plans_file or None) if "curved" in self.mode_names else []
+        self.curved_plans: list[np.ndarray] = (
+            load_plans(cfg.plans_file or robot.plan_file("curved")) if "curved" in self.mode_names else []
+        )
         self.size = max([cfg.footsteps.num_steps] + [len(p) for p in self.curved_plans])
 
     def draw(self, rng: np.random.Generator, n: int) -> Episodes:

@@ -1,7 +1,7 @@
 """Another MJCF description of a robot, adapted with ``MjSpec`` to the interface our env and policies expect.
 
 The user's file is never edited. What the adapted copy has is named by the robot's ``RobotSpec`` (``robot``,
-JVRC-1 by default), which is what ``envs.task`` and the env read:
+JVRC-1 by default), which is what ``envs.task.state`` and the env read:
 
 * the pelvis body ``robot.pelvis`` with a free joint (the body holding the model's free joint is renamed if
   needed);
@@ -33,7 +33,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from envs.robot_spec import RobotSpec
+from envs.robot.spec import RobotSpec
 
 _SITE_SIZE = [0.01, 0.01, 0.01]
 

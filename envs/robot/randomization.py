@@ -10,7 +10,7 @@ import numpy as np
 from mujoco import batch as mj_batch
 
 from envs.config import DomainRandConfig
-from envs.robot_spec import RobotSpec
+from envs.robot.spec import RobotSpec
 
 PARAMETERS = ("body_mass", "body_inertia", "actuator_gainprm", "actuator_biasprm")  # scaled from their nominal
 
