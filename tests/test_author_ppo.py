@@ -203,3 +203,35 @@ def test_a_critic_that_does_not_train_the_shared_encoder_leaves_it_to_the_policy
     runner.learn(1)  # and it trains
     with pytest.raises(ValueError, match="critic_trains_encoder=False needs shared_encoder=True"):
         resolve("jvrc_mixed", "mamba", "fast", {"model.critic_trains_encoder": False})
+
+
+def test_normalized_values_train_the_critic_in_units_of_the_returns_running_std(tmp_path):
+    """Diagnostic of issue #43: the critic predicts (R - mean) / std of a running estimate of the returns; the rollout
+    and the returns see its outputs in return units; the statistics travel in the checkpoint."""
+    settings = {**SMALL, "runner.max_iterations": 2, "algorithm.normalize_value": True}
+    runner = train("jvrc_mixed", "mamba", "paper_author", overrides=settings, run_dir=tmp_path / "run")
+    alg = runner.alg
+    norm = alg.value_normalizer
+    assert int(norm.count) == 2 * 8 * 8 and float(norm.std) > 0  # every rollout's returns, before its update
+    obs = runner.env.get_observations()
+    with torch.inference_mode():  # as rsl-rl's runner collects
+        alg.act(obs)  # the rollout stores values in return units
+        torch.testing.assert_close(alg.transition.values, norm.inverse(alg.critic(obs)))
+        alg.transition.clear()
+        # the returns: rsl-rl's GAE on denormalized values; the update then compares normalized targets
+        alg.storage.clear()
+        for _ in range(alg.storage.num_transitions_per_env):
+            alg.act(obs)
+            obs, rewards, dones, extras = runner.env.step(alg.transition.actions)
+            alg.process_env_step(obs, rewards, dones, extras)
+        count = int(norm.count)
+        alg.compute_returns(obs)
+    assert int(norm.count) == count + 64
+    returns = alg.storage.returns.clone()
+    alg.update()  # in place: the storage then holds normalized returns
+    torch.testing.assert_close(returns, norm.inverse(alg.storage.returns))
+    saved = torch.load(tmp_path / "run" / "model_1.pt", weights_only=True)
+    assert "value_normalizer_state_dict" in saved
+    plain = make_runner(resolve("jvrc_mixed", "mamba", "paper_author", {**SMALL, "runner.max_iterations": 2}), None)
+    with pytest.raises(ValueError, match="the other algorithm.normalize_value"):
+        plain.load(str(tmp_path / "run" / "model_1.pt"))

@@ -57,6 +57,8 @@ class AlgorithmConfig:
     adam_eps: float = 1e-8  # Adam's epsilon (torch's default; LearningHumanoidWalking used 1e-5)
     use_clipped_value_loss: bool = False
     normalize_advantage_per_mini_batch: bool = False
+    # value targets normalized online by a running mean and std of the returns (IsaacGymEnvs' normalize_value)
+    normalize_value: bool = False
     symmetry: str = "off"  # "off" | "augment" (data augmentation) | "mirror_loss"
     mirror_loss_coeff: float = 0.4
 

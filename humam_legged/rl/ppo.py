@@ -15,16 +15,23 @@ loss (its gradient clipped over the value network), then evaluates the actor thr
 steps it on the surrogate and entropy terms (clipped over the policy network). ``"joint"`` is rsl-rl's update: one
 Adam over everything, stepped once on the summed loss. With networks that share nothing the two are the same
 update (each Adam moment is per parameter), which ``tests/test_author_ppo.py`` checks.
+
+``normalize_value=True`` is a diagnostic of issue #43, as shared-trunk peers train (IsaacGymEnvs'
+``normalize_value``): the value loss then compares returns in units of their running std, so its gradient on a
+shared encoder no longer scales with the returns.
 """
 
 from __future__ import annotations
 
+import contextlib
 from itertools import chain
 
 import torch
 import torch.nn as nn
 from rsl_rl.algorithms import PPO
+from rsl_rl.modules import EmpiricalNormalization
 from rsl_rl.utils import reduce_gradients_in_buckets
+from tensordict import TensorDict
 
 from humam_legged.models.sharing import forget_latents
 
@@ -63,6 +70,23 @@ def linear_learning_rate(initial: float, iteration: int, total_iterations: int) 
     return initial * max(0.0, 1.0 - iteration / max(total_iterations, 1))
 
 
+VALUE_NORMALIZATION_EPS = 1e-5
+"""Added to the running std of the returns (IsaacGymEnvs' ``RunningMeanStd`` epsilon)."""
+
+
+class _DenormalizedCritic:
+    """The critic as rsl-rl's rollout and returns call it, its outputs in return units; (B, 1) -> (B, 1)."""
+
+    def __init__(self, critic: nn.Module, normalizer: EmpiricalNormalization) -> None:
+        self.critic, self.normalizer = critic, normalizer
+
+    def __call__(self, *args, **kwargs) -> torch.Tensor:
+        return self.normalizer.inverse(self.critic(*args, **kwargs))
+
+    def __getattr__(self, name: str):  # get_hidden_state, reset, ...: the critic's own
+        return getattr(self.critic, name)
+
+
 class HumamPPO(PPO):
     """rsl-rl ``PPO`` with the options above; the rollout, returns, advantages and the joint update are inherited.
 
@@ -72,6 +96,10 @@ class HumamPPO(PPO):
         schedule: rsl-rl's "fixed" and "adaptive", or "linear": the learning rate falls from ``learning_rate`` to
             0 over ``total_iterations`` (``set_iteration``, which the runner calls before every update).
         total_iterations: The run's budget in iterations, for "linear".
+        normalize_value: Value targets normalized online (IsaacGymEnvs' ``normalize_value``): the critic predicts
+            returns in units of a running mean and std of the returns (``value_normalizer``, updated from every
+            rollout's returns before its update and saved in the checkpoint); the rollout, the bootstrap on time-outs
+            and the returns see its outputs denormalized, the value loss compares normalized returns.
 
     ``update`` also reports, in its stats, the KL divergence from the rollout's policy to the updated one and the
     fraction of samples whose probability ratio left ``[1 - clip, 1 + clip]`` (``Policy/kl``,
@@ -85,6 +113,7 @@ class HumamPPO(PPO):
         optimizers: str = "joint",
         schedule: str = "fixed",
         total_iterations: int = 0,
+        normalize_value: bool = False,
         **kwargs,
     ) -> None:
         if schedule not in SCHEDULES:
@@ -97,6 +126,9 @@ class HumamPPO(PPO):
         self.initial_learning_rate = self.learning_rate
         self.total_iterations = int(total_iterations)
         self.value_optimizer: torch.optim.Optimizer | None = None
+        self.value_normalizer = (
+            EmpiricalNormalization(1, eps=VALUE_NORMALIZATION_EPS).to(self.device) if normalize_value else None
+        )
         if optimizers == "per_network":
             if self.rnd:
                 raise ValueError("optimizers='per_network' does not train an RND module: use 'joint'")
@@ -121,8 +153,36 @@ class HumamPPO(PPO):
         if self.schedule == "linear":
             self.set_learning_rate(linear_learning_rate(self.initial_learning_rate, iteration, self.total_iterations))
 
+    # ------------------------------------------------------------------ value normalization
+    def act(self, obs: TensorDict) -> torch.Tensor:
+        with self._values_in_return_units():
+            return super().act(obs)
+
+    def compute_returns(self, obs: TensorDict) -> None:
+        with self._values_in_return_units():
+            super().compute_returns(obs)
+        if self.value_normalizer is not None:
+            self.value_normalizer.update(self.storage.returns.reshape(-1, 1))
+
+    @contextlib.contextmanager
+    def _values_in_return_units(self):
+        """While rsl-rl's rollout and returns read the critic, its normalized outputs are denormalized."""
+        if self.value_normalizer is None:
+            yield
+            return
+        critic = self.critic
+        self.critic = _DenormalizedCritic(critic, self.value_normalizer)
+        try:
+            yield
+        finally:
+            self.critic = critic
+
     # ------------------------------------------------------------------ update
     def update(self) -> tuple[dict[str, float], dict[str, float]]:
+        if self.value_normalizer is not None:  # the value loss in the critic's units; advantages are computed
+            st = self.storage
+            st.returns = self.value_normalizer(st.returns)
+            st.values = self.value_normalizer(st.values)
         if self.optimizers == "joint":
             loss_dict, stats_dict = super().update()
         else:
@@ -250,6 +310,8 @@ class HumamPPO(PPO):
         saved = super().save()
         if self.value_optimizer is not None:
             saved["value_optimizer_state_dict"] = self.value_optimizer.state_dict()
+        if self.value_normalizer is not None:
+            saved["value_normalizer_state_dict"] = self.value_normalizer.state_dict()
         return saved
 
     def load(self, loaded_dict: dict, load_cfg: dict | None, strict: bool) -> bool:
@@ -265,7 +327,12 @@ class HumamPPO(PPO):
             saved = "two optimizers" if saved_two else "one optimizer"
             here = "one" if saved_two else "two"
             raise ValueError(f"it holds {saved}, not the {here} of algorithm.optimizers={self.optimizers}")
+        if (self.value_normalizer is not None) != ("value_normalizer_state_dict" in loaded_dict):
+            here = "normalizes" if self.value_normalizer is not None else "does not normalize"
+            raise ValueError(f"it was trained with the other algorithm.normalize_value (this run {here} values)")
         load_iteration = super().load(loaded_dict, load_cfg, strict)
+        if self.value_normalizer is not None:
+            self.value_normalizer.load_state_dict(loaded_dict["value_normalizer_state_dict"])
         if with_optimizer and self.value_optimizer is not None:
             self.value_optimizer.load_state_dict(loaded_dict["value_optimizer_state_dict"])
         for optimizer in self._optimizers():
