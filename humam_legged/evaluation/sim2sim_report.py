@@ -51,7 +51,7 @@ def sim2sim(args: Sim2SimSettings, command: str) -> Path:
         raise ValueError(f"--steps and --num-envs must be >= 1, got {args.steps} and {args.num_envs}")
     from humam_legged.policy.deploy import OnnxPolicy
 
-    robots = {OnnxPolicy(path).robot.name: OnnxPolicy(path).robot for path in args.policies}
+    robots = {spec.name: spec for spec in (OnnxPolicy(path).robot for path in args.policies)}
     if len(robots) != 1:
         raise ValueError(f"sim2sim compares policies of one robot (the variants are its model), got {sorted(robots)}")
     robot = next(iter(robots.values()))
