@@ -6,7 +6,8 @@
   Unitree Robotics' URDF); no file of it is used. See CREDITS.md in this folder.
 
   * 10 actuated leg joints (right_hip_yaw, right_hip_roll, right_hip_pitch, right_knee, right_ankle, then left),
-    PD inside mj_step as position actuators with LearningHumanoidWalking's H1 gains and the motors' torque limits.
+    PD inside mj_step as position actuators with JVRC-1's gains per joint class (hips 200, knee 250, ankle 80 N m/rad,
+    kd = kp / 10) and the motors' torque limits; docs/adding_a_robot.md says why not LearningHumanoidWalking's.
   * Torso and arms have no joints: they are welded at the description's zero pose (arms down, forearms forward)
     with their real masses (51.44 kg in total). fusestatic merges them into the pelvis at compile time.
   * Each foot is one box spanning the reference's three sole capsules (heel to toe bar, 0.205 x 0.08 m): the
@@ -216,16 +217,16 @@
   </worldbody>
 
   <actuator>
-    <position name="right_hip_yaw" joint="right_hip_yaw" kp="100" kv="10" forcerange="-200 200"/>
-    <position name="right_hip_roll" joint="right_hip_roll" kp="100" kv="10" forcerange="-200 200"/>
-    <position name="right_hip_pitch" joint="right_hip_pitch" kp="100" kv="10" forcerange="-200 200"/>
-    <position name="right_knee" joint="right_knee" kp="100" kv="10" forcerange="-300 300"/>
-    <position name="right_ankle" joint="right_ankle" kp="20" kv="4" forcerange="-40 40"/>
-    <position name="left_hip_yaw" joint="left_hip_yaw" kp="100" kv="10" forcerange="-200 200"/>
-    <position name="left_hip_roll" joint="left_hip_roll" kp="100" kv="10" forcerange="-200 200"/>
-    <position name="left_hip_pitch" joint="left_hip_pitch" kp="100" kv="10" forcerange="-200 200"/>
-    <position name="left_knee" joint="left_knee" kp="100" kv="10" forcerange="-300 300"/>
-    <position name="left_ankle" joint="left_ankle" kp="20" kv="4" forcerange="-40 40"/>
+    <position name="right_hip_yaw" joint="right_hip_yaw" kp="200" kv="20" forcerange="-200 200"/>
+    <position name="right_hip_roll" joint="right_hip_roll" kp="200" kv="20" forcerange="-200 200"/>
+    <position name="right_hip_pitch" joint="right_hip_pitch" kp="200" kv="20" forcerange="-200 200"/>
+    <position name="right_knee" joint="right_knee" kp="250" kv="25" forcerange="-300 300"/>
+    <position name="right_ankle" joint="right_ankle" kp="80" kv="8" forcerange="-40 40"/>
+    <position name="left_hip_yaw" joint="left_hip_yaw" kp="200" kv="20" forcerange="-200 200"/>
+    <position name="left_hip_roll" joint="left_hip_roll" kp="200" kv="20" forcerange="-200 200"/>
+    <position name="left_hip_pitch" joint="left_hip_pitch" kp="200" kv="20" forcerange="-200 200"/>
+    <position name="left_knee" joint="left_knee" kp="250" kv="25" forcerange="-300 300"/>
+    <position name="left_ankle" joint="left_ankle" kp="80" kv="8" forcerange="-40 40"/>
   </actuator>
 
   <sensor>

@@ -7,8 +7,10 @@ keyframe: half_sitting  # the reset pose: nominal_pose on the legs, soles on the
 # Actuated leg joints in action order: the right leg hip to ankle, then the left leg hip to ankle.
 leg_joints: [right_hip_yaw, right_hip_roll, right_hip_pitch, right_knee, right_ankle,
              left_hip_yaw, left_hip_roll, left_hip_pitch, left_knee, left_ankle]
-kp: [100, 100, 100, 100, 20, 100, 100, 100, 100, 20]  # N m/rad, LearningHumanoidWalking's H1 gains
-kd: [10, 10, 10, 10, 4, 10, 10, 10, 10, 4]  # N m s/rad
+# JVRC-1's gains per joint class: on LearningHumanoidWalking's H1 gains (hips and knees 100, ankles 20) the policies
+# stood crouched and stepped in place; on these they walk (docs/results/h1_gains_pilot_mixed)
+kp: [200, 200, 200, 250, 80, 200, 200, 200, 250, 80]  # N m/rad
+kd: [20, 20, 20, 25, 8, 20, 20, 20, 25, 8]  # N m s/rad
 # LearningHumanoidWalking's H1 pose: hip pitch -0.2, knee 0.6, ankle -0.4 rad (the sole stays level)
 nominal_pose_deg: [0, 0, -11.4591559, 34.3774677, -22.9183118, 0, 0, -11.4591559, 34.3774677, -22.9183118]
 # Left-right (sagittal) mirror: yaw and roll axes lie in the mirror plane and flip; pitch axes keep their sign.
