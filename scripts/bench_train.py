@@ -1,6 +1,7 @@
-"""Training-iteration benchmark: collection vs learning time for the Mamba and MLP policies under a preset.
+"""Training-iteration benchmark: collection vs learning time of every policy under a preset.
 
-Both policies are measured in one run, with the same env, preset and machine. Each row reports the median
+The policies (default all: ``mamba``, ``mlp`` and the memory actors ``mamba_memory``, ``lstm``, ``gru``) are
+measured in one run, with the same env, preset and machine. Each row reports the median
 over ``--iterations`` timed PPO iterations (after one warm-up iteration). ``--ranks 1 2`` also measures each
 policy as K processes (gloo, as ``torchrun --nproc_per_node=K`` runs it) that split the preset's envs and the
 cores, so every row collects the same samples per iteration; K-rank rows report rank 0's timings. Every row
@@ -163,12 +164,12 @@ def main() -> None:
         print(json.dumps(rows))
         return
     print(
-        f"{'policy':>7} {'preset':>7} {'ranks':>5} {'samples/it':>10} {'collect s':>9} {'learn s':>8} {'share':>6}"
+        f"{'policy':>12} {'preset':>7} {'ranks':>5} {'samples/it':>10} {'collect s':>9} {'learn s':>8} {'share':>6}"
         f" {'samples/s':>9}"
     )
     for r in rows:
         print(
-            f"{r['policy']:>7} {r['preset']:>7} {r['ranks']:>5} {r['samples_per_iteration']:>10} {r['collect_s']:>9.2f}"
+            f"{r['policy']:>12} {r['preset']:>7} {r['ranks']:>5} {r['samples_per_iteration']:>10} {r['collect_s']:>9.2f}"
             f" {r['learn_s']:>8.2f} {r['learn_share']:>6.2f} {r['samples_per_s']:>9.0f}"
         )
 

@@ -1,7 +1,9 @@
 """Export a run's actor as one self-contained ONNX file and verify it against torch.
 
 The file has input ``obs`` (batch, 39) and output ``actions`` (batch, 12) with a dynamic batch axis, the
-observation normalization baked in, the deterministic mean action, and metadata describing the interface.
+observation normalization baked in, the deterministic mean action, and metadata describing the interface. A memory
+policy's file adds its state as inputs ``<part>_in`` and outputs ``<part>_out`` (layers, batch, dim), named in the
+``recurrent_state`` metadata, and is checked over a whole 400-step rollout with the state carried.
 
 Usage:
     python scripts/export_onnx.py --load-run logs/jvrc_forward/<run> [--checkpoint N] --output policy.onnx
@@ -33,6 +35,14 @@ def main(argv: list[str] | None = None) -> int:
         parser.exit(2, f"{parser.prog}: error: {err}\n")
     except RuntimeError as err:
         parser.exit(1, f"{parser.prog}: error: {err}\n")
+    if "steps" in report:  # a memory policy: checked over a whole rollout, its state carried
+        print(
+            f"wrote {args.output}: onnxruntime vs torch over a {report['steps']}-step rollout of 16 envs "
+            f"({report['episode_ends']} episode ends inside it), the state carried and reset at each: max abs error "
+            f"{report['max_abs_err_batch1']:.2e} (batch 1), {report['max_abs_err_batch16']:.2e} (batch 16), "
+            f"{report['max_scaled_err']:.2e} of the action's size (checked against {ONNX_TOLERANCE:g})"
+        )
+        return 0
     print(
         f"wrote {args.output}: onnxruntime vs torch on {report['num_obs']} rollout observations, "
         f"max abs error {report['max_abs_err_batch1']:.2e} (batch 1), {report['max_abs_err_batch1024']:.2e} "

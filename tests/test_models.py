@@ -344,8 +344,8 @@ def test_model_cfgs() -> None:
     mlp_actor, mlp_critic = model_cfgs("mlp", learn_std=True)
     assert mlp_actor["hidden_dims"] == [256, 256] and mlp_critic["hidden_dims"] == [256, 256]
     assert mlp_actor["obs_normalization"] == "fixed" and mlp_actor["distribution_cfg"]["learn_std"] is True
-    with pytest.raises(ValueError, match="unknown policy 'lstm'; valid choices: mamba, mlp"):
-        model_cfgs("lstm")
+    with pytest.raises(ValueError, match="unknown policy 'rnn'; valid choices: mamba, mlp, mamba_memory, lstm, gru"):
+        model_cfgs("rnn")
     with pytest.raises(ValueError, match="unknown norm 'layer'"):
         model_cfgs("mamba", norm="layer")
     with pytest.raises(TypeError, match="d_model"):

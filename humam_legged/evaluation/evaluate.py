@@ -19,6 +19,7 @@ from envs.mdp.observations import roll_pitch
 from envs.mdp.rewards import TERMS
 from envs.task.gait import swing_steps
 from humam_legged.evaluation import metrics
+from humam_legged.policy.state import start_episodes
 
 
 @dataclass
@@ -68,6 +69,10 @@ class OnnxActor:
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         return self.policy(obs)
+
+    def reset(self, envs: int | np.ndarray) -> None:
+        """Episodes start (a memory policy's state is zeroed): the batch, or a mask of the envs that start."""
+        self.policy.reset(envs)
 
     def env_config(self, task: str) -> EnvConfig:
         """The env to run the policy in on ``task``, from its metadata (``policy_io.policy_env``)."""
@@ -146,7 +151,8 @@ def step_pace(cfg: EnvConfig, cycle: int) -> metrics.StepPace:
 def rollout_batch(actor, cfg: EnvConfig, num_envs: int, steps: int, seed: int = 0) -> EvalTrace:
     """Roll ``actor`` (numpy (N, 39) -> (N, 12)) for ``steps`` control steps in ``num_envs`` envs.
 
-    Envs reset themselves after a fall or time-out, so every env contributes exactly ``steps`` steps.
+    Envs reset themselves after a fall or time-out, so every env contributes exactly ``steps`` steps; a memory
+    policy's state is zeroed at every episode start (``start_episodes``).
     """
     import torch
 
@@ -169,6 +175,7 @@ def rollout_batch(actor, cfg: EnvConfig, num_envs: int, steps: int, seed: int = 
         "pelvis_pitch": np.zeros((steps, n)),
     }
     obs = env.get_observations()["policy"].numpy()
+    start_episodes(actor, n)
     for t in range(steps):
         out["start_xy"][t] = env.pelvis_pos[:, :2]
         out["target"][t] = env.targets[:, 0]
@@ -185,6 +192,7 @@ def rollout_batch(actor, cfg: EnvConfig, num_envs: int, steps: int, seed: int = 
         out["sole"][t] = env.last_sole
         out["pelvis_pitch"][t] = roll_pitch(env.pelvis_quat)[:, 1]  # after a reset: the new episode's start
         obs = observations["policy"].numpy()
+        start_episodes(actor, out["done"][t])  # a new episode starts from a zero state
     return EvalTrace(
         joints=env.robot.leg_joints,
         task=cfg.task,

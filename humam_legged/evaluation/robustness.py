@@ -41,6 +41,7 @@ from envs.mdp.observations import quat_to_mat
 from envs.robot.model import robot_of
 from envs.robot.spec import RobotSpec
 from humam_legged.evaluation.sim2sim import scale_link_masses
+from humam_legged.policy.state import start_episodes
 
 PUSH_WINDOW = (80, 280)  # control steps: 2–7 s into the 10 s episode
 PUSH_DURATION = 4  # control steps (0.1 s at 40 Hz)
@@ -244,6 +245,7 @@ def run_episodes(actor, cfg: EnvConfig, name: str, value: float, episodes: int, 
     sole_xy = np.zeros((steps, n, 2, 2))
     in_episode = np.zeros((steps, n), dtype=bool)
     obs = env.get_observations()["policy"].numpy()
+    start_episodes(actor, n)  # a memory policy starts from a zero state
     for t in range(steps):
         if name == "noise_scale" and value > 0:
             obs = obs + rng.normal(size=obs.shape) * env.layout.noise_std * value
@@ -266,6 +268,7 @@ def run_episodes(actor, cfg: EnvConfig, name: str, value: float, episodes: int, 
         sole_xy[t] = env.sole_pos[..., :2]
         in_episode[t] = active
         obs = observations["policy"].numpy()
+        start_episodes(actor, done)  # the env restarted (its episode no longer counts): so does the memory
     reachable = step_pace(cfg, env.cycle).reachable(length, plan_len)
     success = ~fell & (reached >= np.floor(SUCCESS_REACHED * reachable + 1e-9))
     slides = touchdown_slides(load > TOUCHDOWN_LOAD, sole_xy, in_episode)

@@ -3,7 +3,8 @@
 Modules: ``options`` (typed options, defaults and choices), ``configs`` (rsl-rl actor/critic cfgs), ``heads``
 (action noise, head init, actor/critic roles), ``sharing`` (the critic's use of the actor's encoder),
 ``encoder``/``mamba`` (the token encoder), ``token_models`` (``MambaActor``/``MambaCritic``), ``mlp_models``
-(the baseline), ``normalization`` (observation normalizers). Export lives in ``humam_legged.policy.export``.
+(the baseline), ``memory``/``recurrent_models`` (actors with memory: Mamba along time, LSTM, GRU),
+``normalization`` (observation normalizers). Export lives in ``humam_legged.policy.export``.
 
 Use in a runner cfg::
 
@@ -15,6 +16,7 @@ from .configs import model_cfgs
 from .encoder import TokenMambaEncoder
 from .heads import gaussian_distribution_cfg
 from .mamba import MambaMixer, PaperGateMixer, mamba_reference_forward, selective_scan_reference
+from .memory import MambaMemory
 from .mlp_models import MLPActor, MLPCritic
 from .normalization import (
     OBS_NORMALIZATION_CHOICES,
@@ -27,16 +29,21 @@ from .options import (
     CRITIC_MODEL_CHOICES,
     DEFAULT_INIT_STD,
     HEAD_INIT_CHOICES,
+    MEMORY_POLICIES,
     MIXER_CHOICES,
     NORM_CHOICES,
     POLICY_CHOICES,
     TOKEN_ORDER_CHOICES,
     EncoderConfig,
+    GRUPolicyOptions,
+    LSTMPolicyOptions,
+    MambaMemoryOptions,
     MambaPolicyOptions,
     MLPPolicyOptions,
     PolicyOptions,
     model_options,
 )
+from .recurrent_models import MambaMemoryActor, RecurrentExport, RNNActor, StateSpec
 from .token_models import MambaActor, MambaCritic
 
 __all__ = [
@@ -44,6 +51,7 @@ __all__ = [
     "DEFAULT_INIT_STD",
     "EncoderConfig",
     "HEAD_INIT_CHOICES",
+    "MEMORY_POLICIES",
     "MIXER_CHOICES",
     "NORM_CHOICES",
     "OBS_NORMALIZATION_CHOICES",
@@ -54,9 +62,17 @@ __all__ = [
     "MLPCritic",
     "MambaActor",
     "MambaCritic",
+    "MambaMemory",
+    "MambaMemoryActor",
+    "MambaMemoryOptions",
     "MambaMixer",
     "MambaPolicyOptions",
+    "GRUPolicyOptions",
+    "LSTMPolicyOptions",
     "MLPPolicyOptions",
+    "RNNActor",
+    "RecurrentExport",
+    "StateSpec",
     "PaperGateMixer",
     "PolicyOptions",
     "TokenMambaEncoder",

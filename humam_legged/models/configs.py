@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from .heads import gaussian_distribution_cfg
-from .options import MambaPolicyOptions, MLPPolicyOptions, model_options
+from .options import LSTMPolicyOptions, MambaMemoryOptions, MambaPolicyOptions, MLPPolicyOptions, model_options
 
 
 def model_cfgs(
@@ -14,8 +14,9 @@ def model_cfgs(
     """Return ``(actor_cfg, critic_cfg)`` for ``train_cfg["actor"]`` / ``train_cfg["critic"]`` of rsl-rl.
 
     Args:
-        policy: "mamba" (HuMam: shared ``TokenMambaEncoder`` + single 256 ReLU heads) or "mlp" (reference
-            2 x 256 ReLU actor and critic). Both use the same obs normalization and action noise.
+        policy: "mamba" (HuMam: shared ``TokenMambaEncoder`` + single 256 ReLU heads), "mlp" (reference
+            2 x 256 ReLU actor and critic), or a memory actor ("mamba_memory", "lstm", "gru": a 256 ReLU head on
+            the memory's latent) beside the MLP critic. All use the same obs normalization and action noise.
         options: The policy's typed options (default ``model_options(policy)``); see ``MLPPolicyOptions`` and
             ``MambaPolicyOptions`` for every option, its default and its choices.
         robot: The robot (``env.sim.robot``) whose observation layout sizes the models ("": the default robot);
@@ -33,6 +34,14 @@ def model_cfgs(
     if robot:
         common["robot"] = robot
     mlp_critic = dict(class_name="humam_legged.models:MLPCritic", hidden_dims=list(o.critic_hidden_dims), **common)
+    if isinstance(o, MambaMemoryOptions):  # a memory actor beside the feed-forward critic
+        memory = dict(d_model=o.d_model, d_state=o.d_state, d_conv=o.d_conv, expand=o.expand)
+        actor = dict(class_name="humam_legged.models:MambaMemoryActor", hidden_dims=list(o.actor_hidden_dims))
+        return {**actor, **common, **memory, "distribution_cfg": dist}, mlp_critic
+    if isinstance(o, LSTMPolicyOptions):
+        rnn = dict(rnn_type=o.policy, rnn_hidden_dim=o.rnn_hidden_dim, rnn_num_layers=o.rnn_num_layers)
+        actor = dict(class_name="humam_legged.models:RNNActor", hidden_dims=list(o.actor_hidden_dims))
+        return {**actor, **common, **rnn, "distribution_cfg": dist}, mlp_critic
     if not isinstance(o, MambaPolicyOptions):
         actor = dict(class_name="humam_legged.models:MLPActor", hidden_dims=list(o.actor_hidden_dims))
         return {**actor, **common, "distribution_cfg": dist}, mlp_critic

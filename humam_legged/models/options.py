@@ -17,7 +17,9 @@ from envs.choices import check_choice
 
 from .normalization import OBS_NORMALIZATION_CHOICES, resolve_obs_normalization
 
-POLICY_CHOICES = ("mamba", "mlp")
+POLICY_CHOICES = ("mamba", "mlp", "mamba_memory", "lstm", "gru")
+MEMORY_POLICIES = ("mamba_memory", "lstm", "gru")
+"""Policies whose actor carries a state from one control step to the next (``recurrent_models``)."""
 MIXER_CHOICES = ("mamba", "paper_gate")
 NORM_CHOICES = ("prenorm_residual", "post_ln")
 TOKEN_ORDER_CHOICES = ("robot_first", "external_first")
@@ -181,12 +183,62 @@ class MambaPolicyOptions(MLPPolicyOptions):
         return EncoderConfig(**{name: getattr(self, name) for name in EncoderConfig.names()})
 
 
-PolicyOptions = MLPPolicyOptions | MambaPolicyOptions
-_OPTIONS: dict[str, type[MLPPolicyOptions]] = {"mlp": MLPPolicyOptions, "mamba": MambaPolicyOptions}
+@dataclass
+class MambaMemoryOptions(MLPPolicyOptions):
+    """Options of the Mamba-memory actor (``MambaMemoryActor``): the common options, a 256 head, and the memory's
+    Mamba-1 sizes. The critic is the baseline's feed-forward ``critic_hidden_dims``.
+
+    Attributes:
+        d_model: Token width and latent (128); d_state, d_conv, expand: Mamba-1 sizes (16, 4, 2).
+    """
+
+    policy: ClassVar[str] = "mamba_memory"
+    actor_hidden_dims: tuple[int, ...] = (256,)
+    d_model: int = 128
+    d_state: int = 16
+    d_conv: int = 4
+    expand: int = 2
+
+    def check(self) -> None:
+        super().check()
+        if self.d_conv < 2:
+            raise ValueError(f"d_conv must be >= 2 for a memory (a conv window to carry), got {self.d_conv}")
+
+
+@dataclass
+class LSTMPolicyOptions(MLPPolicyOptions):
+    """Options of rsl-rl's recurrent actor (``RNNActor``) as an LSTM: the common options, a 256 head, the RNN's
+    size. The critic is the baseline's feed-forward ``critic_hidden_dims``.
+
+    Attributes:
+        rnn_hidden_dim: Hidden (and cell) state width (128, the Mamba memory's d_model); rnn_num_layers: 1.
+    """
+
+    policy: ClassVar[str] = "lstm"
+    actor_hidden_dims: tuple[int, ...] = (256,)
+    rnn_hidden_dim: int = 128
+    rnn_num_layers: int = 1
+
+
+@dataclass
+class GRUPolicyOptions(LSTMPolicyOptions):
+    """``LSTMPolicyOptions`` for the GRU."""
+
+    policy: ClassVar[str] = "gru"
+
+
+PolicyOptions = MLPPolicyOptions | MambaPolicyOptions | MambaMemoryOptions | LSTMPolicyOptions
+_OPTIONS: dict[str, type[MLPPolicyOptions]] = {
+    "mlp": MLPPolicyOptions,
+    "mamba": MambaPolicyOptions,
+    "mamba_memory": MambaMemoryOptions,
+    "lstm": LSTMPolicyOptions,
+    "gru": GRUPolicyOptions,
+}
 
 
 def model_options(policy: str, **overrides: Any) -> MLPPolicyOptions:
-    """The typed options of ``policy`` ("mamba" | "mlp"): defaults, then ``overrides``.
+    """The typed options of ``policy`` (``POLICY_CHOICES``): defaults, then ``overrides``.
 
     Raises:
         ValueError: Unknown ``policy`` or an option value outside its choices.

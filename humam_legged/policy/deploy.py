@@ -9,7 +9,8 @@ The whole robot interface is in this file (J leg joints: JVRC-1 12, H1 10; the r
 * action (J): joint offsets (rad) from the nominal pose, smoothed 0.5 a_t + 0.5 a_{t-1}, sent as
   position targets to PD servos (kp, kd in the ONNX metadata) for 25 physics steps of 1 ms;
 * footsteps: targets in the world frame; target 1 advances after 30 consecutive control steps with a sole
-  within 0.2 m of it (``envs.task.footsteps.update_window``).
+  within 0.2 m of it (``envs.task.footsteps.update_window``);
+* memory (``mamba_memory``, ``lstm``, ``gru`` files): the state travels from step to step, zero at the start.
 
 Usage (episodes drawn as the training env draws them, ``envs.task.episodes.EpisodeSampler``):
     policy = OnnxPolicy("policy.onnx")
@@ -39,6 +40,7 @@ from envs.task.footsteps import scored_spots, to_world, update_window
 from envs.task.gait import cycle_length, force_clocks
 from envs.task.state import fallen, read_state, reward_state, sensor_slices
 from humam_legged.policy.metadata import POLICY_ENV_FIELDS, PolicyEnv, policy_env
+from humam_legged.policy.state import RecurrentState, start_episodes
 from humam_legged.rl.checkpoints import first_line
 
 __all__ = ["POLICY_ENV_FIELDS", "OnnxPolicy", "Trace", "rollout"]
@@ -47,6 +49,11 @@ __all__ = ["POLICY_ENV_FIELDS", "OnnxPolicy", "Trace", "rollout"]
 class OnnxPolicy:
     """An exported actor: ``obs`` (B, num_obs) float32 -> ``actions`` (B, num_joints), deterministic mean, of the
     robot its metadata names (JVRC-1: 39 -> 12).
+
+    A memory policy's file (``mamba_memory``, ``lstm``, ``gru``) also maps its state, ``<part>_in`` ->
+    ``<part>_out`` (layers, B, dim); the policy keeps it (``memory``) between calls: ``reset(B)`` at the episode
+    start, ``reset(mask)`` for the envs whose episode starts anew; ``step(obs, state)`` is the same step with the
+    state passed in and returned. A policy without memory ignores ``reset``.
 
     Args:
         path: The ``.onnx`` file written by ``scripts/export_onnx.py``.
@@ -66,17 +73,54 @@ class OnnxPolicy:
         self.robot = robot_of(self.env().env.sim)
         self.layout = observation_layout(self.robot)
         inputs, outputs = self.session.get_inputs(), self.session.get_outputs()
-        shapes = [tuple(a.shape) for a in (*inputs, *outputs)]
+        shapes = [tuple(a.shape) for a in (inputs[0], outputs[0])]
         widths = [self.layout.num_obs, self.robot.num_joints]
-        if len(inputs) != 1 or len(outputs) != 1 or [s[-1] if s else None for s in shapes] != widths:
+        state_in, state_out = inputs[1:], outputs[1:]
+        state_shapes = [tuple(a.shape) for a in state_in]
+        valid_state = (
+            len(state_in) == len(state_out)
+            and all(len(a) == 3 and isinstance(a[0], int) and isinstance(a[2], int) for a in state_shapes)
+            and state_shapes == [tuple(a.shape) for a in state_out]
+        )
+        if [s[-1] if s else None for s in shapes] != widths or not valid_state:
+            every = " ".join(str(tuple(a.shape)) for a in (*inputs, *outputs))
             raise ValueError(
-                f"ONNX file {self.path} maps {' '.join(map(str, shapes))}: not a {self.robot.name} policy "
-                f"(one input (batch, {widths[0]}) -> one output (batch, {widths[1]}))"
+                f"ONNX file {self.path} maps {every}: not a {self.robot.name} policy "
+                f"(input (batch, {widths[0]}) -> output (batch, {widths[1]}), and a memory's state parts)"
             )
         self.input_name = inputs[0].name
+        self.state_inputs = [a.name for a in state_in]
+        self.is_recurrent = bool(state_in)
+        self.memory = RecurrentState(
+            [name.removesuffix("_in") for name in self.state_inputs],
+            [(a[0], a[2]) for a in state_shapes],
+            f"ONNX file {self.path}",
+        )
+
+    def reset(self, envs: int | np.ndarray) -> None:
+        """Episodes start: ``envs`` the batch (all start), or a mask (B,) of the envs that start anew."""
+        if self.is_recurrent:
+            self.memory.reset(envs)
+
+    def step(self, obs: np.ndarray, state: list[np.ndarray]) -> tuple[np.ndarray, list[np.ndarray]]:
+        """One step with the state passed in: ``obs`` (B, num_obs), ``state`` its parts (layers, B, dim) ->
+        (actions (B, num_joints), the state after the step). Raises ``ValueError`` on a state of another shape."""
+        obs = np.asarray(obs, dtype=np.float32)
+        self.memory.check(state, obs.shape[0])
+        feed = {
+            self.input_name: obs,
+            **{n: np.asarray(p, np.float32) for n, p in zip(self.state_inputs, state, strict=True)},
+        }
+        actions, *new = self.session.run(None, feed)
+        return actions, new
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        return self.session.run(None, {self.input_name: np.asarray(obs, dtype=np.float32)})[0]
+        obs = np.asarray(obs, dtype=np.float32)
+        if not self.is_recurrent:
+            return self.session.run(None, {self.input_name: obs})[0]
+        actions, new = self.step(obs, self.memory.inputs(obs.shape[0]))
+        self.memory.update(new)
+        return actions
 
     def env(self, task: str | None = None) -> PolicyEnv:
         """The env to run the policy in on ``task`` (default: its own), from its metadata (``policy_env``)."""
@@ -123,7 +167,8 @@ def rollout(
     """Run ``policy`` from the robot's keyframe (``sim.robot``) until ``steps`` control steps or a fall.
 
     Args:
-        policy: Any callable (1, num_obs) -> (1, num_joints), e.g. ``OnnxPolicy`` (JVRC-1: 39 -> 12).
+        policy: Any callable (1, num_obs) -> (1, num_joints), e.g. ``OnnxPolicy`` (JVRC-1: 39 -> 12); one with a
+            ``reset`` (a memory policy) is reset at the start.
         plan: (K, 4) footstep targets (x, y, z, yaw), in the start frame (origin at the midpoint of the soles)
             unless ``plan_in_world``.
         env: The env to run it in: its ``sim``, ``gait``, ``footsteps``, ``rewards`` and ``action_smoothing`` are
@@ -165,6 +210,7 @@ def rollout(
     log: dict[str, list] = {k: [] for k in ("time", "qpos", "qvel", "torque", "action", "sole", "grf", "targets")}
     log.update(terms=[], reward=[])
     fell = False
+    start_episodes(policy, 1)  # a memory policy starts the episode from a zero state
     for _ in range(steps):
         t1, t2 = plan[index], plan[min(index + 1, len(plan) - 1)]
         targets = np.stack([t1, t2])[None]

@@ -70,7 +70,9 @@ def export_policy_onnx(
     opset_version: int = 18,
     verbose: bool = False,
 ) -> str:
-    """Export ``model.as_onnx()`` to ``path`` with input ``obs`` (batch, obs_dim) and output ``actions``.
+    """Export ``model.as_onnx()`` to ``path`` with input ``obs`` (batch, obs_dim) and output ``actions``; a memory
+    actor's export (``RecurrentExport``) adds its state, ``<part>_in`` inputs and ``<part>_out`` outputs of
+    (layers, batch, dim), the batch symbolic on the axis its ``batch_axes`` names.
 
     Args:
         model: An rsl-rl model with ``as_onnx`` (``MambaActor``, ``MLPActor``, ``MLPModel``, ...), or directly
@@ -88,7 +90,13 @@ def export_policy_onnx(
     """
     module = onnx_module(model, verbose) if hasattr(model, "as_onnx") else model
     module = module.to("cpu").eval()
-    dummy = tuple(x.expand(EXPORT_BATCH, *x.shape[1:]).contiguous() for x in module.get_dummy_inputs())
+    axes = tuple(getattr(module, "batch_axes", ()))  # a recurrent step's state is (layers, batch, dim)
+    dummy = tuple(module.get_dummy_inputs())
+    axes = axes or tuple(0 for _ in dummy)
+    dummy = tuple(
+        x.expand(*(EXPORT_BATCH if i == axis else n for i, n in enumerate(x.shape))).contiguous()
+        for x, axis in zip(dummy, axes, strict=True)
+    )
     input_names = list(module.input_names)
     output_names = list(module.output_names)
     path = os.fspath(path)
@@ -100,13 +108,19 @@ def export_policy_onnx(
             # torch.export a FutureWarning of its own pytree code: neither is about this policy; both read like errors
             logging.getLogger(TORCHVISION_LOGGER).setLevel(logging.ERROR)
             warnings.filterwarnings("ignore", message=r".*isinstance\(treespec, LeafSpec\)", category=FutureWarning)
+            # a memory actor's export: torch's own notes on the batch axis the state shares with the observation,
+            # on its size checks, and on nn.LSTM's flattened weights; none is about the exported graph
+            warnings.filterwarnings("ignore", message=r".*axis name: batch will not be used", category=UserWarning)
+            warnings.filterwarnings("ignore", message=r"_check_is_size will be removed", category=FutureWarning)
+            warnings.filterwarnings("ignore", message=r".*_flat_weights.*were assigned", category=UserWarning)
             batch = torch.export.Dim("batch", min=1)
-            options = dict(dynamo=True, external_data=False, dynamic_shapes=tuple({0: batch} for _ in dummy))
+            options = dict(dynamo=True, external_data=False, dynamic_shapes=tuple({axis: batch} for axis in axes))
         else:
             warnings.simplefilter("ignore", DeprecationWarning)  # the legacy exporter warns on every call
             # The closed form is selected by the (constant) token count; the tracer warns about that branch.
             warnings.simplefilter("ignore", torch.jit.TracerWarning)
-            options = dict(dynamo=False, dynamic_axes={name: {0: "batch"} for name in input_names + output_names})
+            names = zip(input_names + output_names, axes + axes, strict=True)
+            options = dict(dynamo=False, dynamic_axes={name: {axis: "batch"} for name, axis in names})
         torch.onnx.export(module, dummy, path, **common, **options)
     strip_source_traces(path)
     return path

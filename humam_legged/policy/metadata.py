@@ -125,8 +125,61 @@ def rollout_observations(cfg: TrainConfig, actor: torch.nn.Module, count: int, s
     with torch.inference_mode():
         while sum(len(r) for r in rows) < count:
             rows.append(obs["policy"].numpy().copy())
-            obs, _, _, _ = env.step(actor(obs))
+            obs, _, dones, _ = env.step(actor(obs))
+            actor.reset(dones)  # a memory actor's new episodes start from a zero state (a no-op without memory)
     return np.concatenate(rows)
+
+
+def rollout_sequence(
+    cfg: TrainConfig, actor: torch.nn.Module, steps: int = 400, num_envs: int = 16, seed: int = 0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A memory actor's deterministic rollout in the run's task (randomization on), its state reset at dones:
+    (observations (T, N, obs_dim), dones after each step (T, N), its actions (T, N, A))."""
+    import torch
+
+    from envs.batched.step_env import StepEnv
+
+    env = StepEnv(cfg.env, num_envs=num_envs, seed=seed)
+    obs, rows, done_rows, action_rows = env.get_observations(), [], [], []
+    actor.reset()
+    with torch.inference_mode():
+        for _ in range(steps):
+            rows.append(obs["policy"].numpy().copy())
+            actions = actor(obs)
+            action_rows.append(actions.numpy().copy())
+            obs, _, dones, _ = env.step(actions)
+            actor.reset(dones)
+            done_rows.append(dones.numpy().astype(bool))
+    actor.reset()
+    return np.stack(rows), np.stack(done_rows), np.stack(action_rows)
+
+
+def check_recurrent_export(session, cfg: TrainConfig, actor: torch.nn.Module, steps: int = 400) -> dict[str, float]:
+    """The ONNX step of a memory actor against torch over a whole ``steps``-step rollout of 16 envs (episodes end
+    and restart inside it): onnxruntime carries the state it returns, zeroed at dones, at batch 16 and at batch 1
+    (env 0), and every action is compared with the torch actor's. Returns the errors (absolute, and over each
+    step's largest torch action, at least 1)."""
+    from humam_legged.policy.state import RecurrentState
+
+    obs, dones, reference = rollout_sequence(cfg, actor, steps)
+    names = [i.name for i in session.get_inputs()]
+    shapes = [(i.shape[0], i.shape[2]) for i in session.get_inputs()[1:]]
+    errors = {}
+    for label, cols in (("batch1", slice(0, 1)), (f"batch{obs.shape[1]}", slice(None))):
+        memory = RecurrentState(names[1:], shapes, "export check")
+        memory.reset(obs[0, cols].shape[0])
+        worst_abs = worst_scaled = 0.0
+        for t in range(steps):
+            feed = {names[0]: obs[t, cols], **dict(zip(names[1:], memory.inputs(obs[t, cols].shape[0]), strict=True))}
+            actions, *state = session.run(None, feed)
+            memory.update(state)
+            memory.reset(dones[t, cols])
+            err = np.abs(actions - reference[t, cols])
+            scale = np.maximum(1.0, np.abs(reference[t, cols]).max(axis=1, keepdims=True))
+            worst_abs, worst_scaled = max(worst_abs, float(err.max())), max(worst_scaled, float((err / scale).max()))
+        errors[f"max_abs_err_{label}"], errors[f"max_scaled_err_{label}"] = worst_abs, worst_scaled
+    return {**errors, "max_scaled_err": max(v for k, v in errors.items() if k.startswith("max_scaled")),
+            "steps": steps, "episode_ends": int(dones.sum())}  # fmt: skip
 
 
 UNRECORDED_DEFAULTS: dict[str, dict[str, object]] = {
@@ -157,9 +210,12 @@ def checkpoint_digest(path: str | Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def onnx_metadata(cfg: TrainConfig, run_dir: Path, iteration: int, checkpoint: Path | None = None) -> dict[str, str]:
+def onnx_metadata(
+    cfg: TrainConfig, run_dir: Path, iteration: int, checkpoint: Path | None = None, state=None
+) -> dict[str, str]:
     """The metadata a run's ONNX file carries: its interface, the env it was trained in, and its origin
-    (``checkpoint``, the file the weights were loaded from, adds its ``checkpoint_sha256``)."""
+    (``checkpoint``, the file the weights were loaded from, adds its ``checkpoint_sha256``; a memory actor's
+    ``state``, a ``StateSpec``, adds ``recurrent_state``: the state's parts, their ONNX names and shapes)."""
     robot = robot_of(cfg.env.sim)
     joints = robot.leg_joints
     metadata = {
@@ -178,6 +234,8 @@ def onnx_metadata(cfg: TrainConfig, run_dir: Path, iteration: int, checkpoint: P
     }
     if checkpoint is not None:
         metadata[CHECKPOINT_DIGEST_KEY] = checkpoint_digest(checkpoint)
+    if state is not None:
+        metadata["recurrent_state"] = json.dumps(state.to_list())
     return metadata
 
 
@@ -213,9 +271,13 @@ def export_run(
     magnitude of its observation's torch actions (at least 1): float32 rounding grows with the values, and a
     policy whose actions reach tens of radians (a collapsed one) exports as faithfully as one near the pose.
 
+    A memory actor (``mamba_memory``, ``lstm``, ``gru``) is checked over a whole 400-step rollout instead, its state
+    carried by onnxruntime (``check_recurrent_export``).
+
     Returns:
         ``{"max_abs_err_batch1": ..., "max_abs_err_batch1024": ..., "max_scaled_err": ..., "num_obs": ...}``;
-        ``max_scaled_err`` is the worst error over that scale, the figure checked against ``ONNX_TOLERANCE``.
+        ``max_scaled_err`` is the worst error over that scale, the figure checked against ``ONNX_TOLERANCE``
+        (a memory actor: ``check_recurrent_export``'s figures).
     """
     import onnx
     import onnxruntime as ort
@@ -229,17 +291,26 @@ def export_run(
     output = Path(output)
     export_policy_onnx(actor, output)
     model = onnx.load(str(output))
-    for key, value in onnx_metadata(cfg, run_dir, runner.current_learning_iteration, path).items():
+    state = actor.state_spec() if getattr(actor, "is_recurrent", False) else None
+    for key, value in onnx_metadata(cfg, run_dir, runner.current_learning_iteration, path, state).items():
         entry = model.metadata_props.add()
         entry.key, entry.value = key, value
     onnx.save(model, str(output))
+    options = ort.SessionOptions()
+    options.intra_op_num_threads = 1
+    session = ort.InferenceSession(str(output), options, providers=["CPUExecutionProvider"])
+    if getattr(actor, "is_recurrent", False):
+        report = check_recurrent_export(session, cfg, actor)
+        if not report["max_scaled_err"] <= ONNX_TOLERANCE:
+            raise RuntimeError(
+                f"ONNX export of {path} differs from torch over a {report['steps']}-step rollout by "
+                f"{report['max_scaled_err']:.3g} of the action's size > {ONNX_TOLERANCE:g}"
+            )
+        return report
 
     obs = rollout_observations(cfg, actor, max(num_obs, 1024))
     with torch.inference_mode():
         reference = onnx_module(actor)(torch.from_numpy(obs)).numpy()
-    options = ort.SessionOptions()
-    options.intra_op_num_threads = 1
-    session = ort.InferenceSession(str(output), options, providers=["CPUExecutionProvider"])
     single = np.concatenate([session.run(None, {"obs": obs[i : i + 1]})[0] for i in range(num_obs)])
     batched = session.run(None, {"obs": obs[:1024]})[0]
     scale = np.maximum(1.0, np.abs(reference).max(axis=1, keepdims=True))  # (N, 1): each observation's own

@@ -130,23 +130,43 @@ def find_replayed_checkpoint(
     return run_dir, find_checkpoint(run_dir, checkpoint)
 
 
+class TorchStep:
+    """A checkpoint's deterministic export module as a numpy policy (B, num_obs) -> (B, num_joints); a memory
+    policy's state is kept between calls as ``OnnxPolicy`` keeps it (``reset`` at each episode start)."""
+
+    def __init__(self, module, source: str) -> None:
+        from humam_legged.policy.state import RecurrentState
+
+        self.module = module
+        spec = getattr(module, "spec", None)
+        self.memory = None if spec is None else RecurrentState(spec.names, spec.shapes, source)
+
+    def reset(self, envs: int | np.ndarray) -> None:
+        if self.memory is not None:
+            self.memory.reset(envs)
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        import torch
+
+        with torch.inference_mode():
+            x = torch.from_numpy(np.asarray(obs, dtype=np.float32))
+            if self.memory is None:
+                return self.module(x).numpy()
+            actions, *state = self.module(x, *(torch.from_numpy(p) for p in self.memory.inputs(x.shape[0])))
+            self.memory.update([part.numpy().copy() for part in state])
+            return actions.numpy()
+
+
 def torch_policy(run_dir: Path, checkpoint: Path, trust_checkpoint: bool = False):
     """(run config, metadata, numpy policy) of a checkpoint; the metadata is what its exported ONNX file would
     carry. ``run_dir`` gives the config the checkpoint is rebuilt with."""
-    import torch
-
     from humam_legged.policy.export import onnx_module
     from humam_legged.policy.metadata import load_run, onnx_metadata
 
     cfg, runner, path = load_run(run_dir, str(checkpoint), trust_checkpoint)
     module = onnx_module(runner.get_inference_policy()).eval()
     print(f"policy: {path} ({cfg.policy})")
-
-    def act(obs: np.ndarray) -> np.ndarray:
-        with torch.inference_mode():
-            return module(torch.from_numpy(obs)).numpy()
-
-    return cfg, onnx_metadata(cfg, run_dir, runner.current_learning_iteration, path), act
+    return cfg, onnx_metadata(cfg, run_dir, runner.current_learning_iteration, path), TorchStep(module, str(path))
 
 
 def clear_replay(out_dir: Path) -> int:

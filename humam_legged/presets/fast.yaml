@@ -28,3 +28,9 @@ model:
     critic_hidden_dims: [256, 256]
   mlp:
     learn_std: true
+  mamba_memory:
+    learn_std: true
+  lstm:
+    learn_std: true
+  gru:
+    learn_std: true

@@ -20,7 +20,7 @@ from envs.config import (
     check_push_curriculum,
     to_plain,
 )
-from humam_legged.models import MLPPolicyOptions, model_cfgs, model_options
+from humam_legged.models import MEMORY_POLICIES, MLPPolicyOptions, model_cfgs, model_options
 from humam_legged.models.options import POLICY_CHOICES
 from humam_legged.rl.checkpoints import first_line
 from humam_legged.rl.ppo import OPTIMIZERS, SCHEDULES
@@ -137,7 +137,11 @@ class TrainConfig:
             "critic": critic,
             "logger": self.runner.logger,
             "check_for_nan": self.runner.check_for_nan,
-            "torch_compile_mode": None if self.runner.torch_compile_mode == "none" else self.runner.torch_compile_mode,
+            # a memory actor runs eager: its update scans padded trajectories of a new length every iteration, and
+            # torch.compile had not finished 3 iterations of 16 envs in 10 minutes (docs/memory.md)
+            "torch_compile_mode": None
+            if self.runner.torch_compile_mode == "none" or self.policy in MEMORY_POLICIES
+            else self.runner.torch_compile_mode,
             "run_name": None,
         }
 

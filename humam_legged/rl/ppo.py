@@ -284,20 +284,24 @@ class HumamPPO(PPO):
     def policy_change(self) -> dict[str, float]:
         """``Policy/kl``: mean KL(rollout policy || updated policy) over the rollout's samples;
         ``Policy/clip_fraction``: the share of them whose probability ratio lies outside
-        ``[1 - clip_param, 1 + clip_param]``. NaN for a recurrent actor, whose rollout cannot be replayed sample by
-        sample."""
-        if self.actor.is_recurrent:
-            return {"Policy/kl": float("nan"), "Policy/clip_fraction": float("nan")}
-        storage = self.storage
-        obs = storage.observations.flatten(0, 1)
+        ``[1 - clip_param, 1 + clip_param]``. A recurrent actor replays the rollout as the update does: its padded
+        trajectories from their stored start states."""
+        storage, actor = self.storage, self._raw_actor
+        if actor.is_recurrent:
+            batch = next(storage.recurrent_mini_batch_generator(1, 1))  # every trajectory at once
+            latent = actor.get_latent(batch.observations, batch.masks, batch.hidden_states[0])
+            old_params = tuple(p.flatten(0, 1) for p in batch.old_distribution_params)
+            actions, old_log_prob = batch.actions.flatten(0, 1), batch.old_actions_log_prob.flatten(0, 1)
+        else:
+            latent = actor.get_latent(storage.observations.flatten(0, 1))
+            old_params = tuple(p.flatten(0, 1) for p in storage.distribution_params)
+            actions, old_log_prob = storage.actions.flatten(0, 1), storage.actions_log_prob.flatten(0, 1)
         # the distribution of the updated policy, without drawing from torch's generator (a resume stays exact)
-        actor = self._raw_actor
-        actor.distribution.update(actor.mlp(actor.get_latent(obs)))
+        actor.distribution.update(actor.mlp(latent.reshape(-1, latent.shape[-1])))
         new_params = tuple(actor.output_distribution_params)
-        old_params = tuple(p.flatten(0, 1) for p in storage.distribution_params)
         kl = actor.get_kl_divergence(old_params, new_params).mean()
-        log_prob = actor.get_output_log_prob(storage.actions.flatten(0, 1))
-        ratio = torch.exp(log_prob - storage.actions_log_prob.flatten(0, 1).squeeze(-1))
+        log_prob = actor.get_output_log_prob(actions)
+        ratio = torch.exp(log_prob - old_log_prob.squeeze(-1))
         clip_fraction = ((ratio - 1.0).abs() > self.clip_param).float().mean()
         if self.is_multi_gpu:
             both = torch.stack([kl, clip_fraction])

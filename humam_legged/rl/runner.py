@@ -161,11 +161,15 @@ class HumamRunner(OnPolicyRunner):
             raise _StopRequested
 
     def _rank_state(self) -> dict:
-        """This process's envs and torch's generators (the learner's action noise and minibatch order draw from
-        them): what a resume needs, besides the models, to go on bit for bit."""
+        """This process's envs, torch's generators (the learner's action noise and minibatch order draw from
+        them) and a memory actor's state: what a resume needs, besides the models, to go on bit for bit."""
         state = {"env_state": self.env.unwrapped.state(), "torch_rng_state": torch.get_rng_state()}
         if str(self.device).startswith("cuda"):
             state["cuda_rng_state"] = torch.cuda.get_rng_state(self.device)
+        hidden = self.alg._raw_actor.get_hidden_state()  # a memory actor's state, mid-episode in every env
+        if hidden is not None:
+            parts = hidden if isinstance(hidden, tuple) else (hidden,)
+            state["actor_hidden_state"] = [part.clone() for part in parts]
         return state
 
     def _drop_old_checkpoints(self, newest: Path) -> None:
@@ -245,6 +249,10 @@ class HumamRunner(OnPolicyRunner):
         torch.set_rng_state(mine["torch_rng_state"])
         if str(self.device).startswith("cuda") and "cuda_rng_state" in mine:
             torch.cuda.set_rng_state(mine["cuda_rng_state"], self.device)
+        parts = mine.get("actor_hidden_state")
+        if parts is not None and self.alg._raw_actor.is_recurrent:  # the episodes go on, so does their memory
+            parts = [part.to(self.device) for part in parts]
+            self.alg._raw_actor.reset(hidden_state=parts[0] if len(parts) == 1 else tuple(parts))
         return True
 
     def init_from(self, path: str, trust: bool = False) -> None:
