@@ -169,8 +169,8 @@ def main() -> None:
     )
     for r in rows:
         print(
-            f"{r['policy']:>12} {r['preset']:>7} {r['ranks']:>5} {r['samples_per_iteration']:>10} {r['collect_s']:>9.2f}"
-            f" {r['learn_s']:>8.2f} {r['learn_share']:>6.2f} {r['samples_per_s']:>9.0f}"
+            f"{r['policy']:>12} {r['preset']:>7} {r['ranks']:>5} {r['samples_per_iteration']:>10}"
+            f" {r['collect_s']:>9.2f} {r['learn_s']:>8.2f} {r['learn_share']:>6.2f} {r['samples_per_s']:>9.0f}"
         )
 
 
