@@ -64,7 +64,9 @@ def main(argv: list[str] | None = None) -> int:
         results, _ = evaluate_policy(staged / "policy.onnx", EVAL_TASKS, total_steps=args.steps, num_envs=25)
         text = policy_summary(args.name, results, args.steps, 25)
         source = f"Source: run `{run.resolve().name}`, `{checkpoint.name}`. {args.note}".strip()
-        check_line = f"ONNX check: max error {max(check['max_abs_err_batch1'], check['max_abs_err_batch1024']):.1e}."
+        worst = max(value for key, value in check.items() if key.startswith("max_abs_err"))
+        over = f" over a {check['steps']}-step rollout, the state carried" if "steps" in check else ""
+        check_line = f"ONNX check: max error {worst:.1e}{over}."
         (staged / "summary.md").write_text(text.replace("\n\n", f"\n\n{source}\n\n{check_line}\n\n", 1))
         if out.exists():
             shutil.rmtree(out)

@@ -47,6 +47,33 @@ def test_both_modes_of_the_mamba_memory_are_the_reference_scan_of_the_token_sequ
     assert (shifted[0] - reference[25]).abs().max() > 1e-3
 
 
+def test_the_written_out_scan_gradient_is_autograd_through_the_loop():
+    """``LinearScan``'s backward (the reverse recurrence) against torch's gradcheck and against autograd through the
+    plain loop of the same recurrence, for every input including the start state and the final state's gradient."""
+    from humam_legged.models.memory import LinearScan
+
+    torch.manual_seed(0)
+    shapes = [(9, 3, 5, 4), (9, 3, 5, 4), (9, 3, 4), (3, 5, 4)]
+    decay, drive, c, h0 = (torch.randn(s, dtype=torch.float64, requires_grad=True) for s in shapes)
+    decay = torch.sigmoid(decay).detach().requires_grad_()  # a decay lies in (0, 1)
+    assert torch.autograd.gradcheck(LinearScan.apply, (decay, drive, c, h0))
+
+    def loop(decay, drive, c, h0):
+        h, ys = h0, []
+        for t in range(decay.shape[0]):
+            h = decay[t] * h + drive[t]
+            ys.append((h * c[t].unsqueeze(1)).sum(-1))
+        return torch.stack(ys), h
+
+    weights = torch.randn(9, 3, 5, dtype=torch.float64), torch.randn(3, 5, 4, dtype=torch.float64)
+    grads = []
+    for fn in (LinearScan.apply, loop):
+        y, last = fn(decay, drive, c, h0)
+        grads.append(torch.autograd.grad((y * weights[0]).sum() + (last * weights[1]).sum(), (decay, drive, c, h0)))
+    for ours, theirs in zip(*grads, strict=True):
+        assert torch.allclose(ours, theirs, atol=1e-12, rtol=0)
+
+
 def _actor(policy: str, env) -> torch.nn.Module:
     """The policy's actor as rsl-rl builds it, with a unit-scale last layer so that its actions are O(1)."""
     from rsl_rl.utils import resolve_class

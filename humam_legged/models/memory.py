@@ -60,6 +60,40 @@ def mixer_step(mixer: MambaMixer, u: torch.Tensor, conv: torch.Tensor, ssm: torc
     return mixer.out_proj(y * F.silu(z)), window[..., 1:], ssm
 
 
+class LinearScan(torch.autograd.Function):
+    """The selective scan's recurrence over T steps with its gradient written out (one tensor op per step each way).
+
+    Forward: ``h_t = decay_t * h_{t-1} + drive_t`` from ``h_0``, ``y_t = sum_n h_t[..., n] c_t[n]``.
+    Inputs ``decay``, ``drive`` (T, B, E, N), ``c`` (T, B, N), ``h0`` (B, E, N); outputs ``y`` (T, B, E) and
+    ``h_T`` (B, E, N). Autograd through a Python loop of the same ops builds about ten graph nodes per step and,
+    indexed per step, fills a zero tensor of all T steps in each step's backward; this keeps the T states in one
+    buffer and runs the reverse recurrence ``g_t = gy_t c_t + decay_{t+1} g_{t+1}`` itself (``tests/test_memory.py``
+    checks it against autograd through the loop).
+    """
+
+    @staticmethod
+    def forward(ctx, decay, drive, c, h0):  # noqa: D102
+        states = torch.empty_like(drive)
+        previous = h0
+        for t in range(decay.shape[0]):
+            torch.addcmul(drive[t], decay[t], previous, out=states[t])
+            previous = states[t]
+        ctx.save_for_backward(decay, c, h0, states)
+        return torch.einsum("tben,tbn->tbe", states, c), states[-1].clone()
+
+    @staticmethod
+    def backward(ctx, grad_y, grad_last):  # noqa: D102
+        decay, c, h0, states = ctx.saved_tensors
+        grad_states = torch.einsum("tbe,tbn->tben", grad_y, c)  # what each y_t asks of h_t directly
+        if grad_last is not None:
+            grad_states[-1] += grad_last
+        for t in range(decay.shape[0] - 2, -1, -1):  # through the recurrence, newest first
+            grad_states[t].addcmul_(decay[t + 1], grad_states[t + 1])
+        previous = torch.cat([h0.unsqueeze(0), states[:-1]])
+        grad_c = torch.einsum("tbe,tben->tbn", grad_y, states)
+        return grad_states * previous, grad_states, grad_c, decay[0] * grad_states[0]
+
+
 def mixer_sequence(
     mixer: MambaMixer, u: torch.Tensor, conv: torch.Tensor, ssm: torch.Tensor
 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
@@ -67,7 +101,7 @@ def mixer_sequence(
     (outputs (T, B, D), conv, ssm after the last step).
 
     Everything but the recurrence runs over all steps at once: the projections, the causal convolution over the
-    start window and the inputs, Δ, B and C. The scan itself is a loop over T of elementwise updates.
+    start window and the inputs, Δ, B and C. The recurrence is ``LinearScan``: a loop over T of one fused update.
     """
     steps, k = u.shape[0], mixer.d_conv
     x, z = mixer.in_proj(u).chunk(2, dim=-1)  # (T, B, E)
@@ -82,11 +116,8 @@ def mixer_sequence(
     a = -torch.exp(mixer.A_log.float())
     decay = torch.exp(delta.unsqueeze(-1) * a)  # (T, B, E, N)
     drive = (delta * xc).unsqueeze(-1) * b.unsqueeze(2)  # (T, B, E, N)
-    ys = []
-    for t in range(steps):
-        ssm = decay[t] * ssm + drive[t]
-        ys.append((ssm * c[t].unsqueeze(1)).sum(-1))
-    y = torch.stack(ys) + mixer.D * xc
+    y, ssm = LinearScan.apply(decay, drive, c, ssm)
+    y = y + mixer.D * xc
     return mixer.out_proj(y * F.silu(z)), padded[steps:].permute(1, 2, 0), ssm
 
 
