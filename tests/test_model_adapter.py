@@ -48,6 +48,19 @@ def test_our_own_model_passes_through_the_adapter_unchanged():
     assert data.site_xpos[theirs.site("R_SOLE").id, 2] == pytest.approx(0.0, abs=1e-9)
 
 
+def test_h1s_own_model_keeps_its_motor_torque_limits_through_the_adapter():
+    """H1's MJCF limits each leg motor's torque (``forcerange``) under a default class with ``forcelimited``: the
+    adapter's servos (the spec's gains) keep each joint's limit, so the adapted model, which the robustness sweeps
+    and sim2sim run, compiles and is the native model's servos."""
+    h1 = load_robot("h1")
+    ours = load_model(SimConfig(robot="h1"))
+    theirs = adapt_spec(h1.mjcf, h1, 0.001, log=lambda message: None).compile()
+    np.testing.assert_allclose(theirs.actuator_forcerange, ours.actuator_forcerange)
+    assert theirs.actuator_forcerange[:, 1].tolist() == [200, 200, 200, 300, 40] * 2
+    np.testing.assert_allclose(theirs.actuator_gainprm[:, 0], h1.kp)
+    np.testing.assert_allclose(theirs.actuator_biasprm[:, 1:3], np.stack([-h1.kp, -h1.kd], axis=1))
+
+
 def test_locking_folds_each_joint_at_its_pose_into_the_links(tmp_path):
     # the variant's arm bodies lost their welded rotation; locking their joints at the default pose restores it
     variant = write_variant("extra_joints", tmp_path)

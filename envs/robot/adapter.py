@@ -198,14 +198,20 @@ def _actuators(path: Path, spec: mujoco.MjSpec, robot: RobotSpec, keep: bool) ->
         missing = [j for j in legs if j not in kept]
         if missing:
             raise ModelFileError(f"model file {path}: no actuator to keep on leg joint(s) {', '.join(missing)}")
+    # each leg joint's torque limit, as the file wrote it (autolimits resolve "auto" as for the original): a motor's
+    # limit stays whoever's gains drive it
+    limits = {}
+    for actuator in spec.actuators:
+        if actuator.target in legs and actuator.target not in limits:
+            limits[actuator.target] = (actuator.forcelimited, np.asarray(actuator.forcerange, dtype=np.float64).copy())
     for actuator in list(spec.actuators):
         spec.delete(actuator)
     for i, joint in enumerate(legs):
         servo = spec.add_actuator(name=joint, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         gain, damping = kept[joint][:2] if keep else (float(robot.kp[i]), float(robot.kd[i]))
         servo.set_to_position(kp=gain, kv=damping)
-        if keep:  # the file's torque limit as it wrote it (autolimits resolve "auto" as for the original)
-            servo.forcelimited, servo.forcerange = kept[joint][3], kept[joint][2]
+        # without a limit of its own, none: a default class's forcelimited would otherwise meet a zero range
+        servo.forcelimited, servo.forcerange = limits.get(joint, (mujoco.mjtLimited.mjLIMITED_FALSE, np.zeros(2)))
 
 
 def _foot_geoms(model: mujoco.MjModel, foot_body: int) -> np.ndarray:
