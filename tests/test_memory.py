@@ -48,36 +48,28 @@ def test_both_modes_of_the_mamba_memory_are_the_reference_scan_of_the_token_sequ
 
 
 def test_the_written_out_scan_gradient_is_autograd_through_the_loop():
-    """``SelectiveScan``'s backward (batched outer products, the reverse recurrence) against torch's gradcheck and
-    against autograd through the plain loop of Mamba-1's recurrence, for every input including the start state and
-    the final state's gradient."""
-    from humam_legged.models.memory import SelectiveScan
+    """``LinearScan``'s backward (the reverse recurrence) against torch's gradcheck and against autograd through the
+    plain loop of the same recurrence, for every input including the start state and the final state's gradient."""
+    from humam_legged.models.memory import LinearScan
 
     torch.manual_seed(0)
-    steps, batch, inner, state = 9, 3, 5, 4
+    shapes = [(9, 3, 5, 4), (9, 3, 5, 4), (9, 3, 4), (3, 5, 4)]
+    decay, drive, c, h0 = (torch.randn(s, dtype=torch.float64, requires_grad=True) for s in shapes)
+    decay = torch.sigmoid(decay).detach().requires_grad_()  # a decay lies in (0, 1)
+    assert torch.autograd.gradcheck(LinearScan.apply, (decay, drive, c, h0))
 
-    def leaf(*shape, low=None):
-        x = torch.randn(*shape, dtype=torch.float64)
-        return (torch.rand(*shape, dtype=torch.float64) + low if low is not None else x).requires_grad_()
-
-    delta, u = leaf(steps, batch, inner, low=0.05), leaf(steps, batch, inner)
-    a = (-leaf(inner, state, low=0.1)).detach().requires_grad_()  # A < 0
-    b, c, h0 = leaf(steps, batch, state), leaf(steps, batch, state), leaf(batch, inner, state)
-    inputs = (delta, u, a, b, c, h0)
-    assert torch.autograd.gradcheck(SelectiveScan.apply, inputs)
-
-    def loop(delta, u, a, b, c, h0):
+    def loop(decay, drive, c, h0):
         h, ys = h0, []
-        for t in range(delta.shape[0]):
-            h = torch.exp(delta[t].unsqueeze(-1) * a) * h + u[t].unsqueeze(-1) * b[t].unsqueeze(1)
+        for t in range(decay.shape[0]):
+            h = decay[t] * h + drive[t]
             ys.append((h * c[t].unsqueeze(1)).sum(-1))
         return torch.stack(ys), h
 
-    weights = torch.randn(steps, batch, inner, dtype=torch.float64), torch.randn(batch, inner, state).double()
+    weights = torch.randn(9, 3, 5, dtype=torch.float64), torch.randn(3, 5, 4, dtype=torch.float64)
     grads = []
-    for fn in (SelectiveScan.apply, loop):
-        y, last = fn(*inputs)
-        grads.append(torch.autograd.grad((y * weights[0]).sum() + (last * weights[1]).sum(), inputs))
+    for fn in (LinearScan.apply, loop):
+        y, last = fn(decay, drive, c, h0)
+        grads.append(torch.autograd.grad((y * weights[0]).sum() + (last * weights[1]).sum(), (decay, drive, c, h0)))
     for ours, theirs in zip(*grads, strict=True):
         assert torch.allclose(ours, theirs, atol=1e-12, rtol=0)
 

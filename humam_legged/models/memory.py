@@ -60,48 +60,38 @@ def mixer_step(mixer: MambaMixer, u: torch.Tensor, conv: torch.Tensor, ssm: torc
     return mixer.out_proj(y * F.silu(z)), window[..., 1:], ssm
 
 
-class SelectiveScan(torch.autograd.Function):
-    """Mamba-1's selective scan over T steps with its gradient written out.
+class LinearScan(torch.autograd.Function):
+    """The selective scan's recurrence over T steps with its gradient written out (one tensor op per step each way).
 
-    Forward: ``h_t = exp(Δ_t ⊗ A) ⊙ h_{t-1} + u_t ⊗ B_t`` from ``h_0``, ``y_t = h_t · C_t`` (the D skip is the
-    caller's). Inputs ``delta`` and ``u`` (= Δ ⊙ x) (T, B, E), ``a`` (E, N), ``b``, ``c`` (T, B, N), ``h0``
-    (B, E, N); outputs ``y`` (T, B, E) and ``h_T`` (B, E, N).
-
-    Why not autograd through a loop: indexed per step, each step's backward fills a zero tensor of all T steps, and
-    the broadcast products behind ``exp(Δ A)`` and ``u ⊗ B`` cost a pass over (T, B, E, N) each way plus a
-    reduction. Here the outer products and their reductions are batched matmuls, the T states live in one buffer,
-    and the reverse recurrence ``g_t = gy_t C_t + decay_{t+1} g_{t+1}`` is one fused update per step
-    (``tests/test_memory.py`` checks it against gradcheck and autograd through the loop).
+    Forward: ``h_t = decay_t * h_{t-1} + drive_t`` from ``h_0``, ``y_t = sum_n h_t[..., n] c_t[n]``.
+    Inputs ``decay``, ``drive`` (T, B, E, N), ``c`` (T, B, N), ``h0`` (B, E, N); outputs ``y`` (T, B, E) and
+    ``h_T`` (B, E, N). Autograd through a Python loop of the same ops builds about ten graph nodes per step and,
+    indexed per step, fills a zero tensor of all T steps in each step's backward; this keeps the T states in one
+    buffer and runs the reverse recurrence ``g_t = gy_t c_t + decay_{t+1} g_{t+1}`` itself (``tests/test_memory.py``
+    checks it against autograd through the loop).
     """
 
     @staticmethod
-    def forward(ctx, delta, u, a, b, c, h0):  # noqa: D102
-        decay = torch.exp(delta.unsqueeze(-1) * a)  # (T, B, E, N)
-        states = torch.einsum("tbe,tbn->tben", u, b)  # the drive u_t B_t, overwritten by h_t step by step
+    def forward(ctx, decay, drive, c, h0):  # noqa: D102
+        states = torch.empty_like(drive)
         previous = h0
         for t in range(decay.shape[0]):
-            states[t].addcmul_(decay[t], previous)
+            torch.addcmul(drive[t], decay[t], previous, out=states[t])
             previous = states[t]
-        ctx.save_for_backward(delta, u, a, b, c, h0, decay, states)
+        ctx.save_for_backward(decay, c, h0, states)
         return torch.einsum("tben,tbn->tbe", states, c), states[-1].clone()
 
     @staticmethod
     def backward(ctx, grad_y, grad_last):  # noqa: D102
-        delta, u, a, b, c, h0, decay, states = ctx.saved_tensors
+        decay, c, h0, states = ctx.saved_tensors
         grad_states = torch.einsum("tbe,tbn->tben", grad_y, c)  # what each y_t asks of h_t directly
         if grad_last is not None:
             grad_states[-1] += grad_last
         for t in range(decay.shape[0] - 2, -1, -1):  # through the recurrence, newest first
             grad_states[t].addcmul_(decay[t + 1], grad_states[t + 1])
+        previous = torch.cat([h0.unsqueeze(0), states[:-1]])
         grad_c = torch.einsum("tbe,tben->tbn", grad_y, states)
-        grad_u = torch.einsum("tben,tbn->tbe", grad_states, b)
-        grad_b = torch.einsum("tben,tbe->tbn", grad_states, u)
-        grad_h0 = decay[0] * grad_states[0]
-        previous = torch.cat([h0.unsqueeze(0), states[:-1]])  # h_{t-1} for every t
-        grad_log_decay = grad_states.mul_(previous).mul_(decay)  # d/d(Δ A) of exp(Δ A) ⊙ h_{t-1}
-        grad_delta = torch.einsum("tben,en->tbe", grad_log_decay, a)
-        grad_a = torch.einsum("tben,tbe->en", grad_log_decay, delta)
-        return grad_delta, grad_u, grad_a, grad_b, grad_c, grad_h0
+        return grad_states * previous, grad_states, grad_c, decay[0] * grad_states[0]
 
 
 def mixer_sequence(
@@ -111,7 +101,7 @@ def mixer_sequence(
     (outputs (T, B, D), conv, ssm after the last step).
 
     Everything but the recurrence runs over all steps at once: the projections, the causal convolution over the
-    start window and the inputs, Δ, B and C. The scan is ``SelectiveScan``: a loop over T of one fused update each way.
+    start window and the inputs, Δ, B and C. The recurrence is ``LinearScan``: a loop over T of one fused update.
     """
     steps, k = u.shape[0], mixer.d_conv
     x, z = mixer.in_proj(u).chunk(2, dim=-1)  # (T, B, E)
@@ -124,7 +114,9 @@ def mixer_sequence(
     dt, b, c = torch.split(mixer.x_proj(xc), [mixer.dt_rank, mixer.d_state, mixer.d_state], dim=-1)
     delta = F.softplus(mixer.dt_proj(dt))  # (T, B, E)
     a = -torch.exp(mixer.A_log.float())
-    y, ssm = SelectiveScan.apply(delta, delta * xc, a, b, c, ssm)
+    decay = torch.exp(delta.unsqueeze(-1) * a)  # (T, B, E, N)
+    drive = (delta * xc).unsqueeze(-1) * b.unsqueeze(2)  # (T, B, E, N)
+    y, ssm = LinearScan.apply(decay, drive, c, ssm)
     y = y + mixer.D * xc
     return mixer.out_proj(y * F.silu(z)), padded[steps:].permute(1, 2, 0), ssm
 
