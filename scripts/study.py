@@ -41,7 +41,9 @@ def budget(text: str) -> int:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--task", default="jvrc_mixed", help=f"training task, one of: {', '.join(envs.TASKS)}")
-    p.add_argument("--policies", nargs="+", default=list(POLICIES), help=f"of: {', '.join(POLICIES)}")
+    p.add_argument(
+        "--policies", nargs="+", default=["mamba", "mlp"], help=f"of: {', '.join(POLICIES)} (default: the paper's pair)"
+    )
     p.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     p.add_argument("--budget-samples", type=budget, help="env samples per run (e.g. 2e6); required to train")
     p.add_argument("--preset", default="fast", help=f"one of: {', '.join(presets())}")
