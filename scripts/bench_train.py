@@ -1,6 +1,6 @@
 """Training-iteration benchmark: collection vs learning time of every policy under a preset.
 
-The policies (default all: ``mamba``, ``mlp`` and the memory actors ``mamba_memory``, ``lstm``, ``gru``) are
+The policies (default ``mamba`` and ``mlp``; also the memory actors ``mamba_memory``, ``lstm``, ``gru``) are
 measured in one run, with the same env, preset and machine. Each row reports the median
 over ``--iterations`` timed PPO iterations (after one warm-up iteration). ``--ranks 1 2`` also measures each
 policy as K processes (gloo, as ``torchrun --nproc_per_node=K`` runs it) that split the preset's envs and the
@@ -130,7 +130,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--task", default="jvrc_forward", choices=envs.TASKS)
     parser.add_argument("--preset", default="fast", choices=presets())
-    parser.add_argument("--policies", nargs="+", default=list(POLICIES), choices=POLICIES)
+    parser.add_argument("--policies", nargs="+", default=["mamba", "mlp"], choices=POLICIES)
     parser.add_argument("--iterations", type=int, default=4, help="timed iterations per policy")
     parser.add_argument("--ranks", nargs="+", type=int, default=[1], help="process counts to measure (e.g. 1 2)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
