@@ -241,10 +241,13 @@ def run_cli(*args, **kwargs):
     "args, message",
     [
         (["--task", "jvrc_moonwalk"], "unknown task 'jvrc_moonwalk'; valid choices: jvrc_forward"),
-        (["--policy", "lstm"], "unknown policy 'lstm'; valid choices: mamba, mlp"),
+        (
+            ["--policy", "transformer"],
+            "unknown policy 'transformer'; valid choices: mamba, mlp, mamba_memory, lstm, gru",
+        ),
         (
             ["--preset", "turbo"],
-            "unknown preset 'turbo'; valid choices: fast, fast_paper_arch, paper, paper_author, robust",
+            "unknown preset 'turbo'; valid choices: fast, fast_paper_arch, memory, paper, paper_author, robust",
         ),
         (["--set", "algorithm.learnin_rate=1"], "unknown config key 'algorithm.learnin_rate'"),
         (["--set", "nokey"], "--set expects KEY=VALUE"),
