@@ -4,10 +4,12 @@ recurrent path training all three memory actors unchanged, and the state carried
 from __future__ import annotations
 
 import csv
+import json
 
 import numpy as np
 import pytest
 import torch
+from in_process import completed, refusal
 from rsl_rl.modules import RNN
 from rsl_rl.storage import RolloutStorage
 from tensordict import TensorDict
@@ -42,35 +44,49 @@ def test_both_modes_of_the_mamba_memory_are_the_reference_scan_of_the_token_sequ
     tail, end = memory.sequence(x[25:], middle)
     assert torch.allclose(tail, reference[25:], atol=1e-12, rtol=0)
     assert all(torch.allclose(a, b, atol=1e-12, rtol=0) for a, b in zip(end, state, strict=True))
+    with torch.no_grad():  # the scan that keeps no states for a backward (the KL replay's) computes the same
+        untracked_tail, untracked_end = memory.sequence(x[25:], middle)
+    assert torch.equal(untracked_tail, tail) and all(map(torch.equal, untracked_end, end))
     # the state is the scan's: a different start window changes the first steps
     shifted, _ = memory.sequence(x[25:], zero_state(memory.mixer, 5, x))
     assert (shifted[0] - reference[25]).abs().max() > 1e-3
 
 
 def test_the_written_out_scan_gradient_is_autograd_through_the_loop():
-    """``LinearScan``'s backward (the reverse recurrence) against torch's gradcheck and against autograd through the
-    plain loop of the same recurrence, for every input including the start state and the final state's gradient."""
-    from humam_legged.models.memory import LinearScan
+    """``SelectiveScan``'s backward (the reverse recurrence) against torch's gradcheck and against autograd through
+    the plain loop of the same recurrence, for every input including the start state and the final state's
+    gradient."""
+    from humam_legged.models.memory import SelectiveScan
 
     torch.manual_seed(0)
-    shapes = [(9, 3, 5, 4), (9, 3, 5, 4), (9, 3, 4), (3, 5, 4)]
-    decay, drive, c, h0 = (torch.randn(s, dtype=torch.float64, requires_grad=True) for s in shapes)
-    decay = torch.sigmoid(decay).detach().requires_grad_()  # a decay lies in (0, 1)
-    assert torch.autograd.gradcheck(LinearScan.apply, (decay, drive, c, h0))
+    steps, batch, inner, state = 9, 3, 5, 4
+    delta = torch.rand(steps, batch, inner, dtype=torch.float64)  # a step size is positive
+    a = -torch.rand(inner, state, dtype=torch.float64) * 3  # A is negative: each decay lies in (0, 1)
+    dx, h0 = (
+        torch.randn(steps, batch, inner, dtype=torch.float64),
+        torch.randn(batch, inner, state, dtype=torch.float64),
+    )
+    b, c = torch.randn(2, steps, batch, state, dtype=torch.float64)
+    inputs = tuple(x.requires_grad_() for x in (delta, dx, a, b, c, h0))
+    assert torch.autograd.gradcheck(SelectiveScan.apply, inputs)
 
-    def loop(decay, drive, c, h0):
+    def loop(delta, dx, a, b, c, h0):
         h, ys = h0, []
-        for t in range(decay.shape[0]):
-            h = decay[t] * h + drive[t]
+        for t in range(delta.shape[0]):
+            h = torch.exp(delta[t].unsqueeze(-1) * a) * h + dx[t].unsqueeze(-1) * b[t].unsqueeze(1)
             ys.append((h * c[t].unsqueeze(1)).sum(-1))
         return torch.stack(ys), h
 
-    weights = torch.randn(9, 3, 5, dtype=torch.float64), torch.randn(3, 5, 4, dtype=torch.float64)
-    grads = []
-    for fn in (LinearScan.apply, loop):
-        y, last = fn(decay, drive, c, h0)
-        grads.append(torch.autograd.grad((y * weights[0]).sum() + (last * weights[1]).sum(), (decay, drive, c, h0)))
-    for ours, theirs in zip(*grads, strict=True):
+    weights = (
+        torch.randn(steps, batch, inner, dtype=torch.float64),
+        torch.randn(batch, inner, state, dtype=torch.float64),
+    )
+    outputs, grads = [], []
+    for fn in (SelectiveScan.apply, loop):
+        y, last = fn(*inputs)
+        outputs.append((y, last))
+        grads.append(torch.autograd.grad((y * weights[0]).sum() + (last * weights[1]).sum(), inputs))
+    for ours, theirs in zip(outputs[0] + grads[0], outputs[1] + grads[1], strict=True):
         assert torch.allclose(ours, theirs, atol=1e-12, rtol=0)
 
 
@@ -224,3 +240,15 @@ def test_a_resumed_memory_run_goes_on_bit_for_bit(tmp_path, policy):
     assert [[r[k] for k in learned] for r in stopped] == [[r[k] for k in learned] for r in straight]
     a, b = (torch.load(tmp_path / d / "model_3.pt", weights_only=True) for d in ("straight", "stopped"))
     assert all(torch.equal(a["actor_state_dict"][k], b["actor_state_dict"][k]) for k in a["actor_state_dict"])
+
+
+def test_bench_memory_update_times_each_memory_actor_and_refuses_bad_sizes(capsys):
+    """The update benchmark runs every memory actor's padded-minibatch call (forward + backward, and forward alone)
+    and prints one row per policy with its ratio to the LSTM; a size below 1 is refused in one line."""
+    for extra in ([], ["--no-grad"]):
+        out = completed("bench_memory_update", ["--steps", 5, "--envs", 4, "--repeats", 1, "--json", *extra], capsys)
+        rows = json.loads(out.strip().splitlines()[-1])
+        assert [r["policy"] for r in rows] == list(MEMORY)
+        assert all(r["ms"] > 0 for r in rows) and next(r for r in rows if r["policy"] == "lstm")["vs_lstm"] == 1.0
+    stderr = refusal("bench_memory_update", ["--envs", 0], capsys, max_lines=None)
+    assert "--envs must be >= 1, got 0" in stderr

@@ -14,6 +14,7 @@ from tensordict import TensorDict
 
 from envs.choices import check_choice
 
+from .normalization import make_obs_normalizer, resolve_obs_normalization
 from .options import DEFAULT_INIT_STD, DEFAULT_STD_RANGE, HEAD_INIT_CHOICES
 
 
@@ -117,8 +118,10 @@ class DeepcopySafe(nn.Module):
 class HeadModel(DeepcopySafe, MLPModel):
     """An rsl-rl ``MLPModel`` whose head takes its defaults from the class's ``role`` and the reference's init.
 
-    Subclasses choose the latent (``_get_latent_dim``/``get_latent``) and call ``_build_head`` as their
-    ``MLPModel.__init__``; the obs normalization is theirs (rsl-rl's is switched off).
+    Subclasses choose the latent (``_get_latent_dim``/``get_latent``) and call ``_build_head`` as their model's
+    ``__init__`` (``base``: the rsl-rl class that builds it, e.g. ``RNNModel``, with its own keywords). rsl-rl's obs
+    normalization is switched off; a subclass that normalizes its whole observation itself calls
+    ``_build_obs_normalizer``, which ``update_normalization`` then updates.
     """
 
     role: ClassVar[Role]
@@ -134,12 +137,14 @@ class HeadModel(DeepcopySafe, MLPModel):
         distribution_cfg: dict | None,
         head_init: str,
         output_init_scale: float | None,
+        base: type[MLPModel] = MLPModel,
+        **base_kwargs,
     ) -> None:
         hidden_dims, distribution_cfg, output_init_scale = self.role.head_args(
             type(self).__name__, hidden_dims, distribution_cfg, output_init_scale
         )
         # Keywords: rsl-rl 6 added ``network_cfg`` before ``distribution_cfg``.
-        MLPModel.__init__(
+        base.__init__(
             self,
             obs,
             obs_groups,
@@ -149,5 +154,20 @@ class HeadModel(DeepcopySafe, MLPModel):
             activation=activation,
             obs_normalization=False,
             distribution_cfg=distribution_cfg,
+            **base_kwargs,
         )
         init_head(self.mlp, head_init, output_init_scale)
+
+    def _build_obs_normalizer(self, obs_normalization: str | bool, robot: str) -> None:
+        """The HuMam obs normalization of the concatenated observation (``make_obs_normalizer``), as
+        ``obs_normalizer``."""
+        mode = resolve_obs_normalization(obs_normalization)
+        self.obs_normalization_mode = mode
+        # MLPModel's flag means "has running statistics"; its JIT/ONNX wrappers deep-copy obs_normalizer, so the
+        # fixed constants are baked into exports.
+        self.obs_normalization = mode in ("empirical", "running")
+        self.obs_normalizer = make_obs_normalizer(mode, self.obs_dim, robot)
+
+    def update_normalization(self, obs: TensorDict) -> None:
+        """Update the normalizer's running statistics (no-op for "fixed"/"none")."""
+        self.obs_normalizer.update(torch.cat([obs[g] for g in self.obs_groups], dim=-1))  # type: ignore[operator]

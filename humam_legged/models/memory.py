@@ -60,38 +60,58 @@ def mixer_step(mixer: MambaMixer, u: torch.Tensor, conv: torch.Tensor, ssm: torc
     return mixer.out_proj(y * F.silu(z)), window[..., 1:], ssm
 
 
-class LinearScan(torch.autograd.Function):
-    """The selective scan's recurrence over T steps with its gradient written out (one tensor op per step each way).
+class SelectiveScan(torch.autograd.Function):
+    """The selective scan over T steps with its gradient written out, one step at a time each way.
 
-    Forward: ``h_t = decay_t * h_{t-1} + drive_t`` from ``h_0``, ``y_t = sum_n h_t[..., n] c_t[n]``.
-    Inputs ``decay``, ``drive`` (T, B, E, N), ``c`` (T, B, N), ``h0`` (B, E, N); outputs ``y`` (T, B, E) and
-    ``h_T`` (B, E, N). Autograd through a Python loop of the same ops builds about ten graph nodes per step and,
-    indexed per step, fills a zero tensor of all T steps in each step's backward; this keeps the T states in one
-    buffer and runs the reverse recurrence ``g_t = gy_t c_t + decay_{t+1} g_{t+1}`` itself (``tests/test_memory.py``
-    checks it against autograd through the loop).
+    Forward: ``h_t = exp(Δ_t A) h_{t-1} + (Δ_t x_t) B_t`` from ``h_0``, ``y_t = sum_n h_t[..., n] C_t[n]``.
+    Inputs ``delta`` (T, B, E), ``dx`` = Δ x (T, B, E), ``a`` (E, N), ``b``, ``c`` (T, B, N), ``h0`` (B, E, N);
+    outputs ``y`` (T, B, E) and ``h_T`` (B, E, N).
+
+    Each step's decay and drive are formed inside the step, so nothing of shape (T, B, E, N) is built but the
+    states (kept for the backward; not even those when no input needs a gradient). On one core at the ``fast``
+    preset's minibatch (24 steps × 22 trajectories) its forward and backward take about half the time of building
+    decay and drive over all T first and scanning those (``docs/benchmarks.md``). The backward runs the reverse
+    recurrence ``g_t = y'_t C_t + exp(Δ_{t+1} A) g_{t+1}`` and takes each input's
+    gradient from ``g_t`` within the same step (``tests/test_memory.py`` checks it against gradcheck and against
+    autograd through the plain loop).
     """
 
     @staticmethod
-    def forward(ctx, decay, drive, c, h0):  # noqa: D102
-        states = torch.empty_like(drive)
-        previous = h0
-        for t in range(decay.shape[0]):
-            torch.addcmul(drive[t], decay[t], previous, out=states[t])
-            previous = states[t]
-        ctx.save_for_backward(decay, c, h0, states)
-        return torch.einsum("tben,tbn->tbe", states, c), states[-1].clone()
+    def forward(ctx, delta, dx, a, b, c, h0):  # noqa: D102
+        if not any(ctx.needs_input_grad):  # no backward to come (e.g. the KL replay): keep only the outputs
+            y, h = delta.new_empty(delta.shape), h0
+            for t in range(delta.shape[0]):
+                h = torch.exp(delta[t].unsqueeze(-1) * a).mul_(h).addcmul_(dx[t].unsqueeze(-1), b[t].unsqueeze(1))
+                torch.matmul(h, c[t].unsqueeze(-1), out=y[t].unsqueeze(-1))
+            return y, h.clone() if h is h0 else h
+        states = h0.new_empty((delta.shape[0], *h0.shape))
+        h = h0
+        for t in range(delta.shape[0]):
+            decay = torch.exp(delta[t].unsqueeze(-1) * a)
+            h = torch.addcmul(decay.mul_(h), dx[t].unsqueeze(-1), b[t].unsqueeze(1), out=states[t])
+        ctx.save_for_backward(delta, dx, a, b, c, h0, states)
+        return torch.matmul(states, c.unsqueeze(-1)).squeeze(-1), states[-1].clone()
 
     @staticmethod
     def backward(ctx, grad_y, grad_last):  # noqa: D102
-        decay, c, h0, states = ctx.saved_tensors
-        grad_states = torch.einsum("tbe,tbn->tben", grad_y, c)  # what each y_t asks of h_t directly
-        if grad_last is not None:
-            grad_states[-1] += grad_last
-        for t in range(decay.shape[0] - 2, -1, -1):  # through the recurrence, newest first
-            grad_states[t].addcmul_(decay[t + 1], grad_states[t + 1])
-        previous = torch.cat([h0.unsqueeze(0), states[:-1]])
-        grad_c = torch.einsum("tbe,tben->tbn", grad_y, states)
-        return grad_states * previous, grad_states, grad_c, decay[0] * grad_states[0]
+        delta, dx, a, b, c, h0, states = ctx.saved_tensors
+        g = torch.zeros_like(h0) if grad_last is None else grad_last.clone()  # dL/dh_t, newest first
+        grad_c = torch.matmul(grad_y.unsqueeze(-2), states).squeeze(-2)
+        grad_delta, grad_dx, grad_b = torch.empty_like(delta), torch.empty_like(dx), torch.empty_like(b)
+        grad_a = torch.zeros_like(h0)  # summed over the batch at the end
+        log_decay_grad = torch.empty_like(h0)
+        decay = None
+        for t in range(delta.shape[0] - 1, -1, -1):
+            if decay is not None:
+                g.mul_(decay)  # through h_{t+1} = exp(Δ_{t+1} A) h_t + ...
+            g.addcmul_(grad_y[t].unsqueeze(-1), c[t].unsqueeze(1))
+            torch.matmul(g, b[t].unsqueeze(-1), out=grad_dx[t].unsqueeze(-1))
+            torch.matmul(dx[t].unsqueeze(1), g, out=grad_b[t].unsqueeze(1))
+            decay = torch.exp(delta[t].unsqueeze(-1) * a)
+            torch.mul(g, states[t - 1] if t > 0 else h0, out=log_decay_grad).mul_(decay)  # dL/d(Δ_t A)
+            grad_a.addcmul_(log_decay_grad, delta[t].unsqueeze(-1))
+            torch.sum(log_decay_grad.mul_(a), -1, out=grad_delta[t])
+        return grad_delta, grad_dx, grad_a.sum(0), grad_b, grad_c, g * decay
 
 
 def mixer_sequence(
@@ -101,7 +121,7 @@ def mixer_sequence(
     (outputs (T, B, D), conv, ssm after the last step).
 
     Everything but the recurrence runs over all steps at once: the projections, the causal convolution over the
-    start window and the inputs, Δ, B and C. The recurrence is ``LinearScan``: a loop over T of one fused update.
+    start window and the inputs, Δ, B and C. The recurrence is ``SelectiveScan``, a loop over T.
     """
     steps, k = u.shape[0], mixer.d_conv
     x, z = mixer.in_proj(u).chunk(2, dim=-1)  # (T, B, E)
@@ -114,9 +134,7 @@ def mixer_sequence(
     dt, b, c = torch.split(mixer.x_proj(xc), [mixer.dt_rank, mixer.d_state, mixer.d_state], dim=-1)
     delta = F.softplus(mixer.dt_proj(dt))  # (T, B, E)
     a = -torch.exp(mixer.A_log.float())
-    decay = torch.exp(delta.unsqueeze(-1) * a)  # (T, B, E, N)
-    drive = (delta * xc).unsqueeze(-1) * b.unsqueeze(2)  # (T, B, E, N)
-    y, ssm = LinearScan.apply(decay, drive, c, ssm)
+    y, ssm = SelectiveScan.apply(delta, delta * xc, a, b.contiguous(), c.contiguous(), ssm)
     y = y + mixer.D * xc
     return mixer.out_proj(y * F.silu(z)), padded[steps:].permute(1, 2, 0), ssm
 

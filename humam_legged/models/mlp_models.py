@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import torch
 from tensordict import TensorDict
 
 from .heads import HeadModel, Role
-from .normalization import make_obs_normalizer, resolve_obs_normalization
+from .normalization import resolve_obs_normalization
 
 
 class NormalizedMLPModel(HeadModel):
@@ -32,27 +31,12 @@ class NormalizedMLPModel(HeadModel):
         output_init_scale: float | None = None,
         robot: str = "",
     ) -> None:
-        mode = resolve_obs_normalization(obs_normalization)
+        resolve_obs_normalization(obs_normalization)  # a bad mode is refused before anything is built
         self._build_head(
-            obs,
-            obs_groups,
-            obs_set,
-            output_dim,
-            hidden_dims,
-            activation,
-            distribution_cfg,
-            head_init,
+            obs, obs_groups, obs_set, output_dim, hidden_dims, activation, distribution_cfg, head_init,
             output_init_scale,
-        )
-        self.obs_normalization_mode = mode
-        # MLPModel's flag means "has running statistics"; its JIT/ONNX wrappers deep-copy obs_normalizer, so
-        # the fixed constants are baked into exports.
-        self.obs_normalization = mode in ("empirical", "running")
-        self.obs_normalizer = make_obs_normalizer(mode, self.obs_dim, robot)
-
-    def update_normalization(self, obs: TensorDict) -> None:
-        """Update empirical statistics (no-op for "fixed"/"none")."""
-        self.obs_normalizer.update(torch.cat([obs[g] for g in self.obs_groups], dim=-1))  # type: ignore[operator]
+        )  # fmt: skip
+        self._build_obs_normalizer(obs_normalization, robot)
 
 
 class MLPActor(NormalizedMLPModel):

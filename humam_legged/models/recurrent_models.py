@@ -19,9 +19,9 @@ from rsl_rl.models import RNNModel
 from rsl_rl.modules import HiddenState
 from tensordict import TensorDict
 
-from .heads import DeepcopySafe, HeadModel, Role, init_head
+from .heads import HeadModel, Role
 from .memory import MambaMemory
-from .normalization import make_obs_normalizer, resolve_obs_normalization
+from .normalization import resolve_obs_normalization
 
 ACTOR_ROLE = Role(stochastic=True, hidden_dims=(256,), output_init_scale=0.01)
 """The memory actors' head: one 256 ReLU layer over the memory's latent, as HuMam's actor head."""
@@ -74,15 +74,13 @@ class MambaMemoryActor(HeadModel):
         d_conv: int = 4,
         expand: int = 2,
     ) -> None:
-        mode = resolve_obs_normalization(obs_normalization)
+        resolve_obs_normalization(obs_normalization)  # a bad mode is refused before anything is built
         self._memory_dim = d_model
         self._build_head(
             obs, obs_groups, obs_set, output_dim, hidden_dims, activation, distribution_cfg, head_init,
             output_init_scale,
         )  # fmt: skip
-        self.obs_normalization_mode = mode
-        self.obs_normalization = mode in ("empirical", "running")
-        self.obs_normalizer = make_obs_normalizer(mode, self.obs_dim, robot)
+        self._build_obs_normalizer(obs_normalization, robot)
         self.memory = MambaMemory(self.obs_dim, d_model=d_model, d_state=d_state, d_conv=d_conv, expand=expand)
 
     def _get_latent_dim(self) -> int:
@@ -104,9 +102,6 @@ class MambaMemoryActor(HeadModel):
     def detach_hidden_state(self, dones: torch.Tensor | None = None) -> None:
         self.memory.detach_hidden_state(dones)
 
-    def update_normalization(self, obs: TensorDict) -> None:
-        self.obs_normalizer.update(torch.cat([obs[g] for g in self.obs_groups], dim=-1))  # type: ignore[operator]
-
     def state_spec(self) -> StateSpec:
         return StateSpec(("conv_state", "ssm_state"), self.memory.state_shapes())
 
@@ -117,7 +112,7 @@ class MambaMemoryActor(HeadModel):
         return RecurrentExport(self)
 
 
-class RNNActor(DeepcopySafe, RNNModel):
+class RNNActor(HeadModel, RNNModel):
     """rsl-rl's ``RNNModel`` (LSTM or GRU) as an actor with the HuMam normalization, head and init: normalized obs
     (B, obs_dim) -> RNN (B, rnn_hidden_dim) -> 256 ReLU -> action means, Gaussian noise.
 
@@ -146,32 +141,14 @@ class RNNActor(DeepcopySafe, RNNModel):
     ) -> None:
         if rnn_type not in ("lstm", "gru"):
             raise ValueError(f"rnn_type must be lstm or gru, got {rnn_type!r}")
-        mode = resolve_obs_normalization(obs_normalization)
-        hidden_dims, distribution_cfg, scale = self.role.head_args(
-            type(self).__name__, hidden_dims, distribution_cfg, output_init_scale
-        )
-        RNNModel.__init__(
-            self,
-            obs,
-            obs_groups,
-            obs_set,
-            output_dim,
-            hidden_dims=hidden_dims,
-            activation=activation,
-            obs_normalization=False,
-            distribution_cfg=distribution_cfg,
-            rnn_type=rnn_type,
-            rnn_hidden_dim=rnn_hidden_dim,
+        resolve_obs_normalization(obs_normalization)
+        self._build_head(
+            obs, obs_groups, obs_set, output_dim, hidden_dims, activation, distribution_cfg, head_init,
+            output_init_scale, base=RNNModel, rnn_type=rnn_type, rnn_hidden_dim=rnn_hidden_dim,
             rnn_num_layers=rnn_num_layers,
-        )
-        init_head(self.mlp, head_init, scale)
+        )  # fmt: skip
         self.rnn_type = rnn_type
-        self.obs_normalization_mode = mode
-        self.obs_normalization = mode in ("empirical", "running")
-        self.obs_normalizer = make_obs_normalizer(mode, self.obs_dim, robot)
-
-    def update_normalization(self, obs: TensorDict) -> None:
-        self.obs_normalizer.update(torch.cat([obs[g] for g in self.obs_groups], dim=-1))  # type: ignore[operator]
+        self._build_obs_normalizer(obs_normalization, robot)
 
     def state_spec(self) -> StateSpec:
         rnn = self.rnn.rnn
