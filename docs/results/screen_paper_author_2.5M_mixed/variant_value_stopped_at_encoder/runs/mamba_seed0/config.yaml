@@ -45,6 +45,7 @@ algorithm:
   adam_eps: 1.0e-05
   use_clipped_value_loss: false
   normalize_advantage_per_mini_batch: true
+  normalize_value: false
   symmetry: 'off'
   mirror_loss_coeff: 0.4
 runner:
