@@ -252,3 +252,46 @@ def test_bench_memory_update_times_each_memory_actor_and_refuses_bad_sizes(capsy
         assert all(r["ms"] > 0 for r in rows) and next(r for r in rows if r["policy"] == "lstm")["vs_lstm"] == 1.0
     stderr = refusal("bench_memory_update", ["--envs", 0], capsys, max_lines=None)
     assert "--envs must be >= 1, got 0" in stderr
+
+
+def test_a_memory_run_without_its_memory_state_in_checkpoints_restarts_its_envs(tmp_path, capsys):
+    """Under ``runner.checkpoint_memory_state: false`` (what a study sets) a memory actor's checkpoint holds neither
+    its per-env state nor the envs' (an episode cannot go on without its memory), so it is smaller, and the resume
+    restarts every env and trains on to the end; an MLP's checkpoint keeps its envs."""
+    from tiny import TINY
+
+    from humam_legged.rl.training import train
+
+    settings = {**TINY, "runner.max_iterations": 2, "env.episode_length": 50}
+    sizes = {}
+    for light in (False, True):
+        run = tmp_path / f"light_{light}"
+        train(
+            "jvrc_mixed",
+            "gru",
+            "memory",
+            overrides={**settings, "runner.checkpoint_memory_state": not light},
+            run_dir=run,
+        )
+        infos = torch.load(run / "model_1.pt", weights_only=True)["infos"]
+        assert ("actor_hidden_state" in infos) == ("env_state" in infos) == (not light)
+        sizes[light] = (run / "model_1.pt").stat().st_size
+    assert sizes[True] < sizes[False]
+    capsys.readouterr()
+    train(
+        "jvrc_mixed",
+        "gru",
+        "memory",
+        overrides={"runner.max_iterations": 3},
+        resume_from=tmp_path / "light_True" / "model_1.pt",
+    )
+    assert "every env restarts" in capsys.readouterr().out
+    assert len(list(csv.DictReader((tmp_path / "light_True" / "progress.csv").open()))) == 3
+    train(
+        "jvrc_mixed",
+        "mlp",
+        "memory",
+        overrides={**settings, "runner.checkpoint_memory_state": False},
+        run_dir=tmp_path / "mlp",
+    )
+    assert "env_state" in torch.load(tmp_path / "mlp" / "model_1.pt", weights_only=True)["infos"]

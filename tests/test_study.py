@@ -115,7 +115,7 @@ def test_a_study_stopped_at_its_time_limit_resumes_from_a_fresh_clone(tmp_path):
     assert "in progress" not in (clone / "study" / "report.md").read_text()
     saved = yaml.safe_load(config)
     assert saved["runner"]["keep_checkpoints"] == 1 and saved["runner"]["max_iterations"] == ITERATIONS
-    assert saved["runner"]["save_every_minutes"] == 5.0
+    assert saved["runner"]["save_every_minutes"] == 5.0 and saved["runner"]["checkpoint_memory_state"] is False
 
     # the finished study, committed, reports again on another clone: the same report, no policy exported again
     git(clone, "add", ".")

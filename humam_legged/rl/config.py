@@ -76,6 +76,10 @@ class RunnerConfig:
     # machine shut down mid-run loses at most that much training; a study sets it (its iterations can be slow)
     save_every_minutes: float = 0.0
     keep_checkpoints: int = 0  # 0: keep every model_<it>.pt; N: only the newest N (a study commits its latest)
+    # a checkpoint holds the envs and a memory actor's per-env state, so a resume goes on bit for bit; false leaves
+    # both out of a memory actor's checkpoints (its resume restarts every env, whose memory starts afresh with it):
+    # a study sets it, as 256 envs' Mamba memory is 5 MB, too much to commit at every stop
+    checkpoint_memory_state: bool = True
     init_at_random_ep_len: bool = True
     logger: str = "tensorboard"
     check_for_nan: bool = True
@@ -130,6 +134,7 @@ class TrainConfig:
             "save_interval": self.runner.save_interval,
             "save_every_minutes": self.runner.save_every_minutes,
             "keep_checkpoints": self.runner.keep_checkpoints,
+            "checkpoint_memory_state": self.runner.checkpoint_memory_state,
             # the critic sees the policy's observation (the paper's shared representation) unless it is privileged
             "obs_groups": {"actor": ["policy"], "critic": ["critic" if self.env.critic_privileged else "policy"]},
             "algorithm": alg,

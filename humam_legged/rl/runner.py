@@ -162,11 +162,14 @@ class HumamRunner(OnPolicyRunner):
 
     def _rank_state(self) -> dict:
         """This process's envs, torch's generators (the learner's action noise and minibatch order draw from
-        them) and a memory actor's state: what a resume needs, besides the models, to go on bit for bit."""
+        them) and a memory actor's state: what a resume needs, besides the models, to go on bit for bit. Nothing for a
+        memory actor under ``checkpoint_memory_state: false``."""
+        hidden = self.alg._raw_actor.get_hidden_state()  # a memory actor's state, mid-episode in every env
+        if hidden is not None and not self.cfg.get("checkpoint_memory_state", True):
+            return {}  # without its memory an episode cannot go on, so the resume restarts every env
         state = {"env_state": self.env.unwrapped.state(), "torch_rng_state": torch.get_rng_state()}
         if str(self.device).startswith("cuda"):
             state["cuda_rng_state"] = torch.cuda.get_rng_state(self.device)
-        hidden = self.alg._raw_actor.get_hidden_state()  # a memory actor's state, mid-episode in every env
         if hidden is not None:
             parts = hidden if isinstance(hidden, tuple) else (hidden,)
             state["actor_hidden_state"] = [part.clone() for part in parts]

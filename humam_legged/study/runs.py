@@ -40,9 +40,15 @@ from humam_legged.rl.checkpoints import checkpoint_iteration
 from humam_legged.rl.config import POLICIES, check_choice, presets, resolve
 from humam_legged.rl.errors import TrainingError
 
-RUN_SETTINGS: dict[str, Any] = {"runner.keep_checkpoints": 1, "runner.save_every_minutes": 5.0, "runner.logger": "csv"}
-"""Set by the study for every run: the newest checkpoint only and no event files, so ``<out>`` can be committed, and
-a checkpoint at least every 5 minutes, so a machine shut down mid-stop costs at most that much training."""
+RUN_SETTINGS: dict[str, Any] = {
+    "runner.keep_checkpoints": 1,
+    "runner.save_every_minutes": 5.0,
+    "runner.logger": "csv",
+    "runner.checkpoint_memory_state": False,
+}
+"""Set by the study for every run: the newest checkpoint only, no event files and no memory actor's per-env state
+(5 MB for 256 envs' Mamba memory; such a run restarts its envs at each stop), so ``<out>`` can be committed, and a
+checkpoint at least every 5 minutes, so a machine shut down mid-stop costs at most that much training."""
 STUDY_GITIGNORE = "# written by the study: logs stay local, the resumable state is committed\n" + "\n".join(
     ("train.log", "*.partial", "git/", "events.out.tfevents.*", "policies/.*")
 )
