@@ -56,6 +56,7 @@ runner:
   save_interval: 100
   save_every_minutes: 5.0
   keep_checkpoints: 1
+  checkpoint_memory_state: false
   init_at_random_ep_len: false
   logger: csv
   check_for_nan: true
